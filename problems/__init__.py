@@ -1,0 +1,1 @@
+"""Robot models, scenarios and the book chapters' QP builders."""

@@ -1,0 +1,45 @@
+"""Joint limits and the escape-velocity box used by every chapter (SPEC Sect. 2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qpbench.exceptions import ModelError
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint angle (rad) and velocity (rad/s) limits; angle limits may be infinite."""
+
+    theta_min: np.ndarray
+    theta_max: np.ndarray
+    dtheta_min: np.ndarray
+    dtheta_max: np.ndarray
+
+    @classmethod
+    def symmetric(cls, n: int, theta: float, dtheta: float) -> "JointLimits":
+        """``|theta_i| <= theta``, ``|dtheta_i| <= dtheta`` for ``n`` joints."""
+        return cls(np.full(n, -theta), np.full(n, theta), np.full(n, -dtheta), np.full(n, dtheta))
+
+
+def compute_escape_velocity_box(
+    theta: np.ndarray, limits: JointLimits, alpha: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Escape-velocity box, book (2.10c)/(4.11c).
+
+    ``lb = max(alpha (theta_min - theta), dtheta_min)``,
+    ``ub = min(alpha (theta_max - theta), dtheta_max)`` (rad/s).
+
+    Raises
+    ------
+    ModelError
+        If ``alpha <= 0``.
+    """
+    if not alpha > 0:
+        raise ModelError(f"alpha must be > 0 (1/s), got {alpha}")
+    with np.errstate(invalid="ignore"):
+        lb = np.maximum(alpha * (limits.theta_min - theta), limits.dtheta_min)
+        ub = np.minimum(alpha * (limits.theta_max - theta), limits.dtheta_max)
+    return lb, ub

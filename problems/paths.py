@@ -1,0 +1,42 @@
+"""Desired end-effector paths ``x_d(t)`` with their velocities ``xd_dot(t)``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CirclePath:
+    """``x_d(t) = c + E [r cos(w t), r sin(w t)]``, a circle in the plane spanned by ``E``'s columns.
+
+    Attributes
+    ----------
+    centre : (m,)
+        Circle centre (m).
+    radius :
+        Radius ``r`` (m).
+    omega :
+        Angular speed ``w`` (rad/s).
+    basis : (m, 2)
+        Orthonormal columns spanning the circle's plane (identity for a planar task).
+    """
+
+    centre: np.ndarray
+    radius: float
+    omega: float
+    basis: np.ndarray
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(x_d(t), xd_dot(t))`` in m and m/s."""
+        w, r = self.omega, self.radius
+        x_d = self.centre + self.basis @ np.array([r * np.cos(w * t), r * np.sin(w * t)])
+        xd_dot = self.basis @ np.array([-r * w * np.sin(w * t), r * w * np.cos(w * t)])
+        return x_d, xd_dot
+
+
+def tilted_basis(angle: float) -> np.ndarray:
+    """Plane basis of a circle rotated by ``angle`` (rad) about the x axis (3-D task)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0], [0.0, c], [0.0, s]])

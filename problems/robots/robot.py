@@ -1,0 +1,179 @@
+"""Robot kinematics from Pinocchio: task-space positions, Jacobians, key points, regressor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+from qpbench.exceptions import ModelError
+
+from .dh import DHTable, KeyPoint, build_model
+
+
+@dataclass(frozen=True)
+class LengthParameter:
+    """One uncertain length of the DH table: ``("d", 0)`` is ``d_1``, ``("a", 1)`` is ``a_2``."""
+
+    column: str
+    index: int
+
+    @property
+    def label(self) -> str:
+        """Book name, e.g. ``d1``."""
+        return f"{self.column}{self.index + 1}"
+
+
+class Robot:
+    """A serial arm built from its DH table as a Pinocchio model.
+
+    Parameters
+    ----------
+    name :
+        Model name.
+    dh :
+        Standard DH table (true lengths).
+    task_axes :
+        World axes of the task space: ``(0, 1)`` for the planar arm (m = 2), ``(0, 1, 2)``
+        for a 3-D position task.
+    key_points :
+        Points on the links used by the obstacle rows (book A_1 ... A_a).
+    parameters :
+        Uncertain lengths ``a_k`` (book Sect. 2.2.1); positions are linear in them.
+    theta_min, theta_max, dtheta_min, dtheta_max :
+        Joint angle (rad) and velocity (rad/s) limits; ``inf`` where the book gives none.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        dh: DHTable,
+        task_axes: tuple[int, ...],
+        key_points: tuple[KeyPoint, ...] = (),
+        parameters: tuple[LengthParameter, ...] = (),
+    ) -> None:
+        self.name = name
+        self.dh = dh
+        self.task_axes = task_axes
+        self.key_points = key_points
+        self.parameters = parameters
+        self.model = build_model(dh, name, key_points)
+        self.data = self.model.createData()
+        self._ee = self.model.getFrameId("ee")
+        self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.dh.n
+
+    @property
+    def m(self) -> int:
+        """Task-space dimension."""
+        return len(self.task_axes)
+
+    @property
+    def key_point_names(self) -> tuple[str, ...]:
+        """Names of the key points, in order."""
+        return tuple(p.name for p in self.key_points)
+
+    @property
+    def true_parameters(self) -> np.ndarray:
+        """Values of the uncertain lengths in the true DH table (m)."""
+        return np.array([getattr(self.dh, p.column)[p.index] for p in self.parameters])
+
+    def _check_theta(self, theta: np.ndarray) -> np.ndarray:
+        theta = np.asarray(theta, dtype=float)
+        if theta.shape != (self.n,):
+            raise ModelError(f"{self.name}: theta must have shape ({self.n},), got {theta.shape}")
+        return theta
+
+    def _update(self, theta: np.ndarray) -> None:
+        pin.forwardKinematics(self.model, self.data, theta)
+        pin.updateFramePlacements(self.model, self.data)
+        pin.computeJointJacobians(self.model, self.data, theta)
+
+    def _frame_id(self, frame: str) -> int:
+        if not self.model.existFrame(frame):
+            raise ModelError(f"{self.name}: no frame '{frame}' (have ee, {', '.join(self.key_point_names)})")
+        return self.model.getFrameId(frame)
+
+    def _task_position(self, frame_id: int) -> np.ndarray:
+        return self.data.oMf[frame_id].translation[list(self.task_axes)].copy()
+
+    def _task_jacobian(self, frame_id: int) -> np.ndarray:
+        J = pin.getFrameJacobian(self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return J[list(self.task_axes), :].copy()
+
+    def compute_position(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
+        """Task-space position ``f(theta)`` of ``frame`` (m), book (2.1)/(4.1)."""
+        theta = self._check_theta(theta)
+        pin.forwardKinematics(self.model, self.data, theta)
+        pin.updateFramePlacements(self.model, self.data)
+        return self._task_position(self._frame_id(frame))
+
+    def compute_placement(self, theta: np.ndarray, frame: str = "ee") -> pin.SE3:
+        """World placement (rotation and translation) of ``frame``."""
+        theta = self._check_theta(theta)
+        pin.forwardKinematics(self.model, self.data, theta)
+        pin.updateFramePlacements(self.model, self.data)
+        return pin.SE3(self.data.oMf[self._frame_id(frame)])
+
+    def compute_jacobian(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
+        """Task-space Jacobian ``J(theta)`` of ``frame``, shape ``(m, n)``, book (2.2)/(4.2)."""
+        theta = self._check_theta(theta)
+        self._update(theta)
+        return self._task_jacobian(self._frame_id(frame))
+
+    def compute_key_points(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Key-point positions ``(a, m)`` and Jacobians ``J_Ai`` ``(a, m, n)``, book (4.6)."""
+        theta = self._check_theta(theta)
+        self._update(theta)
+        positions = np.array([self._task_position(i) for i in self._key_ids]).reshape(-1, self.m)
+        jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
+        return positions, jacobians
+
+    # Uncertain kinematic parameters (book Sect. 2.2.1, (2.3) and (2.8)).
+
+    @cached_property
+    def _parameter_basis(self) -> tuple["Robot", tuple["Robot", ...]]:
+        """The arm with every uncertain length zero, and one with each set to 1 m."""
+        if not self.parameters:
+            raise ModelError(f"{self.name}: no uncertain parameters are defined")
+
+        def robot_with(values: np.ndarray) -> Robot:
+            a, d = list(self.dh.a), list(self.dh.d)
+            for p, value in zip(self.parameters, values):
+                (a if p.column == "a" else d)[p.index] = value
+            return Robot(self.name, self.dh.with_lengths(a, d), self.task_axes)
+
+        zero = np.zeros(len(self.parameters))
+        units = tuple(robot_with(np.eye(len(self.parameters))[i]) for i in range(len(self.parameters)))
+        return robot_with(zero), units
+
+    def compute_estimated_jacobian(self, theta: np.ndarray, a_hat: np.ndarray) -> np.ndarray:
+        """``J(theta, a_hat)`` of the end effector with estimated lengths ``a_hat`` (m), book (2.7).
+
+        Uses linearity in the lengths: ``J(theta, a) = J(theta, 0) + sum_i a_i (J(theta, e_i) - J(theta, 0))``.
+        """
+        a_hat = np.asarray(a_hat, dtype=float)
+        if a_hat.shape != (len(self.parameters),):
+            raise ModelError(f"{self.name}: a_hat must have shape ({len(self.parameters)},), got {a_hat.shape}")
+        zero, units = self._parameter_basis
+        J0 = zero.compute_jacobian(theta)
+        return J0 + sum(a_i * (unit.compute_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
+
+    def compute_regressor(self, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Kinematic regressor ``Y(theta, v)``, shape ``(m, l)``: ``J(theta, a) v = Y a``, book (2.3).
+
+        Column ``i`` is ``J(theta, e_i) v`` (SPEC Sect. 3); valid when ``J(theta, 0) = 0``, i.e.
+        every nonzero length is uncertain, as for the book's robots.
+        """
+        v = np.asarray(v, dtype=float)
+        if v.shape != (self.n,):
+            raise ModelError(f"{self.name}: v must have shape ({self.n},), got {v.shape}")
+        zero, units = self._parameter_basis
+        J0 = zero.compute_jacobian(theta)
+        return np.column_stack([(unit.compute_jacobian(theta) - J0) @ v for unit in units])

@@ -1,0 +1,80 @@
+"""Minimal closed loop: build the chapter QP each tick, ask a solver, integrate the command."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qpbench.qp import QP
+from qpbench.relaxation import relax_equalities
+from qpbench.result import SolveStatus
+from qpbench.solvers import Solver
+from qpbench.tolerances import Profile
+
+
+@dataclass
+class Trajectory:
+    """Time series of a closed-loop run.
+
+    Attributes
+    ----------
+    t : (N,)
+        Tick times (s).
+    theta : (N, n)
+        Joint angles at each tick (rad).
+    u : (N, n)
+        Joint velocity commanded at each tick (rad/s).
+    status : list of SolveStatus
+        Solver status at each tick.
+    measures :
+        Scenario measures per tick (tracking error, distances, ...).
+    harvested :
+        QPs kept every ``harvest_every`` ticks.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    u: np.ndarray
+    status: list[SolveStatus]
+    measures: dict[str, np.ndarray]
+    harvested: list[QP] = field(default_factory=list)
+
+    @property
+    def failures(self) -> int:
+        """Ticks on which the solver returned no solution."""
+        return sum(s is not SolveStatus.SOLVED for s in self.status)
+
+
+def simulate(scenario, solver: Solver, profile: Profile, harvest_every: int | None = None) -> Trajectory:
+    """Run ``scenario`` closed loop with ``solver`` in the loop.
+
+    On a tick where the solver finds no solution, the tick's status records the failure and
+    the command falls back to the least-violation command (:func:`relax_equalities`, solved by
+    the same solver): the joint velocity inside the inequalities and box that comes closest to
+    the task velocity. If that fails too, the arm holds still (zero velocity).
+    """
+    steps = int(round(scenario.duration / scenario.dt))
+    state = scenario.initial_state()
+    n = state["theta"].shape[0]
+    times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
+    measures: dict[str, list[float]] = {}
+    harvested = []
+    for tick, t in enumerate(times):
+        problem_id = f"{scenario.name}-t{t:06.3f}"
+        qp = scenario.build_qp(state, t, problem_id)
+        result = solver.solve(qp, profile)
+        u = result.x if result.found else _fallback(qp, solver, profile)
+        if harvest_every and tick % harvest_every == 0:
+            harvested.append(qp)
+        thetas[tick], commands[tick] = state["theta"], u
+        statuses.append(result.status)
+        for key, value in scenario.measure(state, t).items():
+            measures.setdefault(key, []).append(value)
+        state = scenario.advance(state, u, t, scenario.dt)
+    return Trajectory(times, thetas, commands, statuses, {k: np.array(v) for k, v in measures.items()}, harvested)
+
+
+def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
+    relaxed = solver.solve(relax_equalities(qp), profile)
+    return relaxed.x if relaxed.found else np.zeros(qp.n)

@@ -1,0 +1,1 @@
+"""qpbench: build, solve and certify the QPs of redundant-manipulator control."""

@@ -1,0 +1,106 @@
+"""Structural diagnostics of a QP: reported, never raised (SPEC Sect. 4, "known traps")."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .qp import QP
+
+#: Relative threshold on singular/eigen values below which they count as zero.
+RANK_RTOL = 1e-10
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """What is structurally notable about a QP.
+
+    Attributes
+    ----------
+    P_symmetric :
+        Whether ``P == P^T`` up to rounding.
+    P_asymmetry :
+        ``max |P - P^T|``.
+    P_min_eigenvalue :
+        Smallest eigenvalue of the symmetric part of ``P``.
+    P_psd, P_pd :
+        Positive semidefinite / definite (up to :data:`RANK_RTOL` relative to ``||P||``).
+    P_condition :
+        2-norm condition number of ``P`` (``inf`` when singular).
+    A_rows, A_rank :
+        Equality rows and numerical rank of ``A`` (``A_rank < A_rows``: dependent equalities).
+    A_condition :
+        Ratio of extreme singular values of ``A`` (``inf`` when rank deficient).
+    G_rows :
+        Inequality rows.
+    box_min_width :
+        Smallest ``ub - lb`` (``inf`` when there is no box).
+    warnings :
+        Human-readable notes for what deserves attention.
+    """
+
+    P_symmetric: bool
+    P_asymmetry: float
+    P_min_eigenvalue: float
+    P_psd: bool
+    P_pd: bool
+    P_condition: float
+    A_rows: int
+    A_rank: int
+    A_condition: float
+    G_rows: int
+    box_min_width: float
+    warnings: tuple[str, ...]
+
+    def as_dict(self) -> dict:
+        """Flat dictionary (``warnings`` joined by ``"; "``)."""
+        d = asdict(self)
+        d["warnings"] = "; ".join(self.warnings)
+        return d
+
+
+def compute_diagnostics(qp: QP) -> Diagnostics:
+    """Compute the structural diagnostics of ``qp``."""
+    P = qp.P
+    asymmetry = float(np.max(np.abs(P - P.T)))
+    scale = max(float(np.max(np.abs(P))), 1.0)
+    eigenvalues = np.linalg.eigvalsh(0.5 * (P + P.T))
+    min_eig = float(eigenvalues[0])
+    tol = RANK_RTOL * max(float(np.max(np.abs(eigenvalues))), 1.0)
+    psd, pd = min_eig >= -tol, min_eig > tol
+    P_condition = float(np.linalg.cond(P)) if pd else np.inf
+    A_rank, A_condition = 0, 1.0
+    if qp.A is not None:
+        s = np.linalg.svd(qp.A, compute_uv=False)
+        A_rank = int(np.sum(s > RANK_RTOL * max(s[0], 1.0)))
+        A_condition = float(s[0] / s[-1]) if A_rank == min(qp.A.shape) and s[-1] > 0 else np.inf
+    box_min_width = float(np.min(qp.ub - qp.lb)) if qp.lb is not None else np.inf
+
+    warnings = []
+    if asymmetry > RANK_RTOL * scale:
+        warnings.append(f"P is not symmetric (max |P - P^T| = {asymmetry:.3g})")
+    if not psd:
+        warnings.append(f"P is indefinite (min eigenvalue {min_eig:.3g}): the QP is not convex")
+    elif not pd:
+        warnings.append(f"P is only positive semidefinite (min eigenvalue {min_eig:.3g})")
+    if qp.A is not None and A_rank < qp.n_eq:
+        warnings.append(f"A has {qp.n_eq} rows but rank {A_rank}: dependent equalities")
+    if qp.A is not None and A_rank > 0 and np.isfinite(A_condition) and A_condition > 1e8:
+        warnings.append(f"A is ill-conditioned (condition {A_condition:.3g})")
+    if box_min_width == 0.0:
+        warnings.append("the box pins some variables (lb == ub)")
+    return Diagnostics(
+        P_symmetric=asymmetry <= RANK_RTOL * scale,
+        P_asymmetry=asymmetry,
+        P_min_eigenvalue=min_eig,
+        P_psd=bool(psd),
+        P_pd=bool(pd),
+        P_condition=P_condition,
+        A_rows=qp.n_eq,
+        A_rank=A_rank,
+        A_condition=A_condition,
+        G_rows=qp.n_ineq,
+        box_min_width=box_min_width,
+        warnings=tuple(warnings),
+    )

@@ -1,0 +1,295 @@
+"""The canonical QP of qpbench, with named constraint blocks and book metadata.
+
+.. math::
+
+    \\min_x \\tfrac12 x^T P x + q^T x \\quad
+    \\text{s.t.}\\quad G x \\le h,\\; A x = b,\\; lb \\le x \\le ub
+
+``x`` is the joint-velocity command (rad/s). Duals follow qpsolvers (SPEC Sect. 2):
+``P x + q + A^T y + G^T z + z_box = 0``, ``z >= 0``, ``z_box < 0`` on an active lower bound and
+``> 0`` on an active upper bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Sequence
+
+import numpy as np
+import qpsolvers
+
+from .exceptions import ProblemError
+from .validation import as_matrix, as_vector, check_bounds, check_finite
+
+BlockKind = Literal["eq", "ineq"]
+
+
+@dataclass(frozen=True)
+class Block:
+    """A named range of constraint rows.
+
+    Attributes
+    ----------
+    name :
+        Block name, e.g. ``task`` or ``obstacle``; unique within its kind.
+    kind :
+        ``eq`` (rows of ``A``) or ``ineq`` (rows of ``G``).
+    start, stop :
+        Row range ``[start, stop)`` in ``A`` or ``G``.
+    equation :
+        Book equation the rows come from, e.g. ``"(4.11b)"``.
+    """
+
+    name: str
+    kind: BlockKind
+    start: int
+    stop: int
+    equation: str = ""
+
+    @property
+    def rows(self) -> slice:
+        """Row slice of this block."""
+        return slice(self.start, self.stop)
+
+    @property
+    def size(self) -> int:
+        """Number of rows."""
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class Metadata:
+    """Where a QP comes from.
+
+    Attributes
+    ----------
+    problem_id :
+        Unique identifier within a suite, e.g. ``ch4-single-obstacle-t03.000``.
+    chapter :
+        Book chapter (1-6), ``None`` for problems from elsewhere.
+    scenario :
+        Scenario the state was taken from (``random`` for sampled states).
+    theta :
+        Joint angles of the state (rad), if any.
+    t :
+        Scenario time of the state (s), if any.
+    equations :
+        Book equations of the formulation.
+    description :
+        One-line human-readable description.
+    """
+
+    problem_id: str = "qp"
+    chapter: int | None = None
+    scenario: str = ""
+    theta: tuple[float, ...] | None = None
+    t: float | None = None
+    equations: tuple[str, ...] = ()
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One named block of rows given to :meth:`QP.from_blocks`: ``M x (<= or =) v``."""
+
+    name: str
+    M: np.ndarray
+    v: np.ndarray
+    equation: str = ""
+
+
+class QP:
+    """Validated canonical QP with named blocks.
+
+    Parameters
+    ----------
+    P : (n, n)
+        Cost matrix (symmetric positive semidefinite expected; diagnosed, not enforced).
+    q : (n,)
+        Cost vector.
+    G, h : (m_i, n), (m_i,)
+        Inequalities ``G x <= h`` (``None`` for none).
+    A, b : (m_e, n), (m_e,)
+        Equalities ``A x = b`` (``None`` for none).
+    lb, ub : (n,)
+        Box bounds, may be infinite (``None`` for none).
+    eq_blocks, ineq_blocks :
+        Named row ranges covering ``A`` and ``G`` in order; default one block each
+        (``eq`` / ``ineq``).
+    box_name :
+        Name of the box (e.g. ``escape_velocity``).
+    box_equation :
+        Book equation of the box.
+    metadata :
+        Problem id, chapter, state and book references.
+
+    Raises
+    ------
+    ProblemError
+        On a shape mismatch, NaN anywhere, inf outside ``lb``/``ub``, ``lb > ub`` or blocks
+        that do not cover the rows.
+    """
+
+    def __init__(
+        self,
+        P: np.ndarray,
+        q: np.ndarray,
+        G: np.ndarray | None = None,
+        h: np.ndarray | None = None,
+        A: np.ndarray | None = None,
+        b: np.ndarray | None = None,
+        lb: np.ndarray | None = None,
+        ub: np.ndarray | None = None,
+        *,
+        eq_blocks: Sequence[Block] | None = None,
+        ineq_blocks: Sequence[Block] | None = None,
+        box_name: str = "box",
+        box_equation: str = "",
+        metadata: Metadata | None = None,
+    ) -> None:
+        self.q = as_vector(q, "q")
+        n = self.q.shape[0]
+        if n == 0:
+            raise ProblemError("q", "expected at least one variable, got shape (0,)")
+        self.P = as_matrix(P, "P", n, n)
+        self.G, self.h = _pair(G, h, "G", "h", n)
+        self.A, self.b = _pair(A, b, "A", "b", n)
+        for name in ("P", "q", "G", "h", "A", "b"):
+            value = getattr(self, name)
+            if value is not None:
+                check_finite(value, name)
+        self.lb, self.ub = _box(lb, ub, n)
+        self.eq_blocks = _blocks(eq_blocks, "eq", self.A)
+        self.ineq_blocks = _blocks(ineq_blocks, "ineq", self.G)
+        self.box_name = box_name
+        self.box_equation = box_equation
+        self.metadata = metadata if metadata is not None else Metadata()
+
+    @classmethod
+    def from_blocks(
+        cls,
+        P: np.ndarray,
+        q: np.ndarray,
+        *,
+        equalities: Sequence[Constraint] = (),
+        inequalities: Sequence[Constraint] = (),
+        lb: np.ndarray | None = None,
+        ub: np.ndarray | None = None,
+        box_name: str = "box",
+        box_equation: str = "",
+        metadata: Metadata | None = None,
+    ) -> "QP":
+        """Stack named constraint blocks into a QP (empty blocks are kept, with zero rows)."""
+        n = np.asarray(q).shape[0]
+        A, b, eq_blocks = _stack(equalities, "eq", n)
+        G, h, ineq_blocks = _stack(inequalities, "ineq", n)
+        return cls(
+            P, q, G, h, A, b, lb, ub,
+            eq_blocks=eq_blocks, ineq_blocks=ineq_blocks,
+            box_name=box_name, box_equation=box_equation, metadata=metadata,
+        )
+
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return self.q.shape[0]
+
+    @property
+    def n_eq(self) -> int:
+        """Number of equality rows."""
+        return 0 if self.A is None else self.A.shape[0]
+
+    @property
+    def n_ineq(self) -> int:
+        """Number of inequality rows."""
+        return 0 if self.G is None else self.G.shape[0]
+
+    @property
+    def problem_id(self) -> str:
+        """Identifier of the problem (from its metadata)."""
+        return self.metadata.problem_id
+
+    @property
+    def blocks(self) -> tuple[Block, ...]:
+        """All named row blocks, equalities first."""
+        return self.eq_blocks + self.ineq_blocks
+
+    def block(self, name: str) -> Block:
+        """Return the block called ``name``."""
+        for block in self.blocks:
+            if block.name == name:
+                return block
+        raise ProblemError("blocks", f"no block named '{name}' (have {[b.name for b in self.blocks]})")
+
+    def objective(self, x: np.ndarray) -> float:
+        """Objective value ``1/2 x^T P x + q^T x``."""
+        return float(0.5 * x @ self.P @ x + self.q @ x)
+
+    def to_qpsolvers(self) -> qpsolvers.Problem:
+        """Return the same QP as a :class:`qpsolvers.Problem` (dense; ``P`` symmetrized)."""
+        P = 0.5 * (self.P + self.P.T)
+        return qpsolvers.Problem(P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
+
+    def __repr__(self) -> str:
+        blocks = ", ".join(f"{b.name}[{b.kind}:{b.size}]" for b in self.blocks)
+        return f"QP({self.problem_id!r}, n={self.n}, blocks=({blocks}), box={self.box_name!r})"
+
+
+def _pair(M, v, name_M: str, name_v: str, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+    if M is None and v is None:
+        return None, None
+    if M is None or v is None:
+        missing = name_M if M is None else name_v
+        raise ProblemError(missing, f"is None while {name_v if M is None else name_M} is given")
+    v = as_vector(np.atleast_1d(v), name_v)
+    M = as_matrix(M, name_M, v.shape[0], n)
+    if v.shape[0] == 0:
+        return None, None
+    return M, v
+
+
+def _box(lb, ub, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+    if lb is None and ub is None:
+        return None, None
+    lb = np.full(n, -np.inf) if lb is None else as_vector(lb, "lb", n)
+    ub = np.full(n, np.inf) if ub is None else as_vector(ub, "ub", n)
+    check_bounds(lb, ub)
+    return lb, ub
+
+
+def _blocks(blocks: Sequence[Block] | None, kind: BlockKind, M: np.ndarray | None) -> tuple[Block, ...]:
+    rows = 0 if M is None else M.shape[0]
+    field_name = f"{kind}_blocks"
+    if blocks is None:
+        return (Block(kind, kind, 0, rows),) if rows else ()
+    blocks = tuple(blocks)
+    names = [block.name for block in blocks]
+    if len(set(names)) != len(names):
+        raise ProblemError(field_name, f"block names must be unique, got {names}")
+    start = 0
+    for block in blocks:
+        if block.kind != kind or block.start != start or block.stop < block.start:
+            raise ProblemError(
+                field_name,
+                f"block '{block.name}' must be a '{kind}' block starting at row {start}, "
+                f"got kind '{block.kind}' rows [{block.start}, {block.stop})",
+            )
+        start = block.stop
+    if start != rows:
+        raise ProblemError(field_name, f"blocks cover {start} rows, the matrix has {rows}")
+    return blocks
+
+
+def _stack(constraints: Sequence[Constraint], kind: BlockKind, n: int):
+    blocks, rows, start = [], [], 0
+    for c in constraints:
+        v = as_vector(np.atleast_1d(c.v), f"{c.name}.v")
+        M = as_matrix(c.M, f"{c.name}.M", v.shape[0], n)
+        blocks.append(Block(c.name, kind, start, start + v.shape[0], c.equation))
+        rows.append((M, v))
+        start += v.shape[0]
+    if start == 0:
+        return None, None, tuple(b for b in blocks)
+    M = np.vstack([m for m, _ in rows])
+    v = np.concatenate([v for _, v in rows])
+    return M, v, tuple(blocks)

@@ -1,0 +1,28 @@
+"""Interface every solver in the registry implements."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+from ..qp import QP
+from ..result import SolveResult
+from ..tolerances import Profile
+
+
+class Solver(ABC):
+    """A QP solver that qpbench can time and certify.
+
+    Subclasses set :attr:`name` and :attr:`version` and implement :meth:`solve`, which must
+    never raise on a solver failure: it returns a :class:`SolveResult` whose status says what
+    went wrong.
+    """
+
+    name: str = ""
+    version: str = ""
+
+    @abstractmethod
+    def solve(self, qp: QP, profile: Profile) -> SolveResult:
+        """Solve ``qp`` to the accuracy of ``profile``."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, version={self.version!r})"

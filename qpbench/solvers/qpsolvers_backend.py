@@ -1,0 +1,141 @@
+"""Every qpsolvers backend as a qpbench solver, with qpbenchmark's settings per profile."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from importlib import metadata
+
+import qpsolvers
+from qpbenchmark.solver_settings import SolverSettings
+
+from ..qp import QP
+from ..result import SolveResult, SolveStatus
+from ..tolerances import Profile
+from .base import Solver
+
+#: Distribution that ships each backend, for its version.
+DISTRIBUTIONS = {
+    "clarabel": "clarabel", "cvxopt": "cvxopt", "daqp": "daqp", "ecos": "ecos",
+    "gurobi": "gurobipy", "highs": "highspy", "hpipm": "hpipm_python", "jaxopt_osqp": "jaxopt",
+    "kvxopt": "kvxopt", "mosek": "mosek", "osqp": "osqp", "piqp": "piqp", "proxqp": "proxsuite",
+    "pyqpmad": "pyqpmad", "qpalm": "qpalm", "qpax": "qpax", "qpoases": "qpoases",
+    "qpswift": "qpSWIFT", "qtqp": "qtqp", "quadprog": "quadprog", "scs": "scs", "sip": "sip",
+}
+
+#: Words in a solver's status text, in the order they are tried, and what they mean.
+STATUS_WORDS = (
+    ("dual_infeas", SolveStatus.DUAL_INFEASIBLE),
+    ("dualinfeas", SolveStatus.DUAL_INFEASIBLE),
+    ("unbounded", SolveStatus.DUAL_INFEASIBLE),
+    ("infeas", SolveStatus.PRIMAL_INFEASIBLE),
+    ("inconsistent", SolveStatus.PRIMAL_INFEASIBLE),
+    ("time", SolveStatus.TIMEOUT),
+    ("iter", SolveStatus.MAX_ITER),
+)
+
+
+def profile_settings(profile: Profile) -> SolverSettings:
+    """qpbenchmark's solver settings for ``profile`` (absolute tolerance, no relative, time limit)."""
+    settings = SolverSettings()
+    settings.set_eps_abs(profile.eps_abs)
+    settings.set_eps_rel(0.0)
+    settings.set_param("piqp", "check_duality_gap", True)
+    settings.set_param("proxqp", "check_duality_gap", True)
+    settings.set_time_limit(profile.time_limit)
+    settings.set_verbosity(False)
+    return settings
+
+
+class QpsolversSolver(Solver):
+    """A qpsolvers backend (``osqp``, ``proxqp``, ``daqp``, ...).
+
+    Parameters
+    ----------
+    backend :
+        Name in :data:`qpsolvers.available_solvers`.
+    """
+
+    def __init__(self, backend: str) -> None:
+        self.name = backend
+        self.version = _version(backend)
+        self.tuned = SolverSettings.is_implemented(backend)
+
+    def settings(self, profile: Profile) -> dict:
+        """Keyword settings passed to :func:`qpsolvers.solve_problem` at ``profile``."""
+        return dict(profile_settings(profile)[self.name]) if self.tuned else {}
+
+    def solve(self, qp: QP, profile: Profile) -> SolveResult:
+        """Solve through :func:`qpsolvers.solve_problem`; exceptions become results."""
+        problem = qp.to_qpsolvers()
+        settings = self.settings(profile)
+        result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
+        start = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                solution = qpsolvers.solve_problem(problem, solver=self.name, **settings)
+            except qpsolvers.ProblemError as error:
+                result.wall_time = time.perf_counter() - start
+                result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)
+                return result
+            except Exception as error:  # noqa: BLE001 - a solver crash costs one result, never the run
+                result.wall_time = time.perf_counter() - start
+                result.status = SolveStatus.SOLVER_ERROR
+                result.reason = f"{type(error).__name__}: {error}"
+                return result
+        result.wall_time = time.perf_counter() - start
+        result.build_time, result.solve_time = solution.build_time, solution.solve_time
+        result.iterations = _iterations(solution.extras)
+        status_text = _status_text(solution.extras, caught)
+        if solution.found and solution.x is not None:
+            result.status = SolveStatus.SOLVED
+            result.x, result.y, result.z, result.z_box = solution.x, solution.y, solution.z, solution.z_box
+        else:
+            result.status = _classify(status_text)
+            result.reason = status_text or "solver returned no solution"
+        if result.wall_time > profile.time_limit:
+            result.status = SolveStatus.TIMEOUT
+            result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
+        return result
+
+
+def _version(backend: str) -> str:
+    try:
+        return metadata.version(DISTRIBUTIONS.get(backend, backend))
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def _classify(text: str) -> SolveStatus:
+    lowered = text.lower().replace(" ", "_")
+    for word, status in STATUS_WORDS:
+        if word in lowered:
+            return status
+    return SolveStatus.NOT_SOLVED
+
+
+def _status_text(extras: dict, caught: list) -> str:
+    """Best human-readable status a backend left: its status field, else its warnings."""
+    for key in ("status", "exitflag", "model_status"):
+        if key in extras and extras[key] is not None:
+            return str(extras[key])
+    info = extras.get("info")
+    if info is not None:
+        status = getattr(info, "status", None)
+        if status is None and isinstance(info, dict):
+            status = info.get("status")
+        if status is not None:
+            return str(status)
+    return "; ".join(str(w.message) for w in caught)
+
+
+def _iterations(extras: dict) -> int | None:
+    for source in (extras, extras.get("info")):
+        if source is None:
+            continue
+        for key in ("iterations", "iter", "iter_count", "iters", "num_iter"):
+            value = source.get(key) if isinstance(source, dict) else getattr(source, key, None)
+            if isinstance(value, (int, float)):
+                return int(value)
+    return None

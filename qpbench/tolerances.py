@@ -1,0 +1,78 @@
+"""The one tolerance table of qpbench.
+
+Solver profiles follow qpbenchmark (low 1e-3, mid 1e-6, high 1e-9 on the primal residual,
+dual residual and duality gap). The checks that tests and simulations make against the book
+or against oracles are named here too, so no tolerance is scattered through the code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .exceptions import ProfileNotFound
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Accuracy profile: what a solver is asked for and what its answer must meet.
+
+    Attributes
+    ----------
+    name :
+        Profile name (``low``, ``mid``, ``high``).
+    primal :
+        Tolerance on the primal residual (max-norm, units of the constraints).
+    dual :
+        Tolerance on the dual residual and on dual infeasibility.
+    gap :
+        Tolerance on the duality gap and on complementarity.
+    time_limit :
+        Time limit of one solve, in seconds; a slower solve is classified ``timeout``.
+    """
+
+    name: str
+    primal: float
+    dual: float
+    gap: float
+    time_limit: float
+
+    @property
+    def eps_abs(self) -> float:
+        """Absolute tolerance requested from solvers (the primal tolerance)."""
+        return self.primal
+
+
+PROFILES: dict[str, Profile] = {
+    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0),
+    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0),
+    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0),
+}
+
+
+def get_profile(name: str) -> Profile:
+    """Return the profile called ``name`` or raise :class:`ProfileNotFound`."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ProfileNotFound(
+            f"unknown profile '{name}', expected one of {sorted(PROFILES)}"
+        ) from None
+
+
+#: Oracle and book checks (absolute values, SI units).
+CHECKS: dict[str, float] = {
+    # Pinocchio Jacobian vs central finite differences of the frame position (m/rad).
+    "jacobian_fd": 1e-6,
+    # Pinocchio kinematics vs hand-written oracles (book appendices), exact up to rounding.
+    "kinematics_oracle": 1e-10,
+    # CVXPY model written from the book's equations vs the matrix-built QP (primal distance).
+    "cvxpy_vs_matrix": 1e-5,
+    # Two reference solvers at the high profile agree on x* (primal distance).
+    "solver_agreement": 1e-6,
+    # qpbench certificate fields vs qpsolvers' Solution methods (relative agreement).
+    "certificate_vs_qpsolvers": 1e-12,
+    # Book ch. 4 single obstacle: steady tracking error (m), t > 5 s, "< 1e-4 m" (Sect. 4.4.2).
+    "ch4_steady_tracking_error": 1e-4,
+    # Book ch. 4: key-point distance held at d = 0.1 m; allowed dip below d (m).
+    "ch4_distance_dip": 1e-4,
+}
