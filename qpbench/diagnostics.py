@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.optimize import linprog
 
 from .qp import QP
 
@@ -36,6 +37,9 @@ class Diagnostics:
         Inequality rows.
     box_min_width :
         Smallest ``ub - lb`` (``inf`` when there is no box).
+    primal_feasible :
+        Whether some ``x`` meets every constraint (LP feasibility check, SciPy's HiGHS);
+        ``None`` when the check itself did not conclude.
     warnings :
         Human-readable notes for what deserves attention.
     """
@@ -51,6 +55,7 @@ class Diagnostics:
     A_condition: float
     G_rows: int
     box_min_width: float
+    primal_feasible: bool | None
     warnings: tuple[str, ...]
 
     def as_dict(self) -> dict:
@@ -77,7 +82,10 @@ def compute_diagnostics(qp: QP) -> Diagnostics:
         A_condition = float(s[0] / s[-1]) if A_rank == min(qp.A.shape) and s[-1] > 0 else np.inf
     box_min_width = float(np.min(qp.ub - qp.lb)) if qp.lb is not None else np.inf
 
+    feasible = compute_feasibility(qp)
     warnings = []
+    if feasible is False:
+        warnings.append("the constraints are infeasible (LP check): no x meets them all")
     if asymmetry > RANK_RTOL * scale:
         warnings.append(f"P is not symmetric (max |P - P^T| = {asymmetry:.3g})")
     if not psd:
@@ -102,5 +110,23 @@ def compute_diagnostics(qp: QP) -> Diagnostics:
         A_condition=A_condition,
         G_rows=qp.n_ineq,
         box_min_width=box_min_width,
+        primal_feasible=feasible,
         warnings=tuple(warnings),
     )
+
+
+def compute_feasibility(qp: QP) -> bool | None:
+    """Whether the constraints of ``qp`` admit a point: a zero-cost LP solved by SciPy's HiGHS.
+
+    Returns ``True`` (feasible), ``False`` (infeasible) or ``None`` (the LP did not conclude).
+    """
+    if qp.lb is None:
+        bounds = [(None, None)] * qp.n
+    else:
+        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi) for lo, hi in zip(qp.lb, qp.ub)]
+    result = linprog(np.zeros(qp.n), A_ub=qp.G, b_ub=qp.h, A_eq=qp.A, b_eq=qp.b, bounds=bounds, method="highs")
+    if result.status == 0:
+        return True
+    if result.status == 2:
+        return False
+    return None

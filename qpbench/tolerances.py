@@ -69,7 +69,7 @@ CHECKS: dict[str, float] = {
     "cvxpy_vs_matrix": 1e-5,
     # Two reference solvers at the high profile agree on x* (primal distance).
     "solver_agreement": 1e-6,
-    # qpbench certificate fields vs qpsolvers' Solution methods (relative agreement).
+    # qpbench certificate fields vs qpsolvers' Solution methods (absolute; rounding only).
     "certificate_vs_qpsolvers": 1e-12,
     # Book ch. 4 single obstacle: steady tracking error (m), t > 5 s, "< 1e-4 m" (Sect. 4.4.2).
     "ch4_steady_tracking_error": 1e-4,

@@ -61,7 +61,7 @@ class Robot:
         self.parameters = parameters
         self.model = build_model(dh, name, key_points)
         self.data = self.model.createData()
-        self._ee = self.model.getFrameId("ee")
+        self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
 
     @property
@@ -101,11 +101,11 @@ class Robot:
         return self.model.getFrameId(frame)
 
     def _task_position(self, frame_id: int) -> np.ndarray:
-        return self.data.oMf[frame_id].translation[list(self.task_axes)].copy()
+        return self.data.oMf[frame_id].translation[self._axes]
 
     def _task_jacobian(self, frame_id: int) -> np.ndarray:
         J = pin.getFrameJacobian(self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        return J[list(self.task_axes), :].copy()
+        return J[self._axes, :]
 
     def compute_position(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
         """Task-space position ``f(theta)`` of ``frame`` (m), book (2.1)/(4.1)."""

@@ -9,6 +9,7 @@ from importlib import metadata
 import qpsolvers
 from qpbenchmark.solver_settings import SolverSettings
 
+from ..diagnostics import compute_feasibility
 from ..qp import QP
 from ..result import SolveResult, SolveStatus
 from ..tolerances import Profile
@@ -93,7 +94,10 @@ class QpsolversSolver(Solver):
             result.x, result.y, result.z, result.z_box = solution.x, solution.y, solution.z, solution.z_box
         else:
             result.status = _classify(status_text)
-            result.reason = status_text or "solver returned no solution"
+            result.reason = status_text or "solver returned no solution and no status"
+            if result.status is SolveStatus.NOT_SOLVED and compute_feasibility(qp) is False:
+                result.status = SolveStatus.PRIMAL_INFEASIBLE
+                result.reason += "; qpbench's LP check finds the constraints infeasible"
         if result.wall_time > profile.time_limit:
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
@@ -127,7 +131,8 @@ def _status_text(extras: dict, caught: list) -> str:
             status = info.get("status")
         if status is not None:
             return str(status)
-    return "; ".join(str(w.message) for w in caught)
+    messages = (str(w.message) for w in caught)
+    return "; ".join(m for m in messages if "for best performance" not in m)
 
 
 def _iterations(extras: dict) -> int | None:

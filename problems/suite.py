@@ -1,0 +1,154 @@
+"""The default static suite: closed-loop instances of the book's scenarios plus seeded random states.
+
+Instances are harvested every ``harvest_every`` ticks of the ch. 4 single-obstacle run
+(Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), both driven by a reference solver, and
+completed with seeded random states of both chapters. The suite is deterministic; it is cached
+as ``.npz`` files keyed by a hash of the code that builds it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+
+from qpbench.exceptions import ProblemNotFound
+from qpbench.io import load_qp, save_qp
+from qpbench.qp import QP
+from qpbench.solvers import get_solver, reference_backends
+from qpbench.tolerances import PROFILES
+
+from .ch2_mvn import Ch2Inputs, build_ch2_qp
+from .ch4_obstacle import Ch4Inputs, build_ch4_qp
+from .class_k import SHAPES, ClassK
+from .limits import JointLimits
+from .obstacles import PointObstacle
+from .scenarios import Ch2Circle, Ch4SingleObstacle
+from .simulation import simulate
+
+#: Solvers that drive the closed loops that the suite is harvested from, by preference.
+LOOP_SOLVERS = ("daqp", "proxqp", "quadprog", "clarabel", "osqp")
+SEED = 20261212
+
+
+def loop_solver_name() -> str:
+    """First installed solver of :data:`LOOP_SOLVERS`."""
+    installed = reference_backends()
+    for name in LOOP_SOLVERS:
+        if name in installed:
+            return name
+    raise ProblemNotFound(f"none of the loop solvers {LOOP_SOLVERS} is installed")
+
+
+def harvest(scenario, every: int) -> list[QP]:
+    """QPs of ``scenario``'s closed loop, one every ``every`` ticks."""
+    trajectory = simulate(scenario, get_solver(loop_solver_name()), PROFILES["high"], harvest_every=every)
+    return trajectory.harvested
+
+
+def random_ch4(count: int, rng: np.random.Generator) -> list[QP]:
+    """Random planar-arm states with one or two obstacle points near a random key point."""
+    scenario = Ch4SingleObstacle()
+    robot, problems = scenario.robot, []
+    kinds = sorted(SHAPES)
+    for i in range(count):
+        theta = rng.uniform(-2.5, 2.5, robot.n)
+        x = robot.compute_position(theta)
+        key_points, _ = robot.compute_key_points(theta)
+        obstacles = []
+        for _ in range(1 + i % 2):
+            direction = rng.normal(size=2)
+            A = key_points[rng.integers(len(key_points))]
+            position = A + rng.uniform(0.1, 0.3) * direction / np.linalg.norm(direction)
+            velocity = rng.normal(0.0, 0.05, 2) if i % 3 == 0 else None
+            obstacles.append(PointObstacle(position, velocity))
+        inputs = Ch4Inputs(
+            robot, theta, x + rng.normal(0.0, 0.01, 2), rng.normal(0.0, 0.05, 2), scenario.k,
+            scenario.limits, scenario.alpha, tuple(obstacles), scenario.d, ClassK(kinds[i % len(kinds)], 200.0),
+        )
+        problems.append(build_ch4_qp(inputs, problem_id=f"ch4-random-{i:02d}", scenario="random"))
+    return problems
+
+
+def random_ch2(count: int, rng: np.random.Generator) -> list[QP]:
+    """Random JACO2 states with perturbed parameter estimates and nearby targets."""
+    scenario = Ch2Circle()
+    robot, problems = scenario.robot, []
+    for i in range(count):
+        theta = rng.uniform(-np.pi, np.pi, robot.n)
+        x = robot.compute_position(theta)
+        inputs = Ch2Inputs(
+            robot, theta, scenario.a_hat0 + rng.normal(0.0, 0.02, robot.n), x,
+            x + rng.normal(0.0, 0.02, 3), rng.normal(0.0, 0.05, 3), scenario.k,
+            JointLimits.symmetric(robot.n, np.pi, 2.0), scenario.alpha,
+        )
+        problems.append(build_ch2_qp(inputs, problem_id=f"ch2-random-{i:02d}", scenario="random"))
+    return problems
+
+
+def build_default_suite() -> list[QP]:
+    """Build the default suite from scratch (about 10 s)."""
+    rng = np.random.default_rng(SEED)
+    return (
+        harvest(Ch4SingleObstacle(), every=600)
+        + random_ch4(12, rng)
+        + harvest(Ch2Circle(), every=500)
+        + random_ch2(8, rng)
+    )
+
+
+SUITES = {"default": build_default_suite}
+
+
+def _code_hash() -> str:
+    digest = hashlib.sha256()
+    roots = [Path(__file__).parent, Path(__file__).parent.parent / "qpbench"]
+    for path in sorted(p for root in roots for p in root.rglob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where built suites are cached: ``$QPBENCH_CACHE`` or ``~/.cache/qpbench``."""
+    return Path(os.environ.get("QPBENCH_CACHE", Path.home() / ".cache" / "qpbench"))
+
+
+def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
+    """Problems of suite ``name`` (a built-in suite, or a directory of ``.npz`` problem files).
+
+    Raises
+    ------
+    ProblemNotFound
+        If ``name`` is neither a built-in suite nor a directory holding ``.npz`` files.
+    """
+    if name not in SUITES:
+        directory = Path(name)
+        files = sorted(directory.glob("*.npz")) if directory.is_dir() else []
+        if not files:
+            raise ProblemNotFound(
+                f"unknown suite '{name}': expected one of {sorted(SUITES)} or a directory of .npz files"
+            )
+        return [load_qp(path) for path in files]
+    directory = cache_dir() / f"{name}-{_code_hash()}"
+    index = directory / "index.txt"
+    if use_cache and index.is_file():
+        return [load_qp(directory / f"{pid}.npz") for pid in index.read_text().split()]
+    problems = SUITES[name]()
+    if use_cache:
+        directory.mkdir(parents=True, exist_ok=True)
+        for qp in problems:
+            save_qp(qp, directory / f"{qp.problem_id}.npz")
+        index.write_text("\n".join(qp.problem_id for qp in problems))
+    return problems
+
+
+def find_problem(problem_id: str, suite: str = "default") -> QP:
+    """The problem ``problem_id`` of ``suite``, or the QP in the ``.npz`` file of that path."""
+    if problem_id.endswith(".npz") or Path(problem_id).is_file():
+        return load_qp(problem_id)
+    for qp in load_suite(suite):
+        if qp.problem_id == problem_id:
+            return qp
+    raise ProblemNotFound(f"no problem '{problem_id}' in suite '{suite}' (see `qpbench list`)")

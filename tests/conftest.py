@@ -1,0 +1,40 @@
+"""Shared fixtures: small QPs, the default suite, the chapter-4 closed loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from problems.scenarios import Ch4SingleObstacle
+from problems.simulation import simulate
+from problems.suite import load_suite, loop_solver_name
+from qpbench.qp import QP, Constraint, Metadata
+from qpbench.solvers import get_solver
+from qpbench.tolerances import PROFILES
+
+
+@pytest.fixture
+def small_qp() -> QP:
+    """A 3-variable QP with one equality, one inequality and a box, two of them active."""
+    return QP.from_blocks(
+        np.eye(3),
+        np.array([1.0, -2.0, 0.0]),
+        equalities=[Constraint("task", np.array([[1.0, 0.0, 1.0]]), np.array([0.2]))],
+        inequalities=[Constraint("obstacle", np.array([[1.0, 1.0, 1.0]]), np.array([0.5]))],
+        lb=-np.ones(3),
+        ub=np.array([1.0, 1.0, 0.1]),
+        box_name="escape_velocity",
+        metadata=Metadata(problem_id="small"),
+    )
+
+
+@pytest.fixture(scope="session")
+def default_suite() -> list[QP]:
+    """The default suite (built once, then read from the cache)."""
+    return load_suite("default")
+
+
+@pytest.fixture(scope="session")
+def ch4_trajectory():
+    """The Sect. 4.4.2 single-obstacle run with a reference solver in the loop (15 s)."""
+    return simulate(Ch4SingleObstacle(), get_solver(loop_solver_name()), PROFILES["high"])
