@@ -17,6 +17,7 @@ import numpy as np
 from qpbench.exceptions import ProblemNotFound
 from qpbench.io import load_qp, save_qp
 from qpbench.qp import QP
+from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver, reference_backends
 from qpbench.tolerances import PROFILES
 
@@ -48,44 +49,80 @@ def harvest(scenario, every: int) -> list[QP]:
     return trajectory.harvested
 
 
+#: Most random instances of each label a chapter keeps; other labels fill the rest.
+RANDOM_QUOTAS = {"infeasible": 2, "interior": 2}
+
+
+def classify_active_set(qp: QP) -> str:
+    """``infeasible``, ``rows+bounds``, ``rows``, ``bounds`` or ``interior`` at the reference optimum."""
+    x = compute_reference(qp).x
+    if x is None:
+        return "infeasible"
+    bounds = bool(np.isclose(x, qp.lb, atol=1e-8).any() or np.isclose(x, qp.ub, atol=1e-8).any())
+    rows = qp.G is not None and bool(np.isclose(qp.G @ x, qp.h, atol=1e-8).any())
+    return {(True, True): "rows+bounds", (True, False): "rows", (False, True): "bounds"}.get((rows, bounds), "interior")
+
+
+def sample_with_quotas(draw, count: int, prefix: str) -> list[QP]:
+    """Draw QPs (``draw(i, problem_id)``) until ``count`` are kept under :data:`RANDOM_QUOTAS`.
+
+    Keeps the random part of the suite diverse: at most two infeasible and two interior
+    instances per chapter, the rest with active constraints. Deterministic for a seeded ``draw``.
+    """
+    kept, labels = [], []
+    for i in range(50 * count):
+        qp = draw(i, f"{prefix}-{len(kept):02d}")
+        label = classify_active_set(qp)
+        if labels.count(label) < RANDOM_QUOTAS.get(label, count):
+            kept.append(qp)
+            labels.append(label)
+        if len(kept) == count:
+            return kept
+    raise ProblemNotFound(f"could not sample {count} instances for {prefix} under {RANDOM_QUOTAS}")
+
+
 def random_ch4(count: int, rng: np.random.Generator) -> list[QP]:
     """Random planar-arm states with one or two obstacle points near a random key point."""
     scenario = Ch4SingleObstacle()
-    robot, problems = scenario.robot, []
-    kinds = sorted(SHAPES)
-    for i in range(count):
-        theta = rng.uniform(-2.5, 2.5, robot.n)
+    robot, kinds = scenario.robot, sorted(SHAPES)
+
+    def draw(i: int, problem_id: str) -> QP:
+        theta = rng.uniform(-2.9, 2.9, robot.n)
         x = robot.compute_position(theta)
         key_points, _ = robot.compute_key_points(theta)
         obstacles = []
         for _ in range(1 + i % 2):
             direction = rng.normal(size=2)
             A = key_points[rng.integers(len(key_points))]
-            position = A + rng.uniform(0.1, 0.3) * direction / np.linalg.norm(direction)
+            position = A + rng.uniform(0.1, 0.15) * direction / np.linalg.norm(direction)
             velocity = rng.normal(0.0, 0.05, 2) if i % 3 == 0 else None
             obstacles.append(PointObstacle(position, velocity))
         inputs = Ch4Inputs(
-            robot, theta, x + rng.normal(0.0, 0.01, 2), rng.normal(0.0, 0.05, 2), scenario.k,
-            scenario.limits, scenario.alpha, tuple(obstacles), scenario.d, ClassK(kinds[i % len(kinds)], 200.0),
+            robot, theta, x + rng.normal(0.0, rng.uniform(0.005, 0.08), 2), rng.normal(0.0, 0.05, 2),
+            scenario.k, scenario.limits, scenario.alpha, tuple(obstacles), scenario.d,
+            ClassK(kinds[i % len(kinds)], 200.0),
         )
-        problems.append(build_ch4_qp(inputs, problem_id=f"ch4-random-{i:02d}", scenario="random"))
-    return problems
+        return build_ch4_qp(inputs, problem_id=problem_id, scenario="random")
+
+    return sample_with_quotas(draw, count, "ch4-random")
 
 
 def random_ch2(count: int, rng: np.random.Generator) -> list[QP]:
     """Random JACO2 states with perturbed parameter estimates and nearby targets."""
     scenario = Ch2Circle()
-    robot, problems = scenario.robot, []
-    for i in range(count):
+    robot = scenario.robot
+
+    def draw(i: int, problem_id: str) -> QP:
         theta = rng.uniform(-np.pi, np.pi, robot.n)
         x = robot.compute_position(theta)
         inputs = Ch2Inputs(
             robot, theta, scenario.a_hat0 + rng.normal(0.0, 0.02, robot.n), x,
-            x + rng.normal(0.0, 0.02, 3), rng.normal(0.0, 0.05, 3), scenario.k,
+            x + rng.normal(0.0, rng.uniform(0.005, 0.15), 3), rng.normal(0.0, 0.05, 3), scenario.k,
             JointLimits.symmetric(robot.n, np.pi, 2.0), scenario.alpha,
         )
-        problems.append(build_ch2_qp(inputs, problem_id=f"ch2-random-{i:02d}", scenario="random"))
-    return problems
+        return build_ch2_qp(inputs, problem_id=problem_id, scenario="random")
+
+    return sample_with_quotas(draw, count, "ch2-random")
 
 
 def build_default_suite() -> list[QP]:
