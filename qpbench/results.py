@@ -43,9 +43,10 @@ class Journal:
             try:
                 rows.append(json.loads(line))
             except json.JSONDecodeError:
-                # A run killed mid-write leaves a partial last line: drop it, it is redone.
                 if number != len(lines):
                     raise ResultsError(f"{self.path}: line {number} is not valid JSON") from None
+                # A run killed mid-write leaves a partial last line: drop it, it is redone.
+                self.path.write_text("".join(json.dumps(row) + "\n" for row in rows))
         return rows
 
     def has(self, problem: str, solver: str, profile: str) -> bool:

@@ -81,4 +81,4 @@ def test_list_solvers_includes_registered(monkeypatch):
 
     monkeypatch.setitem(registry._REGISTERED, "my-solver", lambda: QpsolversSolver("osqp"))
     assert "my-solver" in list_solvers()
-    assert get_solver("my-solver").name == "osqp"
+    assert get_solver("my-solver").name == "my-solver"

@@ -58,13 +58,13 @@ class QpsolversSolver(Solver):
     """
 
     def __init__(self, backend: str) -> None:
-        self.name = backend
+        self.name = self.backend = backend
         self.version = _version(backend)
         self.tuned = SolverSettings.is_implemented(backend)
 
     def settings(self, profile: Profile) -> dict:
         """Keyword settings passed to :func:`qpsolvers.solve_problem` at ``profile``."""
-        return dict(profile_settings(profile)[self.name]) if self.tuned else {}
+        return dict(profile_settings(profile)[self.backend]) if self.tuned else {}
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve through :func:`qpsolvers.solve_problem`; exceptions become results."""
@@ -75,7 +75,7 @@ class QpsolversSolver(Solver):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                solution = qpsolvers.solve_problem(problem, solver=self.name, **settings)
+                solution = qpsolvers.solve_problem(problem, solver=self.backend, **settings)
             except qpsolvers.ProblemError as error:
                 result.wall_time = time.perf_counter() - start
                 result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)

@@ -37,7 +37,9 @@ def get_solver(name: str) -> Solver:
         If ``name`` is neither an installed qpsolvers backend nor registered.
     """
     if name in _REGISTERED:
-        return _REGISTERED[name]()
+        solver = _REGISTERED[name]()
+        solver.name = name  # results carry the name the solver was asked for by
+        return solver
     if name in qpsolvers.available_solvers:
         return QpsolversSolver(name)
     raise SolverNotFound(f"unknown solver '{name}', available: {', '.join(list_solvers())}")

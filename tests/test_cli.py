@@ -1,0 +1,79 @@
+"""The qpbench command: list, show, run; bad input gives one message and a non-zero exit."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from qpbench.cli import main
+from qpbench.io import save_qp
+from qpbench.results import load_results
+
+
+@pytest.fixture
+def suite_dir(tmp_path, default_suite):
+    directory = tmp_path / "suite"
+    for qp in (default_suite[0], default_suite[-1]):
+        save_qp(qp, directory / f"{qp.problem_id}.npz")
+    return directory
+
+
+def test_list_prints_problems_and_solvers(capsys, suite_dir):
+    assert main(["list", "--suite", str(suite_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "ch4-single-obstacle-t00.000" in out and "Problems of suite" in out
+    assert "osqp" in out and "proxqp" in out and "version" in out
+
+
+def test_show_prints_blocks_equations_and_diagnostics(capsys, suite_dir, tmp_path):
+    path = next(suite_dir.glob("ch4*.npz"))
+    assert main(["show", str(path), "--save", str(tmp_path / "copy.npz")]) == 0
+    out = capsys.readouterr().out
+    for text in ("obstacle", "(4.11d)", "escape_velocity", "A_rank", "P_min_eigenvalue", "saved to"):
+        assert text in out
+    assert (tmp_path / "copy.npz").is_file()
+
+
+def test_run_writes_results_summary_and_resumes(capsys, suite_dir, tmp_path):
+    out_dir = tmp_path / "out"
+    args = ["run", "--suite", str(suite_dir), "--solver", "daqp", "--solver", "osqp",
+            "--profile", "mid", "--repeats", "1", "--out", str(out_dir), "--no-progress"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "success_%" in printed and "sgm_time" in printed
+    frame = load_results(out_dir)
+    assert len(frame) == 4 and set(frame["solver"]) == {"daqp", "osqp"}
+    summary = (out_dir / "summary.md").read_text()
+    assert "# qpbench run summary" in summary and "Solved but not certified" in summary
+    assert main(args) == 0  # resumed: nothing left to do, same results
+    assert len(load_results(out_dir)) == 4
+
+
+def _run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "qpbench.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("run", "--solver", "nope", "--suite", "default"), "unknown solver 'nope'"),
+        (("run", "--suite", "no-such-suite"), "unknown suite 'no-such-suite'"),
+        (("show", "missing.npz"), "missing.npz: no such file"),
+        (("run", "--repeats", "0"), "expected a positive integer"),
+        (("run", "--profile", "ultra"), "invalid choice: 'ultra'"),
+    ],
+)
+def test_bad_input_gives_one_message_and_no_traceback(args, message):
+    process = _run_cli(*args)
+    assert process.returncode == 2
+    assert message in process.stderr
+    assert "Traceback" not in process.stderr
+
+
+def test_malformed_problem_file_is_reported(tmp_path):
+    np.savez(tmp_path / "bad.npz", P=np.eye(2), q=np.zeros(2), lb=np.ones(2), ub=np.zeros(2))
+    process = _run_cli("show", str(tmp_path / "bad.npz"))
+    assert process.returncode == 2 and "lb > ub" in process.stderr and "Traceback" not in process.stderr
