@@ -19,6 +19,7 @@ import numpy as np
 from qpbench.qp import QP, Constraint, Metadata
 
 from .limits import JointLimits, compute_escape_velocity_box
+from .paths import compute_task_velocity
 from .robots import Robot
 
 EQUATIONS = ("(2.6)", "(2.10a)", "(2.10b)", "(2.10c)")
@@ -61,10 +62,6 @@ class Ch2Inputs:
     alpha: float
     t: float | None = None
 
-    @property
-    def task_velocity(self) -> np.ndarray:
-        """``b_0 = xd_dot + k (x_d - x)`` (m/s), book (2.6)."""
-        return self.xd_dot + self.k * (self.x_d - self.x)
 
 
 def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "") -> QP:
@@ -75,7 +72,7 @@ def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "")
     return QP.from_blocks(
         np.eye(n),
         np.zeros(n),
-        equalities=[Constraint("task", J_hat, inputs.task_velocity, "(2.10b)")],
+        equalities=[Constraint("task", J_hat, compute_task_velocity(inputs.x, inputs.x_d, inputs.xd_dot, inputs.k), "(2.10b)")],
         lb=lb,
         ub=ub,
         box_name="escape_velocity",

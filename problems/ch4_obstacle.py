@@ -21,6 +21,7 @@ from qpbench.qp import QP, Constraint, Metadata
 from .class_k import ClassK
 from .limits import JointLimits, compute_escape_velocity_box
 from .obstacles import PointObstacle, compute_obstacle_rows
+from .paths import compute_task_velocity
 from .robots import Robot
 
 EQUATIONS = ("(4.8)", "(4.9)", "(4.11a)", "(4.11b)", "(4.11c)", "(4.11d)")
@@ -78,7 +79,7 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
-        equalities=[Constraint("task", J, inputs.xd_dot + inputs.k * (inputs.x_d - x), "(4.11b)")],
+        equalities=[Constraint("task", J, compute_task_velocity(x, inputs.x_d, inputs.xd_dot, inputs.k), "(4.11b)")],
         inequalities=[Constraint("obstacle", J_o, B, "(4.11d)")],
         lb=lb,
         ub=ub,

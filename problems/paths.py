@@ -40,3 +40,8 @@ def tilted_basis(angle: float) -> np.ndarray:
     """Plane basis of a circle rotated by ``angle`` (rad) about the x axis (3-D task)."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1.0, 0.0], [0.0, c], [0.0, s]])
+
+
+def compute_task_velocity(x: np.ndarray, x_d: np.ndarray, xd_dot: np.ndarray, k: float) -> np.ndarray:
+    """Reference task velocity ``xd_dot + k (x_d - x)`` (m/s): zeroing dynamics ``e' = -k e``, (2.6)/(4.11b)."""
+    return xd_dot + k * (x_d - x)

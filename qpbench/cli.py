@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from typing import Sequence
 
 import pandas as pd
 
+from problems.suite import find_problem, load_suite
+
 from .diagnostics import compute_diagnostics
 from .exceptions import QPBenchError
+from .io import save_qp
 from .results import write_results
 from .runner import RunConfig, run, unique
 from .solvers import get_solver, list_solvers
@@ -19,8 +23,6 @@ from .tolerances import PROFILES
 
 
 def _problems_table(suite: str) -> pd.DataFrame:
-    from problems.suite import load_suite
-
     rows = []
     for qp in load_suite(suite):
         rows.append({
@@ -46,8 +48,6 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Print one problem: metadata, blocks, sizes, equations, diagnostics."""
-    from problems.suite import find_problem
-
     qp = find_problem(args.problem, args.suite)
     meta = qp.metadata
     print(f"{qp.problem_id}: {meta.description}")
@@ -64,16 +64,12 @@ def cmd_show(args: argparse.Namespace) -> int:
     for key, value in diagnostics.items():
         print(f"  {key}: {value}")
     if args.save:
-        from .io import save_qp
-
         print(f"\nsaved to {save_qp(qp, args.save)}")
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the suite with the solvers and profiles asked for; write results and a summary."""
-    from problems.suite import load_suite
-
     solvers = unique(args.solver) if args.solver else tuple(list_solvers())
     for name in solvers:
         get_solver(name)  # unknown names fail here, before any work
@@ -90,8 +86,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     frame = frame[frame["problem"].isin(names) & frame["solver"].isin(solvers) & frame["profile"].isin(config.profiles)]
     path = write_results(frame.reset_index(drop=True), args.out)
     elapsed = time.perf_counter() - start
-    import json
-
     environment = json.loads((path.parent / "environment.json").read_text())
     markdown = render_markdown(frame, environment, elapsed)
     (path.parent / "summary.md").write_text(markdown)

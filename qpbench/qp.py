@@ -289,7 +289,7 @@ def _stack(constraints: Sequence[Constraint], kind: BlockKind, n: int):
         rows.append((M, v))
         start += v.shape[0]
     if start == 0:
-        return None, None, tuple(b for b in blocks)
+        return None, None, tuple(blocks)
     M = np.vstack([m for m, _ in rows])
     v = np.concatenate([v for _, v in rows])
     return M, v, tuple(blocks)

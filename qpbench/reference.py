@@ -28,11 +28,6 @@ class Reference:
     certified: bool
     status: str
 
-    @property
-    def objective_known(self) -> bool:
-        """Whether a reference optimum is available."""
-        return self.x is not None
-
 
 def compute_reference(qp: QP, solvers: tuple[str, ...] = REFERENCE_SOLVERS) -> Reference:
     """Solve ``qp`` at the ``high`` profile with each reference solver until one is certified."""
