@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qpbench.exceptions import ScenarioError
 from qpbench.qp import QP
 
 from .ch2_mvn import Ch2Inputs, build_ch2_qp
@@ -29,7 +30,7 @@ State = dict[str, np.ndarray]
 class Ch4SingleObstacle:
     """Sect. 4.4.2: planar arm, obstacle at [-0.1, 0.2] m, circle centre [0.4, 0.4] m, r = 0.1 m.
 
-    Book parameters: eps = 0.001 (RNN only), alpha = 8, k = 8, |theta| <= 3 rad,
+    Book parameters: eps = 0.001 (RNN time constant), alpha = 8, k = 8, |theta| <= 3 rad,
     |dtheta| <= 1 rad/s, d = 0.1 m, g = 200 |D|, theta0 = [pi/2, -pi/3, -pi/4, 0].
     ``dt`` (control period) is ours: 1 ms, so that ``K_1 dt = 0.2`` keeps the distance
     dynamics ``D' = -200 D`` well resolved.
@@ -40,6 +41,7 @@ class Ch4SingleObstacle:
     section: str = "4.4.2"
     duration: float = 15.0
     dt: float = 1e-3
+    eps: float = 1e-3
     robot: Robot = field(default_factory=planar4)
     theta0: np.ndarray = field(default_factory=lambda: np.array([np.pi / 2, -np.pi / 3, -np.pi / 4, 0.0]))
     path: CirclePath = field(
@@ -89,7 +91,7 @@ class Ch2Circle:
     about x, 0.5 rad/s, with the adaptive Jacobian (2.9).
 
     Book parameters (Sect. 2.4.1): theta0 = [0.5, 0, 1.5, 0, 0, 0], a_hat(0) = nominal,
-    |u| <= 2 rad/s, k = 8, Gamma1 = 0.5 I. The book gives no joint-angle limits for ch. 2, so
+    |u| <= 2 rad/s, k = 8, Gamma1 = 0.5 I, eps = 0.008 (Sect. 2.4.3). The book gives no joint-angle limits for ch. 2, so
     the angle part of the box is inactive (infinite limits); ``alpha`` then plays no role.
     ``dt`` is ours (1 ms).
     """
@@ -99,6 +101,7 @@ class Ch2Circle:
     section: str = "2.4.3"
     duration: float = 10.0
     dt: float = 1e-3
+    eps: float = 8e-3
     robot: Robot = field(default_factory=jaco2)
     theta0: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.0, 1.5, 0.0, 0.0, 0.0]))
     a_hat0: np.ndarray = field(default_factory=lambda: NOMINAL_PARAMETERS.copy())
@@ -137,3 +140,23 @@ class Ch2Circle:
         """Tracking error (m)."""
         x_d, _ = self.path(t)
         return {"tracking_error": float(np.linalg.norm(x_d - self.robot.compute_position(state["theta"])))}
+
+
+#: Scenarios by name (``qpbench simulate NAME``).
+SCENARIOS = {scenario.name: scenario for scenario in (Ch4SingleObstacle, Ch2Circle)}
+
+
+def get_scenario(name: str, **overrides):
+    """A fresh scenario ``name`` with some fields overridden (``duration=5.0``, ...).
+
+    Raises
+    ------
+    ScenarioError
+        If ``name`` is unknown or an override is not a field of the scenario.
+    """
+    if name not in SCENARIOS:
+        raise ScenarioError(f"unknown scenario '{name}', expected one of {sorted(SCENARIOS)}")
+    try:
+        return SCENARIOS[name](**overrides)
+    except TypeError as error:
+        raise ScenarioError(f"scenario '{name}': {error}") from None

@@ -5,7 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
+from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
@@ -28,7 +30,9 @@ class Trajectory:
     status : list of SolveStatus
         Solver status at each tick.
     measures :
-        Scenario measures per tick (tracking error, distances, ...).
+        Scenario measures per tick (tracking error, distances, ...); with a reference solver
+        alongside also ``gap`` (``|u - x*|_inf`` to the exact per-tick optimum, rad/s) and
+        ``primal_residual`` (certificate of the command actually sent).
     harvested :
         QPs kept every ``harvest_every`` ticks.
     """
@@ -45,9 +49,27 @@ class Trajectory:
         """Ticks on which the solver returned no solution."""
         return sum(s is not SolveStatus.SOLVED for s in self.status)
 
+    def to_frame(self) -> pd.DataFrame:
+        """One row per tick: ``t``, ``theta_i``, ``u_i``, ``status`` and every measure."""
+        columns = {"t": self.t}
+        columns.update({f"theta_{i + 1}": self.theta[:, i] for i in range(self.theta.shape[1])})
+        columns.update({f"u_{i + 1}": self.u[:, i] for i in range(self.u.shape[1])})
+        columns["status"] = [s.value for s in self.status]
+        columns.update(self.measures)
+        return pd.DataFrame(columns)
 
-def simulate(scenario, solver: Solver, profile: Profile, harvest_every: int | None = None) -> Trajectory:
-    """Run ``scenario`` closed loop with ``solver`` in the loop.
+
+def simulate(
+    scenario,
+    solver: Solver,
+    profile: Profile,
+    harvest_every: int | None = None,
+    reference: Solver | None = None,
+) -> Trajectory:
+    """Run ``scenario`` closed loop with ``solver`` in the loop (``reference`` solved alongside).
+
+    ``solver.start_episode(dt)`` is called first, so a stateful solver (an RNN in tracking
+    mode) carries its state from tick to tick.
 
     On a tick where the solver finds no solution, the tick's status records the failure and
     the command falls back to the least-violation command (:func:`relax_equalities`, solved by
@@ -60,6 +82,7 @@ def simulate(scenario, solver: Solver, profile: Profile, harvest_every: int | No
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
     measures: dict[str, list[float]] = {}
     harvested = []
+    solver.start_episode(scenario.dt)
     for tick, t in enumerate(times):
         problem_id = f"{scenario.name}-t{t:06.3f}"
         qp = scenario.build_qp(state, t, problem_id)
@@ -69,7 +92,10 @@ def simulate(scenario, solver: Solver, profile: Profile, harvest_every: int | No
             harvested.append(qp)
         thetas[tick], commands[tick] = state["theta"], u
         statuses.append(result.status)
-        for key, value in scenario.measure(state, t).items():
+        tick_measures = scenario.measure(state, t)
+        if reference is not None:
+            tick_measures.update(_compare(qp, u, reference, profile))
+        for key, value in tick_measures.items():
             measures.setdefault(key, []).append(value)
         state = scenario.advance(state, u, t, scenario.dt)
     return Trajectory(times, thetas, commands, statuses, {k: np.array(v) for k, v in measures.items()}, harvested)
@@ -78,3 +104,9 @@ def simulate(scenario, solver: Solver, profile: Profile, harvest_every: int | No
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
     relaxed = solver.solve(relax_equalities(qp), profile)
     return relaxed.x if relaxed.found else np.zeros(qp.n)
+
+
+def _compare(qp: QP, u: np.ndarray, reference: Solver, profile: Profile) -> dict[str, float]:
+    exact = reference.solve(qp, profile)
+    gap = float(np.max(np.abs(u - exact.x))) if exact.found else np.nan
+    return {"gap": gap, "primal_residual": compute_certificate(qp, u).primal_residual}

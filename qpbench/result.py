@@ -17,7 +17,8 @@ class SolveStatus(str, Enum):
     PRIMAL_INFEASIBLE = "primal_infeasible"
     DUAL_INFEASIBLE = "dual_infeasible"
     UNSUPPORTED = "unsupported"  # problem class the solver does not take (e.g. quadprog, PSD P)
-    MAX_ITER = "max_iter"
+    MAX_ITER = "max_iter"  # iteration or integration budget spent without convergence
+    DIVERGED = "diverged"  # NaN, inf or unbounded growth (neural dynamics)
     TIMEOUT = "timeout"
     SOLVER_ERROR = "solver_error"  # the solver raised
     NOT_SOLVED = "not_solved"  # the solver returned without a solution, for another reason

@@ -41,12 +41,17 @@ class RunConfig:
 
 
 def time_solve(solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveResult, list[float]]:
-    """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times."""
+    """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
+
+    A solve that finds no solution is timed once: repeating a failure measures nothing useful.
+    """
     solver.solve(qp, profile)
     times, result = [], None
     for _ in range(max(repeats, 1)):
         result = solver.solve(qp, profile)
         times.append(result.wall_time)
+        if not result.found:
+            break
     return result, times
 
 

@@ -75,4 +75,11 @@ CHECKS: dict[str, float] = {
     "ch4_steady_tracking_error": 1e-4,
     # Book ch. 4: key-point distance held at d = 0.1 m; allowed dip below d (m).
     "ch4_distance_dip": 1e-4,
+    # Same with the RNN tracking in the loop ("within a few mm", issue 4): allowed dip (m).
+    "ch4_rnn_distance_dip": 3e-3,
+    # RNN verdict: primal distance (rad/s) to the reference optimum that counts as reaching it
+    # (the mid profile's tolerance).
+    "rnn_primal_distance": 1e-6,
+    # Compiled and pure-NumPy integration of the same network: same trajectory (max-norm).
+    "compiled_vs_python": 1e-12,
 }

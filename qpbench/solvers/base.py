@@ -14,7 +14,7 @@ class Solver(ABC):
 
     Subclasses set :attr:`name` and :attr:`version` and implement :meth:`solve`, which must
     never raise on a solver failure: it returns a :class:`SolveResult` whose status says what
-    went wrong.
+    went wrong. The closed loop calls :meth:`start_episode` first, then :meth:`solve` once a tick.
     """
 
     name: str = ""
@@ -23,6 +23,13 @@ class Solver(ABC):
     @abstractmethod
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve ``qp`` to the accuracy of ``profile``."""
+
+    def start_episode(self, dt: float) -> None:
+        """Called once before a closed-loop run with control period ``dt`` (s).
+
+        Stateless solvers ignore it; a stateful solver (an RNN in tracking mode) resets its
+        state here and then carries it from one :meth:`solve` call (tick) to the next.
+        """
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, version={self.version!r})"

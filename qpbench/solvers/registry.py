@@ -1,7 +1,12 @@
-"""Solver registry: qpsolvers backends discovered at run time, plus registered solvers."""
+"""Solver registry: qpsolvers backends discovered at run time, plus registered solvers.
+
+Registered solvers come from plugin packages imported on first use (this project's
+``rnn_solvers``) and from :func:`register_solver` calls.
+"""
 
 from __future__ import annotations
 
+import importlib
 from typing import Callable
 
 import qpsolvers
@@ -10,12 +15,30 @@ from ..exceptions import SolverNotFound
 from .base import Solver
 from .qpsolvers_backend import QpsolversSolver
 
+#: Packages whose import registers solvers.
+PLUGINS = ("rnn_solvers",)
+
 _REGISTERED: dict[str, Callable[[], Solver]] = {}
+_NOT_DEFAULT: set[str] = set()
+_loaded = False
 
 
-def register_solver(name: str, factory: Callable[[], Solver]) -> None:
-    """Make ``factory()`` available as solver ``name`` (e.g. an RNN variant)."""
+def _load_plugins() -> None:
+    global _loaded
+    if not _loaded:
+        _loaded = True
+        for name in PLUGINS:
+            importlib.import_module(name)
+
+
+def register_solver(name: str, factory: Callable[[], Solver], default: bool = True) -> None:
+    """Make ``factory()`` available as solver ``name``.
+
+    ``default=False`` keeps it out of :func:`default_solvers` (slow reference integrations).
+    """
     _REGISTERED[name] = factory
+    if not default:
+        _NOT_DEFAULT.add(name)
 
 
 def reference_backends() -> list[str]:
@@ -25,7 +48,13 @@ def reference_backends() -> list[str]:
 
 def list_solvers() -> list[str]:
     """Names of every solver qpbench can run: installed backends, then registered ones."""
+    _load_plugins()
     return reference_backends() + sorted(set(_REGISTERED) - set(reference_backends()))
+
+
+def default_solvers() -> list[str]:
+    """Solvers that ``qpbench run`` uses when none is named."""
+    return [name for name in list_solvers() if name not in _NOT_DEFAULT]
 
 
 def get_solver(name: str) -> Solver:
@@ -36,6 +65,7 @@ def get_solver(name: str) -> Solver:
     SolverNotFound
         If ``name`` is neither an installed qpsolvers backend nor registered.
     """
+    _load_plugins()
     if name in _REGISTERED:
         solver = _REGISTERED[name]()
         solver.name = name  # results carry the name the solver was asked for by

@@ -1,0 +1,88 @@
+"""``qpbench bench rnn``: RNN cold-solve times against DAQP, OSQP, ProxQP; closed-loop real-time factors.
+
+Every number comes from one run on this machine; ratios are to DAQP in the same run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import pandas as pd
+
+from problems.scenarios import SCENARIOS
+from problems.simulation import simulate
+from qpbench.certificate import compute_certificate
+from qpbench.qp import QP
+from qpbench.reference import compute_reference
+from qpbench.solvers import get_solver
+from qpbench.tolerances import PROFILES
+
+from .batch import solve_batch
+from .tracking import TrackingRNN
+from .variants import VARIANTS
+
+REFERENCES = ("daqp", "osqp", "proxqp")
+#: Network used in the loop of each scenario.
+LOOP_VARIANTS = {"ch4-single-obstacle": "rnn-ch4-printed", "ch2-circle": "rnn-ch2-printed"}
+
+
+def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
+    profile = PROFILES["mid"]
+    solver.solve(qp, profile)
+    times, result = [], None
+    for _ in range(repeats):
+        result = solver.solve(qp, profile)
+        times.append(result.wall_time)
+    certified = result.found and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(profile)
+    return statistics.median(times), certified
+
+
+def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
+    """Median cold-solve wall time to the mid profile per chapter suite and solver, with ratios to DAQP.
+
+    Only feasible problems count; a solver's median is over the problems it certified.
+    """
+    feasible = [qp for qp in problems if compute_reference(qp).certified]
+    rows = []
+    for chapter in sorted({qp.metadata.chapter for qp in feasible}):
+        suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
+        for name in (*REFERENCES, *VARIANTS):
+            solver = get_solver(name)
+            timings = [_median_time(solver, qp, repeats) for qp in suite]
+            ok = [t for t, certified in timings if certified]
+            rows.append({"chapter": chapter, "solver": name, "problems": len(suite), "certified": len(ok),
+                         "median_us": 1e6 * statistics.median(ok) if ok else float("nan")})
+    frame = pd.DataFrame(rows)
+    daqp = frame[frame["solver"] == "daqp"].set_index("chapter")["median_us"]
+    frame["ratio_to_daqp"] = frame["median_us"] / frame["chapter"].map(daqp)
+    return frame
+
+
+def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, float]:
+    """Per-problem time of the batch mode on the largest same-shape group of a suite."""
+    groups: dict[tuple, list[QP]] = {}
+    for qp in problems:
+        if compute_reference(qp).certified:
+            groups.setdefault((qp.n, qp.n_eq, qp.n_ineq), []).append(qp)
+    group = max(groups.values(), key=len)
+    solve_batch(group[:1], variant)  # compile
+    start = time.perf_counter()
+    _, _, outcomes, _ = solve_batch(group, variant, tol=PROFILES["mid"].primal)
+    elapsed = time.perf_counter() - start
+    return {"variant": variant, "batch": len(group), "converged": outcomes.count("converged"),
+            "per_problem_us": 1e6 * elapsed / len(group)}
+
+
+def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
+    """Real-time factor (simulated s per wall s) of each scenario with its chapter network in the loop."""
+    rows = []
+    for name, variant in LOOP_VARIANTS.items():
+        scenario = SCENARIOS[name]() if duration is None else SCENARIOS[name](duration=duration)
+        start = time.perf_counter()
+        trajectory = simulate(scenario, TrackingRNN(variant, eps=scenario.eps), PROFILES["mid"])
+        elapsed = time.perf_counter() - start
+        rows.append({"scenario": name, "solver": f"{variant}-tracking", "simulated_s": scenario.duration,
+                     "wall_s": elapsed, "real_time_factor": scenario.duration / elapsed,
+                     "failed_ticks": trajectory.failures})
+    return pd.DataFrame(rows)

@@ -1,0 +1,105 @@
+"""Integrating a network: fixed-step Euler and RK4 (compiled or pure NumPy), SciPy's LSODA.
+
+``integrate(network, xi, tau, max_steps, tol, method, backend)`` advances the state by
+``tau = h / eps`` per step (see :func:`rnn_solvers.network.stable_step` for the step rule)
+and returns an :class:`Integration` saying how it ended.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from qpbench.exceptions import QPBenchError
+
+from . import kernels
+from .network import AffineNetwork
+
+METHODS = ("euler", "rk4", "lsoda")
+BACKENDS = ("numba", "python")
+
+
+@dataclass(frozen=True)
+class Integration:
+    """End of an integration: outcome (``converged``, ``budget``, ``diverged``), steps, RNN time (eps)."""
+
+    outcome: str
+    steps: int
+    time_eps: float
+    residual: float
+
+
+OUTCOMES = {kernels.CONVERGED: "converged", kernels.BUDGET: "budget", kernels.DIVERGED: "diverged"}
+
+
+def integrate(
+    network: AffineNetwork,
+    xi: np.ndarray,
+    tau: float,
+    max_steps: int,
+    tol: float,
+    method: str = "euler",
+    backend: str = "numba",
+) -> Integration:
+    """Advance ``xi`` in place until the natural residual is ``<= tol`` or ``max_steps`` are spent."""
+    if method not in METHODS or backend not in BACKENDS:
+        raise QPBenchError(f"unknown integrator {method!r}/{backend!r}: expected {METHODS} / {BACKENDS}")
+    if method == "lsoda":
+        return _integrate_lsoda(network, xi, tau * max_steps, tol)
+    rk4 = method == "rk4"
+    if backend == "numba":
+        W = network.W if network.W is not None else np.zeros((0, 0))
+        outcome, steps, residual = kernels.run_loop(
+            network.K, network.c, network.lower, network.upper, W, network.W is not None,
+            xi, tau, max_steps, tol, rk4,
+        )
+    else:
+        outcome, steps, residual = _run_python(network, xi, tau, max_steps, tol, rk4)
+    return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
+
+
+def _run_python(network: AffineNetwork, xi: np.ndarray, tau: float, max_steps: int, tol: float, rk4: bool):
+    """The readable reference of :func:`kernels.run_loop`, step for step."""
+    residual = np.inf
+    for step in range(max_steps + 1):
+        residual = network.natural_residual(xi)
+        if not np.isfinite(residual):
+            return kernels.DIVERGED, step, residual
+        if residual <= tol:
+            return kernels.CONVERGED, step, residual
+        if step == max_steps:
+            break
+        k1 = network.rhs(xi)
+        if rk4:
+            k2 = network.rhs(xi + 0.5 * tau * k1)
+            k3 = network.rhs(xi + 0.5 * tau * k2)
+            k4 = network.rhs(xi + tau * k3)
+            xi += tau * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
+        else:
+            xi += tau * k1
+        if np.max(np.abs(xi)) > kernels.GROWTH_LIMIT:
+            return kernels.DIVERGED, step + 1, residual
+    return kernels.BUDGET, max_steps, residual
+
+
+def _integrate_lsoda(network: AffineNetwork, xi: np.ndarray, time_eps: float, tol: float) -> Integration:
+    """SciPy's LSODA (stiffness-switching, adaptive) in time units of eps, stopped by an event."""
+
+    def converged(_t, state):
+        return network.natural_residual(state) - tol
+
+    converged.terminal = True
+    solution = solve_ivp(
+        lambda _t, state: network.rhs(state), (0.0, time_eps), xi, method="LSODA",
+        rtol=1e-10, atol=1e-12, events=converged,
+    )
+    xi[:] = solution.y[:, -1]
+    residual = network.natural_residual(xi)
+    if not np.all(np.isfinite(xi)) or np.max(np.abs(xi)) > kernels.GROWTH_LIMIT:
+        outcome = "diverged"
+    else:
+        stopped_by_event = solution.status == 1  # the residual crossed tol
+        outcome = "converged" if stopped_by_event or residual <= tol else "budget"
+    return Integration(outcome, int(solution.nfev), float(solution.t[-1]), float(residual))

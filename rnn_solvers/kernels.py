@@ -1,0 +1,90 @@
+"""Compiled inner loops (numba, cached on disk): fixed-step Euler and RK4, single and batched.
+
+Each loop advances ``eps xi' = W (P(K xi + c) - xi)`` by ``tau = h / eps`` per step and stops
+when the natural residual ``|P(K xi + c) - xi|_inf`` reaches ``tol``, when the state stops
+being finite or grows past :data:`GROWTH_LIMIT`, or after ``max_steps``. The pure-NumPy loop in
+:mod:`rnn_solvers.integrators` is the readable reference; tests show both give the same
+trajectory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Outcome codes of a loop.
+CONVERGED, BUDGET, DIVERGED = 0, 1, 2
+#: State magnitude taken as divergence.
+GROWTH_LIMIT = 1e12
+
+
+@njit(cache=True)
+def _direction(K, c, lower, upper, W, has_W, xi, out):
+    """``out = W (P(K xi + c) - xi)``; returns the natural residual ``|P(K xi + c) - xi|_inf``."""
+    N = xi.shape[0]
+    step = np.empty(N)
+    residual = 0.0
+    for i in range(N):
+        v = c[i]
+        for j in range(N):
+            v += K[i, j] * xi[j]
+        if v < lower[i]:
+            v = lower[i]
+        elif v > upper[i]:
+            v = upper[i]
+        step[i] = v - xi[i]
+        if abs(step[i]) > residual or step[i] != step[i]:
+            residual = abs(step[i]) if step[i] == step[i] else np.inf
+    if has_W:
+        for i in range(N):
+            v = 0.0
+            for j in range(N):
+                v += W[i, j] * step[j]
+            out[i] = v
+    else:
+        for i in range(N):
+            out[i] = step[i]
+    return residual
+
+
+@njit(cache=True)
+def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
+    """Advance ``xi`` in place; return ``(outcome, steps, natural residual)``."""
+    N = xi.shape[0]
+    k1, k2, k3, k4, tmp = np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    residual = np.inf
+    for step in range(max_steps + 1):
+        residual = _direction(K, c, lower, upper, W, has_W, xi, k1)
+        if not residual < np.inf:
+            return DIVERGED, step, residual
+        if residual <= tol:
+            return CONVERGED, step, residual
+        if step == max_steps:
+            break
+        if rk4:
+            for i in range(N):
+                tmp[i] = xi[i] + 0.5 * tau * k1[i]
+            _direction(K, c, lower, upper, W, has_W, tmp, k2)
+            for i in range(N):
+                tmp[i] = xi[i] + 0.5 * tau * k2[i]
+            _direction(K, c, lower, upper, W, has_W, tmp, k3)
+            for i in range(N):
+                tmp[i] = xi[i] + tau * k3[i]
+            _direction(K, c, lower, upper, W, has_W, tmp, k4)
+            for i in range(N):
+                xi[i] += tau * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+        else:
+            for i in range(N):
+                xi[i] += tau * k1[i]
+        for i in range(N):
+            if abs(xi[i]) > GROWTH_LIMIT:
+                return DIVERGED, step + 1, residual
+    return BUDGET, max_steps, residual
+
+
+@njit(cache=True)
+def run_batch(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4, outcome, steps, residual):
+    """:func:`run_loop` over a batch of same-shape networks (first axis), each to its own end."""
+    for b in range(xi.shape[0]):
+        o, s, r = run_loop(K[b], c[b], lower[b], upper[b], W[b], has_W, xi[b], tau[b], max_steps, tol, rk4)
+        outcome[b], steps[b], residual[b] = o, s, r

@@ -1,0 +1,127 @@
+"""Affine projection networks: the common form of every RNN of the book.
+
+Each network is an ODE on ``xi = [x; multipliers]``
+
+.. math::
+
+    \\varepsilon \\dot\\xi = W \\left( P_{\\bar\\Omega}(K \\xi + c) - \\xi \\right)
+
+with ``P`` the projection onto the box ``[lower, upper]`` (``x`` on the QP's box, equality
+multipliers free, inequality multipliers on ``[0, inf)``). ``W = I`` gives the projection
+network of SPEC Sect. 5 and the book's (2.12), (4.15), (4.24); ``W = I + M^T`` the LVI-based
+primal-dual network. A linear map turns the state into qpsolvers' duals ``(y, z)``; ``z_box``
+follows from stationarity, so the certificate applies unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qpbench.qp import QP
+
+
+@dataclass(frozen=True)
+class AffineNetwork:
+    """One RNN instance for one QP.
+
+    Attributes
+    ----------
+    K : (N, N)
+        Linear part inside the projection.
+    c : (N,)
+        Constant part inside the projection.
+    lower, upper : (N,)
+        Projection box of the whole state.
+    W : (N, N) or None
+        Output scaling (``None`` for the identity).
+    n, n_eq, n_ineq :
+        Sizes of the blocks of ``xi = [x; l; mu]``.
+    y_sign, z_sign :
+        qpsolvers duals are ``y = y_sign * l`` and ``z = z_sign * mu``.
+    qp :
+        The QP the network solves.
+    """
+
+    K: np.ndarray
+    c: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    W: np.ndarray | None
+    n: int
+    n_eq: int
+    n_ineq: int
+    y_sign: float
+    z_sign: float
+    qp: QP
+
+    @property
+    def size(self) -> int:
+        """Number of neurons ``N = n + m_e + m_i``."""
+        return self.K.shape[0]
+
+    def rhs(self, xi: np.ndarray) -> np.ndarray:
+        """``eps * d(xi)/dt`` (the time derivative in units of eps)."""
+        step = np.clip(self.K @ xi + self.c, self.lower, self.upper) - xi
+        return step if self.W is None else self.W @ step
+
+    def natural_residual(self, xi: np.ndarray) -> float:
+        """``|P(K xi + c) - xi|_inf``: zero exactly at an equilibrium (the KKT point)."""
+        return float(np.max(np.abs(np.clip(self.K @ xi + self.c, self.lower, self.upper) - xi)))
+
+    def linear_rate(self) -> np.ndarray:
+        """``W (K - I)``: the dynamics' matrix where no component is clipped."""
+        rate = self.K - np.eye(self.size)
+        return rate if self.W is None else self.W @ rate
+
+    def split(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """qpsolvers' ``(x, y, z, z_box)`` of the state ``xi``."""
+        qp, n, m = self.qp, self.n, self.n_eq
+        x = xi[:n]
+        y = self.y_sign * xi[n : n + m]
+        z = self.z_sign * xi[n + m :]
+        gradient = qp.P @ x + qp.q
+        if qp.A is not None:
+            gradient = gradient + qp.A.T @ y
+        if qp.G is not None:
+            gradient = gradient + qp.G.T @ z
+        z_box = -gradient if qp.lb is not None else None
+        return x, y, z, z_box
+
+    def initial_state(self, x0: np.ndarray | None = None) -> np.ndarray:
+        """Zero state (or ``x0`` for ``x``, multipliers zero)."""
+        xi = np.zeros(self.size)
+        if x0 is not None:
+            xi[: self.n] = x0
+        return xi
+
+
+def qp_blocks(qp: QP) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, b, G, h, lb, ub)`` with empty arrays for absent parts and infinite absent bounds."""
+    n = qp.n
+    A = qp.A if qp.A is not None else np.zeros((0, n))
+    b = qp.b if qp.b is not None else np.zeros(0)
+    G = qp.G if qp.G is not None else np.zeros((0, n))
+    h = qp.h if qp.h is not None else np.zeros(0)
+    lb = qp.lb if qp.lb is not None else np.full(n, -np.inf)
+    ub = qp.ub if qp.ub is not None else np.full(n, np.inf)
+    return A, b, G, h, lb, ub
+
+
+def stable_step(network: AffineNetwork, safety: float = 0.9) -> float:
+    """Explicit-Euler step in units of eps, ``tau = h / eps``, from the linearised dynamics.
+
+    For each eigenvalue ``mu`` of ``W (K - I)`` with ``Re mu < 0`` Euler is stable when
+    ``tau < 2 |Re mu| / |mu|^2``; the rule takes ``safety`` times the smallest such bound,
+    capped at 1 (``tau = 1`` is the plain fixed-point iteration ``xi <- P(K xi + c)``).
+    Eigenvalues on the imaginary axis (merely monotone, skew part only) admit no stable
+    Euler step: the rule then falls back to ``safety / ||W (K - I)||_2^2`` and the solve will
+    report whether it converged.
+    """
+    mu = np.linalg.eigvals(network.linear_rate())
+    decaying = mu[mu.real < -1e-12]
+    bound = np.min(2.0 * np.abs(decaying.real) / np.abs(decaying) ** 2) if decaying.size else np.inf
+    if decaying.size < mu.size and np.any(np.abs(mu[mu.real >= -1e-12]) > 1e-12):
+        bound = min(bound, 1.0 / np.linalg.norm(network.linear_rate(), 2) ** 2)
+    return float(min(1.0, safety * bound))

@@ -1,0 +1,107 @@
+"""Static (cold-start) RNN solves: integrate from a given or zero state until certified or out of budget."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from importlib import metadata
+
+import numpy as np
+
+from qpbench.certificate import compute_certificate
+from qpbench.exceptions import ProblemError
+from qpbench.qp import QP
+from qpbench.result import SolveResult, SolveStatus
+from qpbench.solvers.base import Solver
+from qpbench.tolerances import Profile
+
+from .integrators import integrate
+from .network import stable_step
+from .variants import VARIANTS
+
+#: Natural-residual targets tried, as fractions of the profile's primal tolerance.
+TIGHTENING = (1.0, 1e-1, 1e-2, 1e-3)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much a cold solve may spend: Euler/RK4 steps, RNN time in units of eps, wall time.
+
+    The wall-time budget is the profile's time limit.
+    """
+
+    max_steps: int = 200_000
+    max_time_eps: float = 1e5
+
+
+class RNNSolver(Solver):
+    """A book network as a cold-start QP solver.
+
+    Parameters
+    ----------
+    variant :
+        Key of :data:`~rnn_solvers.variants.VARIANTS` (``rnn-generic``, ``rnn-ch4-printed``, ...).
+    method :
+        ``euler`` (what the book's simulations amount to), ``rk4`` or ``lsoda`` (SciPy reference).
+    backend :
+        ``numba`` (compiled) or ``python`` (readable reference).
+    budget :
+        Steps and RNN-time budget.
+    tau :
+        Step in units of eps; ``None`` for :func:`~rnn_solvers.network.stable_step`.
+    """
+
+    def __init__(
+        self,
+        variant: str = "rnn-generic",
+        method: str = "euler",
+        backend: str = "numba",
+        budget: Budget = Budget(),
+        tau: float | None = None,
+    ) -> None:
+        self.variant = VARIANTS[variant]
+        self.method, self.backend, self.budget, self.tau = method, backend, budget, tau
+        suffix = "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
+        self.name = variant + suffix
+        self.version = metadata.version("qpbench")
+
+    def solve(self, qp: QP, profile: Profile) -> SolveResult:
+        """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
+        start = time.perf_counter()
+        result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
+        try:
+            network = self.variant.build(qp)
+        except ProblemError as error:
+            result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)
+            result.wall_time = time.perf_counter() - start
+            return result
+        tau = self.tau if self.tau is not None else stable_step(network)
+        max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
+        xi = network.initial_state()
+        steps, time_eps, integration = 0, 0.0, None
+        for fraction in TIGHTENING:
+            remaining = max_steps - steps
+            integration = integrate(network, xi, tau, remaining, fraction * profile.primal, self.method, self.backend)
+            steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
+            if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
+                break
+            x, y, z, z_box = network.split(xi)
+            if compute_certificate(qp, x, y, z, z_box).passes(profile):
+                break
+        result.wall_time = time.perf_counter() - start
+        result.iterations = steps
+        result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
+        if integration.outcome == "diverged":
+            result.status = SolveStatus.DIVERGED
+            result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"
+        elif integration.outcome == "budget":
+            result.status = SolveStatus.MAX_ITER
+            result.reason = (f"budget spent: {steps} steps, {time_eps:.3g} eps, natural residual "
+                             f"{integration.residual:.3g}")
+        elif result.wall_time > profile.time_limit:
+            result.status = SolveStatus.TIMEOUT
+            result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
+        else:
+            result.status = SolveStatus.SOLVED
+            result.x, result.y, result.z, result.z_box = network.split(xi.copy())
+        return result

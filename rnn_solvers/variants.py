@@ -1,0 +1,137 @@
+"""The networks: generic projection RNN, LVI primal-dual RNN, and the chapters' forms as printed.
+
+Every builder maps a QP to an :class:`~rnn_solvers.network.AffineNetwork`. A chapter form
+needs the chapter's structure (``P = I``, ``q = 0``, its named blocks) and raises
+:class:`~qpbench.exceptions.ProblemError` on another QP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from qpbench.exceptions import ProblemError
+from qpbench.qp import QP
+
+from .network import AffineNetwork, qp_blocks
+
+
+def _monotone_map(qp: QP) -> tuple[np.ndarray, np.ndarray]:
+    """``F(xi) = M xi + p`` of SPEC Sect. 5: ``[Px + q - A^T l + G^T mu; Ax - b; h - Gx]``."""
+    A, b, G, h, _, _ = qp_blocks(qp)
+    n, m, k = qp.n, A.shape[0], G.shape[0]
+    M = np.zeros((n + m + k, n + m + k))
+    M[:n, :n] = qp.P
+    M[:n, n : n + m] = -A.T
+    M[:n, n + m :] = G.T
+    M[n : n + m, :n] = A
+    M[n + m :, :n] = -G
+    p = np.concatenate([qp.q, -b, h])
+    return M, p
+
+
+def _projection_box(qp: QP) -> tuple[np.ndarray, np.ndarray]:
+    A, _, G, _, lb, ub = qp_blocks(qp)
+    m, k = A.shape[0], G.shape[0]
+    lower = np.concatenate([lb, np.full(m, -np.inf), np.zeros(k)])
+    upper = np.concatenate([ub, np.full(m, np.inf), np.full(k, np.inf)])
+    return lower, upper
+
+
+def _network(qp: QP, K, c, W, y_sign: float, z_sign: float) -> AffineNetwork:
+    lower, upper = _projection_box(qp)
+    return AffineNetwork(K, c, lower, upper, W, qp.n, qp.n_eq, qp.n_ineq, y_sign, z_sign, qp)
+
+
+def build_generic(qp: QP) -> AffineNetwork:
+    """SPEC Sect. 5 / (4.24): ``eps xi' = -xi + P(xi - F(xi))``, state ``[x; l; mu]``, ``y = -l``, ``z = mu``."""
+    M, p = _monotone_map(qp)
+    return _network(qp, np.eye(M.shape[0]) - M, -p, None, y_sign=-1.0, z_sign=1.0)
+
+
+def build_lvi(qp: QP) -> AffineNetwork:
+    """LVI-based primal-dual network: ``eps xi' = (I + M^T)(P(xi - F(xi)) - xi)``.
+
+    Converges for any monotone ``M`` (merely PSD ``P`` included), where the plain projection
+    network needs more (Xia & Wang; Zhang & Wang's LVI-PDNN).
+    """
+    M, p = _monotone_map(qp)
+    identity = np.eye(M.shape[0])
+    return _network(qp, identity - M, -p, identity + M.T, y_sign=-1.0, z_sign=1.0)
+
+
+def _require_mvn(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
+    if not (np.array_equal(qp.P, np.eye(qp.n)) and not np.any(qp.q)):
+        raise ProblemError("P", f"the chapter-{chapter} network needs the MVN objective P = I, q = 0")
+    names = tuple(b.name for b in qp.blocks)
+    if names != blocks:
+        raise ProblemError("blocks", f"the chapter-{chapter} network needs blocks {blocks}, got {names}")
+
+
+def build_ch2_printed(qp: QP) -> AffineNetwork:
+    """(2.12a-b) as printed: ``eps u' = -u + P_Omega(-J^T lambda)``, ``eps lambda' = J u - b_0``.
+
+    In the form ``P(K xi + c) - xi``: ``lambda' = -lambda + (lambda + J u - b_0)``. The state's
+    ``lambda`` is qpsolvers' ``y`` itself.
+    """
+    _require_mvn(qp, 2, ("task",))
+    n, m = qp.n, qp.n_eq
+    K = np.zeros((n + m, n + m))
+    K[:n, n:] = -qp.A.T
+    K[n:, :n] = qp.A
+    K[n:, n:] = np.eye(m)
+    c = np.concatenate([np.zeros(n), -qp.b])
+    return _network(qp, K, c, None, y_sign=1.0, z_sign=1.0)
+
+
+def _ch4_matrix(qp: QP, B_sign: float) -> AffineNetwork:
+    _require_mvn(qp, 4, ("task", "obstacle"))
+    A, b, G, h, _, _ = qp_blocks(qp)
+    n, m, k = qp.n, A.shape[0], G.shape[0]
+    K = np.zeros((n + m + k, n + m + k))
+    K[:n, n : n + m] = A.T  # J^T lambda_1
+    K[:n, n + m :] = -G.T  # -J_o^T lambda_2
+    K[n : n + m, :n] = -A
+    K[n : n + m, n : n + m] = np.eye(m)  # lambda_1 + xd_dot + k (x_d - x) - J theta_dot
+    K[n + m :, :n] = G
+    K[n + m :, n + m :] = np.eye(k)  # lambda_2 + J_o theta_dot -/+ B
+    c = np.concatenate([np.zeros(n), b, B_sign * h])
+    return _network(qp, K, c, None, y_sign=-1.0, z_sign=1.0)
+
+
+def build_ch4_printed(qp: QP) -> AffineNetwork:
+    """(4.15a-c) as printed: ``eps theta_dot' = -theta_dot + P_Omega(J^T l1 - J_o^T l2)``,
+    ``eps l1' = xd_dot + k (x_d - x) - J theta_dot``, ``eps l2' = -l2 + (l2 + J_o theta_dot - B)^+``."""
+    return _ch4_matrix(qp, B_sign=-1.0)
+
+
+def build_ch4_424_printed(qp: QP) -> AffineNetwork:
+    """(4.24) with ``F_3 = -J_o theta_dot - B`` as printed below (4.24) (vs ``B - J_o theta_dot``)."""
+    return _ch4_matrix(qp, B_sign=1.0)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A registered network: its solver name, equations, builder and what the text says of it."""
+
+    name: str
+    equations: str
+    build: Callable[[QP], AffineNetwork]
+    note: str
+
+
+VARIANTS: dict[str, Variant] = {
+    v.name: v
+    for v in (
+        Variant("rnn-generic", "SPEC 5, (4.24)", build_generic, "projection network for the canonical QP"),
+        Variant("rnn-lvi", "LVI-PDNN", build_lvi, "(I + M^T)-scaled primal-dual network, for merely PSD P"),
+        Variant("rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed"),
+        Variant("rnn-ch4-printed", "(4.15a-c)", build_ch4_printed, "chapter 4 network as printed"),
+        Variant(
+            "rnn-ch4-424-printed", "(4.24), F_3 as printed", build_ch4_424_printed,
+            "the compact form (4.24) with F_3 = -J_o theta_dot - B as printed",
+        ),
+    )
+}

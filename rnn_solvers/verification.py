@@ -1,0 +1,95 @@
+"""Does each network reach the reference optimum? Verdicts per chapter suite, from running it."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from qpbench.certificate import compute_certificate
+from qpbench.qp import QP
+from qpbench.reference import compute_reference
+from qpbench.result import SolveStatus
+from qpbench.tolerances import CHECKS, PROFILES
+
+from .static import RNNSolver
+
+#: Verdicts, in the order the summary reports them.
+VERDICTS = (
+    "converges to the reference optimum",
+    "converges elsewhere",
+    "does not converge within budget",
+    "diverges",
+    "undefined at the start",
+    "not applicable",
+)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What one network did on one problem."""
+
+    problem: str
+    variant: str
+    verdict: str
+    primal_distance: float
+    steps: int | None
+    time_eps: float
+    certified_high: bool
+    reason: str
+
+
+def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rnn_primal_distance"]) -> Verdict:
+    """Run ``variant`` cold at the ``high`` profile and classify what it converged to.
+
+    ``converges to the reference optimum`` means the network reached an equilibrium whose
+    ``x`` is within ``tolerance`` (max-norm, rad/s) of the reference optimum.
+    """
+    result = RNNSolver(variant).solve(qp, PROFILES["high"])
+    steps = result.iterations
+    time_eps = float(result.extras.get("time_eps", np.nan))
+    distance, certified = np.nan, False
+    if result.status is SolveStatus.UNSUPPORTED:
+        verdict = "not applicable"
+    elif result.status is SolveStatus.DIVERGED:
+        verdict = "undefined at the start" if (steps or 0) <= 1 else "diverges"
+    elif result.status is SolveStatus.SOLVED:
+        distance = float(np.max(np.abs(result.x - x_ref)))
+        certified = compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(PROFILES["high"])
+        verdict = VERDICTS[0] if distance <= tolerance else "converges elsewhere"
+    else:
+        verdict = "does not converge within budget"
+    return Verdict(qp.problem_id, variant, verdict, distance, steps, time_eps, certified, result.reason)
+
+
+def verify(problems: list[QP], variants: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per-problem verdicts and the per-(chapter, variant) summary on the feasible problems."""
+    rows = []
+    for qp in problems:
+        reference = compute_reference(qp)
+        if not reference.certified:
+            continue  # infeasible (or uncertifiable) instances have no optimum to reach
+        for variant in variants:
+            verdict = judge(variant, qp, reference.x)
+            rows.append({"chapter": qp.metadata.chapter, **verdict.__dict__})
+    detail = pd.DataFrame(rows)
+    summary = []
+    for (chapter, variant), group in detail.groupby(["chapter", "variant"], sort=True):
+        counts = Counter(group["verdict"])
+        if counts["not applicable"] == len(group):
+            continue
+        main = max(VERDICTS, key=lambda v: (counts[v], -VERDICTS.index(v)))
+        summary.append({
+            "chapter": chapter,
+            "variant": variant,
+            "verdict": main,
+            "problems": len(group),
+            "at_optimum": counts[VERDICTS[0]],
+            "max_primal_distance": group["primal_distance"].max(),
+            "certified_high": int(group["certified_high"].sum()),
+            "median_steps": group["steps"].median(),
+            "median_time_eps": group["time_eps"].median(),
+        })
+    return detail, pd.DataFrame(summary)

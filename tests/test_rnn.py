@@ -1,0 +1,148 @@
+"""The book's networks: convergence verdicts, compiled vs reference paths, tracking mode."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from problems.scenarios import Ch4SingleObstacle
+from problems.simulation import simulate
+from qpbench.qp import QP, Constraint
+from qpbench.reference import compute_reference
+from qpbench.result import SolveStatus
+from qpbench.solvers import get_solver, list_solvers
+from qpbench.tolerances import CHECKS, PROFILES
+from rnn_solvers import RNNSolver, TrackingRNN
+from rnn_solvers.batch import solve_batch
+from rnn_solvers.integrators import integrate
+from rnn_solvers.network import stable_step
+from rnn_solvers.variants import VARIANTS, build_generic
+from rnn_solvers.verification import VERDICTS, judge
+
+
+@pytest.fixture(scope="module")
+def feasible(default_suite):
+    """Feasible suite problems with their reference optimum, by chapter."""
+    by_chapter: dict[int, list] = {}
+    for qp in default_suite:
+        reference = compute_reference(qp)
+        if reference.certified:
+            by_chapter.setdefault(qp.metadata.chapter, []).append((qp, reference.x))
+    return by_chapter
+
+
+def test_rnn_solvers_are_registered():
+    assert {"rnn-generic", "rnn-lvi", "rnn-ch2-printed", "rnn-ch4-printed", "rnn-ch4-424-printed"} <= set(list_solvers())
+    assert get_solver("rnn-generic-rk4").name == "rnn-generic-rk4"
+
+
+@pytest.mark.parametrize(
+    "chapter, variant",
+    [(2, "rnn-generic"), (2, "rnn-ch2-printed"), (2, "rnn-lvi"), (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi")],
+)
+def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, chapter, variant):
+    for qp, x_ref in feasible[chapter]:
+        verdict = judge(variant, qp, x_ref)
+        assert verdict.verdict == VERDICTS[0], (qp.problem_id, verdict)
+        assert verdict.primal_distance <= CHECKS["rnn_primal_distance"]
+
+
+def test_compact_form_424_as_printed_does_not_reach_the_optimum(feasible):
+    qp, x_ref = feasible[4][0]
+    assert judge("rnn-ch4-424-printed", qp, x_ref).verdict != VERDICTS[0]
+
+
+def test_cold_solve_is_certified_at_every_profile(feasible):
+    qp, _ = feasible[4][5]
+    solver = RNNSolver("rnn-generic")
+    for profile in PROFILES.values():
+        result = solver.solve(qp, profile)
+        assert result.status is SolveStatus.SOLVED and result.iterations > 0
+        assert result.extras["time_eps"] == pytest.approx(result.iterations * result.extras["tau"])
+
+
+def test_chapter_network_on_another_chapter_is_unsupported(feasible):
+    qp, _ = feasible[4][0]
+    result = RNNSolver("rnn-ch2-printed").solve(qp, PROFILES["mid"])
+    assert result.status is SolveStatus.UNSUPPORTED and "blocks" in result.reason
+
+
+@pytest.mark.parametrize("rk4", [False, True])
+def test_compiled_and_python_paths_give_the_same_trajectory(feasible, rk4):
+    network = build_generic(feasible[4][3][0])
+    tau = stable_step(network)
+    method = "rk4" if rk4 else "euler"
+    compiled, python = network.initial_state(), network.initial_state()
+    a = integrate(network, compiled, tau, 40, 0.0, method, "numba")
+    b = integrate(network, python, tau, 40, 0.0, method, "python")
+    assert a.steps == b.steps == 40
+    assert np.max(np.abs(compiled - python)) < CHECKS["compiled_vs_python"]
+
+
+def test_batch_mode_matches_single_solves(feasible):
+    problems = [qp for qp, _ in feasible[4] if (qp.n, qp.n_eq, qp.n_ineq) == (4, 2, 7)][:6]
+    networks, states, outcomes, steps = solve_batch(problems, tol=1e-8)
+    assert outcomes == ["converged"] * len(problems)
+    for network, state, count in zip(networks, states, steps):
+        xi = network.initial_state()
+        single = integrate(network, xi, stable_step(network), 100_000, 1e-8)
+        assert single.steps == count and np.max(np.abs(xi - state)) < CHECKS["compiled_vs_python"]
+
+
+@pytest.mark.parametrize("name", ["rnn-generic-rk4", "rnn-generic-lsoda"])
+def test_reference_integrators_reach_the_same_optimum(feasible, name):
+    qp, x_ref = feasible[4][2]
+    result = get_solver(name).solve(qp, PROFILES["mid"])
+    assert result.status is SolveStatus.SOLVED, result.reason
+    assert np.max(np.abs(result.x - x_ref)) < 1e3 * PROFILES["mid"].primal
+
+
+def test_too_large_step_is_reported_as_divergence(feasible):
+    qp, _ = feasible[4][0]
+    result = RNNSolver("rnn-generic", tau=50.0).solve(qp, PROFILES["mid"])
+    assert result.status is SolveStatus.DIVERGED and "1e12" in result.reason
+
+
+def test_infeasible_problem_spends_the_budget_without_raising(default_suite):
+    qp = next(p for p in default_suite if not compute_reference(p).certified)
+    result = RNNSolver("rnn-generic").solve(qp, PROFILES["mid"])
+    assert result.status in (SolveStatus.MAX_ITER, SolveStatus.DIVERGED) and result.reason
+
+
+def test_stable_step_rule():
+    qp = QP.from_blocks(np.eye(2), np.zeros(2), equalities=[Constraint("task", np.array([[3.0, 4.0]]), np.array([1.0]))])
+    tau = stable_step(build_generic(qp))
+    # eigenvalues of [[I, -A^T], [A, 0]] with |A| = 5: 1 and (1 +- sqrt(1 - 100)) / 2
+    assert tau == pytest.approx(0.9 * 2 * 0.5 / 25.0)
+
+
+def test_tracking_carries_state_and_copes_with_rows_that_appear(feasible):
+    qp, x_ref = feasible[4][0]
+    tracker = TrackingRNN("rnn-generic", eps=1e-3)
+    tracker.start_episode(dt=1e-2)
+    for _ in range(200):  # a fixed QP: the carried state converges to the optimum
+        result = tracker.solve(qp, PROFILES["mid"])
+    assert np.max(np.abs(result.x - x_ref)) < CHECKS["rnn_primal_distance"]
+    doubled = QP.from_blocks(
+        qp.P, qp.q, equalities=[Constraint("task", qp.A, qp.b)],
+        inequalities=[Constraint("obstacle", np.vstack([qp.G, qp.G]), np.concatenate([qp.h, qp.h]))],
+        lb=qp.lb, ub=qp.ub,
+    )
+    result = tracker.solve(doubled, PROFILES["mid"])  # obstacle rows doubled: their multipliers restart
+    assert result.status is SolveStatus.SOLVED and result.z.shape == (2 * qp.n_ineq,)
+    assert np.max(np.abs(result.x - x_ref)) < 0.1  # x was carried, not reset
+
+
+def test_ch4_closed_loop_with_rnn_tracking_reproduces_the_book():
+    """Sect. 4.4.2 with (4.15) in the loop: steady error < 1e-4 m, distance held at 0.1 m within mm."""
+    scenario = Ch4SingleObstacle()
+    trajectory = simulate(scenario, TrackingRNN("rnn-ch4-printed", eps=scenario.eps), PROFILES["mid"])
+    assert trajectory.failures == 0
+    steady = trajectory.measures["tracking_error"][trajectory.t > 5.0]
+    assert steady.max() < CHECKS["ch4_steady_tracking_error"]
+    assert trajectory.measures["min_distance"].min() >= 0.1 - CHECKS["ch4_rnn_distance_dip"]
+
+
+def test_every_variant_has_equations_and_a_note():
+    for variant in VARIANTS.values():
+        assert variant.equations and variant.note
