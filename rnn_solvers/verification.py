@@ -19,6 +19,7 @@ from .static import RNNSolver
 #: Verdicts, in the order the summary reports them.
 VERDICTS = (
     "converges to the reference optimum",
+    "converges to another optimum",  # certified at high, same objective: the optimum is not unique
     "converges elsewhere",
     "does not converge within budget",
     "diverges",
@@ -45,7 +46,9 @@ def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rn
     """Run ``variant`` cold at the ``high`` profile and classify what it converged to.
 
     ``converges to the reference optimum`` means the network reached an equilibrium whose
-    ``x`` is within ``tolerance`` (max-norm, rad/s) of the reference optimum.
+    ``x`` is within ``tolerance`` (max-norm, rad/s) of the reference optimum; ``converges to
+    another optimum`` that its answer is certified at ``high`` with the reference's objective
+    (a merely PSD ``P`` has a set of optima).
     """
     result = RNNSolver(variant).solve(qp, PROFILES["high"])
     steps = result.iterations
@@ -57,8 +60,14 @@ def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rn
         verdict = "undefined at the start" if (steps or 0) <= 1 else "diverges"
     elif result.status is SolveStatus.SOLVED:
         distance = float(np.max(np.abs(result.x - x_ref)))
-        certified = compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(PROFILES["high"])
-        verdict = VERDICTS[0] if distance <= tolerance else "converges elsewhere"
+        cert = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=x_ref)
+        certified = cert.passes(PROFILES["high"])
+        if distance <= tolerance:
+            verdict = VERDICTS[0]
+        elif certified and abs(cert.objective_gap) <= tolerance:
+            verdict = "converges to another optimum"
+        else:
+            verdict = "converges elsewhere"
     else:
         verdict = "does not converge within budget"
     return Verdict(qp.problem_id, variant, verdict, distance, steps, time_eps, certified, result.reason)

@@ -146,3 +146,13 @@ def test_ch4_closed_loop_with_rnn_tracking_reproduces_the_book():
 def test_every_variant_has_equations_and_a_note():
     for variant in VARIANTS.values():
         assert variant.equations and variant.note
+
+
+def test_psd_objective_with_a_set_of_optima_is_judged_by_the_certificate(feasible):
+    """A chapter-6-like objective ||J x - b||^2 (rank-2 P): optima form a set, not a point."""
+    qp, _ = feasible[4][1]
+    psd = QP(2 * qp.A.T @ qp.A, -2 * qp.A.T @ qp.b, qp.G, qp.h, None, None, qp.lb, qp.ub)
+    reference = compute_reference(psd)
+    for variant in ("rnn-generic", "rnn-lvi"):
+        verdict = judge(variant, psd, reference.x)
+        assert verdict.verdict in VERDICTS[:2] and verdict.certified_high, verdict
