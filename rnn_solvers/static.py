@@ -49,6 +49,9 @@ class RNNSolver(Solver):
         Steps and RNN-time budget.
     tau :
         Step in units of eps; ``None`` for :func:`~rnn_solvers.network.stable_step`.
+    history_every :
+        If set, record ``(time in eps, natural residual, primal residual)`` every that many
+        steps in ``result.extras["history"]`` (for convergence plots).
     """
 
     def __init__(
@@ -58,9 +61,11 @@ class RNNSolver(Solver):
         backend: str = "numba",
         budget: Budget = Budget(),
         tau: float | None = None,
+        history_every: int | None = None,
     ) -> None:
         self.variant = VARIANTS[variant]
         self.method, self.backend, self.budget, self.tau = method, backend, budget, tau
+        self.history_every = history_every
         suffix = "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
         self.name = variant + suffix
         self.version = metadata.version("qpbench")
@@ -78,11 +83,17 @@ class RNNSolver(Solver):
         tau = self.tau if self.tau is not None else stable_step(network)
         max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
-        steps, time_eps, integration = 0, 0.0, None
+        steps, time_eps, integration, history = 0, 0.0, None, []
         for fraction in TIGHTENING:
-            remaining = max_steps - steps
-            integration = integrate(network, xi, tau, remaining, fraction * profile.primal, self.method, self.backend)
-            steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
+            while True:  # one chunk, or many when a residual history is recorded
+                chunk = max_steps - steps if self.history_every is None else min(self.history_every, max_steps - steps)
+                integration = integrate(network, xi, tau, chunk, fraction * profile.primal, self.method, self.backend)
+                steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
+                if self.history_every is not None:
+                    x = network.split(xi)[0]
+                    history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
+                if integration.outcome != "budget" or steps >= max_steps:
+                    break
             if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
                 break
             x, y, z, z_box = network.split(xi)
@@ -91,6 +102,8 @@ class RNNSolver(Solver):
         result.wall_time = time.perf_counter() - start
         result.iterations = steps
         result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
+        if self.history_every is not None:
+            result.extras["history"] = np.array(history)
         if integration.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"

@@ -156,3 +156,13 @@ def test_psd_objective_with_a_set_of_optima_is_judged_by_the_certificate(feasibl
     for variant in ("rnn-generic", "rnn-lvi"):
         verdict = judge(variant, psd, reference.x)
         assert verdict.verdict in VERDICTS[:2] and verdict.certified_high, verdict
+
+
+def test_residual_history_for_convergence_plots(feasible):
+    qp, _ = feasible[4][1]
+    plain = RNNSolver("rnn-generic").solve(qp, PROFILES["mid"])
+    traced = RNNSolver("rnn-generic", history_every=10).solve(qp, PROFILES["mid"])
+    history = traced.extras["history"]
+    assert history.shape[1] == 3 and len(history) >= traced.iterations // 10
+    assert np.all(np.diff(history[:, 0]) > 0) and history[-1, 1] <= PROFILES["mid"].primal
+    assert traced.iterations == plain.iterations and np.allclose(traced.x, plain.x)
