@@ -2,7 +2,7 @@
 
 Instances are harvested every ``harvest_every`` ticks of the ch. 4 single-obstacle run
 (Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), both driven by a reference solver, and
-completed with seeded random states of both chapters. The suite is deterministic; it is cached
+completed with seeded random states of chapters 2, 4 and 6. The suite is deterministic; it is cached
 as ``.npz`` files keyed by a hash of the code that builds it.
 """
 
@@ -23,11 +23,14 @@ from qpbench.tolerances import PROFILES
 
 from .ch2_mvn import Ch2Inputs, build_ch2_qp
 from .ch4_obstacle import Ch4Inputs, build_ch4_qp
+from .ch6_motion_force import Ch6Inputs, build_ch6_qp
 from .class_k import SHAPES, ClassK
 from .limits import JointLimits
 from .obstacles import PointObstacle
+from .robots import planar4
 from .scenarios import Ch2Circle, Ch4SingleObstacle
 from .simulation import simulate
+from .surfaces import PlaneSurface, compute_contact_force
 
 #: Solvers that drive the closed loops that the suite is harvested from, by preference.
 LOOP_SOLVERS = ("daqp", "proxqp", "quadprog", "clarabel", "osqp")
@@ -125,14 +128,44 @@ def random_ch2(count: int, rng: np.random.Generator) -> list[QP]:
     return sample_with_quotas(draw, count, "ch2-random")
 
 
+#: Chapter 6 contact stiffness: the book's 1000 N/mm (Sect. 6.5.1), and 1000 N/m.
+CH6_STIFFNESS = (1e6, 1e3)
+
+
+def random_ch6(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm near the surface y = 0 (Sect. 6.5 settings), half with each contact stiffness.
+
+    The end effector sits within a few mm of the desired point on the surface, with or without
+    the torque-rate objective; these instances carry chapter 6's traps (dependent equality
+    rows, PSD-only P, stiff rows at the book's stiffness).
+    """
+    robot = planar4()
+    start = np.array([1.8850, -1.8850, -1.2566, 0.0])  # Sect. 6.5.3 (4): on x_d = [0.3, 0]
+    limits = JointLimits.symmetric(robot.n, 2.0, 2.0)
+    problems = []
+    for i in range(count):
+        theta = start + rng.normal(0.0, 0.01, robot.n)
+        x = robot.compute_position(theta)
+        k_f = CH6_STIFFNESS[i % 2]
+        F = compute_contact_force(PlaneSurface(), x, np.zeros(2), k_f)
+        inputs = Ch6Inputs(
+            robot, theta, np.array([0.3 + rng.normal(0.0, 0.005), 0.0]), np.array([rng.normal(0.0, 0.05), 0.0]),
+            F, np.array([0.0, -10.0 - rng.uniform(0.0, 10.0)]), np.zeros(2), PlaneSurface().frame(x), k_f,
+            8.0, 10.0, 10.0, limits, -10 * np.ones(robot.n), 10 * np.ones(robot.n), torque_objective=i % 4 < 2,
+        )
+        problems.append(build_ch6_qp(inputs, problem_id=f"ch6-random-{i:02d}", scenario="random"))
+    return problems
+
+
 def build_default_suite() -> list[QP]:
-    """Build the default suite from scratch (about 10 s)."""
+    """Build the default suite from scratch (about 15 s)."""
     rng = np.random.default_rng(SEED)
     return (
         harvest(Ch4SingleObstacle(), every=600)
         + random_ch4(12, rng)
         + harvest(Ch2Circle(), every=500)
         + random_ch2(8, rng)
+        + random_ch6(8, rng)
     )
 
 

@@ -71,6 +71,9 @@ CHECKS: dict[str, float] = {
     "solver_agreement": 1e-6,
     # qpbench certificate fields vs qpsolvers' Solution methods (absolute; rounding only).
     "certificate_vs_qpsolvers": 1e-12,
+    # ... plus this much of the sum of the gap's terms' magnitudes: the duality gap cancels
+    # large terms on badly scaled QPs (ch. 6, k_f = 1e6 N/m), so rounding scales with them.
+    "certificate_vs_qpsolvers_rel": 1e-12,
     # Book ch. 4 single obstacle: steady tracking error (m), t > 5 s, "< 1e-4 m" (Sect. 4.4.2).
     "ch4_steady_tracking_error": 1e-4,
     # Book ch. 4: key-point distance held at d = 0.1 m; allowed dip below d (m).

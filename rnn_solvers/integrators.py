@@ -91,6 +91,9 @@ def _integrate_lsoda(network: AffineNetwork, xi: np.ndarray, time_eps: float, to
         return network.natural_residual(state) - tol
 
     converged.terminal = True
+    if time_eps <= 0.0:
+        residual = network.natural_residual(xi)
+        return Integration("converged" if residual <= tol else "budget", 0, 0.0, residual)
     solution = solve_ivp(
         lambda _t, state: network.rhs(state), (0.0, time_eps), xi, method="LSODA",
         rtol=1e-10, atol=1e-12, events=converged,

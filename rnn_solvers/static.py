@@ -30,7 +30,7 @@ class Budget:
     The wall-time budget is the profile's time limit.
     """
 
-    max_steps: int = 200_000
+    max_steps: int = 100_000
     max_time_eps: float = 1e5
 
 
@@ -80,19 +80,23 @@ class RNNSolver(Solver):
             result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)
             result.wall_time = time.perf_counter() - start
             return result
-        tau = self.tau if self.tau is not None else stable_step(network)
-        max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
+        if self.method == "lsoda":  # adaptive: its budget is RNN time alone, counted in units of eps
+            tau, max_steps = 1.0, int(self.budget.max_time_eps)
+        else:
+            tau = self.tau if self.tau is not None else stable_step(network)
+            max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
         steps, time_eps, integration, history = 0, 0.0, None, []
         for fraction in TIGHTENING:
             while True:  # one chunk, or many when a residual history is recorded
-                chunk = max_steps - steps if self.history_every is None else min(self.history_every, max_steps - steps)
+                left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
+                chunk = left if self.history_every is None else min(self.history_every, left)
                 integration = integrate(network, xi, tau, chunk, fraction * profile.primal, self.method, self.backend)
                 steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
                 if self.history_every is not None:
                     x = network.split(xi)[0]
                     history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
-                if integration.outcome != "budget" or steps >= max_steps:
+                if integration.outcome != "budget" or round(time_eps / tau) >= max_steps:
                     break
             if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
                 break

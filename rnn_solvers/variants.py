@@ -62,12 +62,16 @@ def build_lvi(qp: QP) -> AffineNetwork:
     return _network(qp, identity - M, -p, identity + M.T, y_sign=-1.0, z_sign=1.0)
 
 
-def _require_mvn(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
-    if not (np.array_equal(qp.P, np.eye(qp.n)) and not np.any(qp.q)):
-        raise ProblemError("P", f"the chapter-{chapter} network needs the MVN objective P = I, q = 0")
+def _require_blocks(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
     names = tuple(b.name for b in qp.blocks)
     if names != blocks:
         raise ProblemError("blocks", f"the chapter-{chapter} network needs blocks {blocks}, got {names}")
+
+
+def _require_mvn(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
+    if not (np.array_equal(qp.P, np.eye(qp.n)) and not np.any(qp.q)):
+        raise ProblemError("P", f"the chapter-{chapter} network needs the MVN objective P = I, q = 0")
+    _require_blocks(qp, chapter, blocks)
 
 
 def build_ch2_printed(qp: QP) -> AffineNetwork:
@@ -112,6 +116,41 @@ def build_ch4_424_printed(qp: QP) -> AffineNetwork:
     return _ch4_matrix(qp, B_sign=1.0)
 
 
+def _ch6_matrix(qp: QP, printed: bool) -> AffineNetwork:
+    """(6.23) on the canonical QP of (6.20): ``P = 2 (AJ)^T AJ``, ``q = H^T J^T F_d - 2 (AJ)^T r_r``.
+
+    (6.23a) uses the gradient ``H^T J^T F_d + J^T A^T (A J omega - r_r)`` (half the quadratic
+    term's), i.e. ``P/2 omega + q + (AJ)^T r_r``; on the feasible set both vanish, so the
+    equilibria agree. ``printed`` keeps (6.23c)'s ``eps l2' = l2 - (l2 + g)^+``, the opposite
+    sign of (4.15c); otherwise the sign of (4.15c) is used.
+    """
+    _require_blocks(qp, 6, ("motion_force", "torque_rate"))
+    A, b, G, h, _, _ = qp_blocks(qp)
+    n, m, k = qp.n, A.shape[0], G.shape[0]
+    N = n + m + k
+    K = np.zeros((N, N))
+    K[:n, :n] = np.eye(n) - 0.5 * qp.P
+    K[:n, n : n + m] = A.T  # + J^T A^T lambda_1
+    K[:n, n + m :] = -G.T  # - grad g lambda_2
+    K[n : n + m, :n] = -A
+    K[n : n + m, n : n + m] = np.eye(m)
+    K[n + m :, :n] = G
+    K[n + m :, n + m :] = np.eye(k)
+    c = np.concatenate([-qp.q - A.T @ b, b, -h])
+    W = np.diag(np.concatenate([np.ones(n + m), -np.ones(k)])) if printed else None
+    return _network(qp, K, c, W, y_sign=-1.0, z_sign=1.0)
+
+
+def build_ch6_printed(qp: QP) -> AffineNetwork:
+    """(6.23a-c) as printed, with the flipped sign of the lambda_2 dynamics (6.23c)."""
+    return _ch6_matrix(qp, printed=True)
+
+
+def build_ch6_corrected(qp: QP) -> AffineNetwork:
+    """(6.23) with (6.23c) as ``eps l2' = -l2 + (l2 + g)^+`` (the sign of (4.15c))."""
+    return _ch6_matrix(qp, printed=False)
+
+
 @dataclass(frozen=True)
 class Variant:
     """A registered network: its solver name, equations, builder and what the text says of it."""
@@ -132,6 +171,11 @@ VARIANTS: dict[str, Variant] = {
         Variant(
             "rnn-ch4-424-printed", "(4.24), F_3 as printed", build_ch4_424_printed,
             "the compact form (4.24) with F_3 = -J_o theta_dot - B as printed",
+        ),
+        Variant("rnn-ch6-printed", "(6.23a-c)", build_ch6_printed, "chapter 6 network as printed"),
+        Variant(
+            "rnn-ch6-corrected", "(6.23a-b), (6.23c) with the sign of (4.15c)", build_ch6_corrected,
+            "chapter 6 network with the lambda_2 sign corrected",
         ),
     )
 }

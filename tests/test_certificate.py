@@ -24,12 +24,17 @@ def test_agrees_with_qpsolvers_solution_methods(default_suite, solver):
         if not solution.found:
             continue
         cert = compute_certificate(qp, solution.x, solution.y, solution.z, solution.z_box)
+        terms = [solution.x @ qp.P @ solution.x, qp.q @ solution.x]
+        terms += [qp.b @ solution.y] if qp.A is not None else []
+        terms += [qp.h @ solution.z] if qp.G is not None else []
+        terms += [np.abs(qp.lb @ solution.z_box), np.abs(qp.ub @ solution.z_box)] if qp.lb is not None else []
+        tolerance = CHECKS["certificate_vs_qpsolvers"] + CHECKS["certificate_vs_qpsolvers_rel"] * sum(map(abs, terms))
         for ours, theirs in [
             (cert.primal_residual, solution.primal_residual()),
             (cert.dual_residual, solution.dual_residual()),
             (cert.duality_gap, solution.duality_gap()),
         ]:
-            assert ours == pytest.approx(theirs, rel=0.0, abs=CHECKS["certificate_vs_qpsolvers"])
+            assert ours == pytest.approx(theirs, rel=0.0, abs=tolerance)
         checked += 1
     assert checked >= 10
 

@@ -135,6 +135,26 @@ class Robot:
         jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
         return positions, jacobians
 
+    def compute_jacobian_derivatives(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
+        """``dJ/dtheta_i`` of ``frame`` for every joint, shape ``(n, m, n)`` (Pinocchio time variation).
+
+        Entry ``i`` is the Jacobian time variation along the unit joint velocity ``e_i``; with it,
+        chapter 6's ``H`` has column ``i`` equal to ``(dJ/dtheta_i)^T F_d`` (SPEC Sect. 4).
+        """
+        theta = self._check_theta(theta)
+        frame_id = self._frame_id(frame)
+        derivatives = np.empty((self.n, self.m, self.n))
+        for i in range(self.n):
+            velocity = np.zeros(self.n)
+            velocity[i] = 1.0
+            pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, velocity)
+            pin.updateFramePlacements(self.model, self.data)
+            dJ = pin.getFrameJacobianTimeVariation(
+                self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+            derivatives[i] = dJ[self._axes, :]
+        return derivatives
+
     # Uncertain kinematic parameters (book Sect. 2.2.1, (2.3) and (2.8)).
 
     @cached_property
