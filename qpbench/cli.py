@@ -137,7 +137,7 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
     from rnn_solvers.verification import verify
 
     variants = unique(args.variant) if args.variant else tuple(VARIANTS)
-    detail, summary = verify(load_suite(args.suite), list(variants))
+    detail, summary = verify(load_suite(args.suite), list(variants), method=args.method)
     print(format_table(summary))
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -204,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("verify-rnn", help="does each RNN reach the reference optimum? verdicts per chapter")
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
     p.add_argument("--suite", default="default")
+    p.add_argument("--method", choices=("euler", "rk4", "lsoda"), default="euler", help="integrator (default euler)")
     p.add_argument("--out", help="directory for the per-problem verdicts (parquet)")
     p.add_argument("--no-closed-loop", action="store_true", help="skip the ch. 4 closed-loop check")
     p.set_defaults(func=cmd_verify_rnn)

@@ -85,24 +85,23 @@ def _run_python(network: AffineNetwork, xi: np.ndarray, tau: float, max_steps: i
 
 
 def _integrate_lsoda(network: AffineNetwork, xi: np.ndarray, time_eps: float, tol: float) -> Integration:
-    """SciPy's LSODA (stiffness-switching, adaptive) in time units of eps, stopped by an event."""
+    """SciPy's LSODA (stiffness-switching, adaptive) in time units of eps.
 
-    def converged(_t, state):
-        return network.natural_residual(state) - tol
-
-    converged.terminal = True
-    if time_eps <= 0.0:
-        residual = network.natural_residual(xi)
-        return Integration("converged" if residual <= tol else "budget", 0, 0.0, residual)
-    solution = solve_ivp(
-        lambda _t, state: network.rhs(state), (0.0, time_eps), xi, method="LSODA",
-        rtol=1e-10, atol=1e-12, events=converged,
-    )
-    xi[:] = solution.y[:, -1]
+    Integrates over chunks of doubling length (1, 2, 4, ... eps) and checks the natural
+    residual after each: the residual is not smooth (projection), so no event root-finding.
+    """
+    elapsed, chunk, evaluations = 0.0, 1.0, 0
     residual = network.natural_residual(xi)
-    if not np.all(np.isfinite(xi)) or np.max(np.abs(xi)) > kernels.GROWTH_LIMIT:
-        outcome = "diverged"
-    else:
-        stopped_by_event = solution.status == 1  # the residual crossed tol
-        outcome = "converged" if stopped_by_event or residual <= tol else "budget"
-    return Integration(outcome, int(solution.nfev), float(solution.t[-1]), float(residual))
+    while residual > tol and elapsed < time_eps:
+        span = min(chunk, time_eps - elapsed)
+        solution = solve_ivp(lambda _t, state: network.rhs(state), (0.0, span), xi, method="LSODA", rtol=1e-10, atol=1e-12)
+        evaluations += int(solution.nfev)
+        xi[:] = solution.y[:, -1]
+        elapsed += float(solution.t[-1])
+        residual = network.natural_residual(xi)
+        if not np.all(np.isfinite(xi)) or np.max(np.abs(xi)) > kernels.GROWTH_LIMIT:
+            return Integration("diverged", evaluations, elapsed, residual)
+        if solution.status < 0:  # the integrator gave up (step size underflow)
+            break
+        chunk *= 2.0
+    return Integration("converged" if residual <= tol else "budget", evaluations, elapsed, float(residual))

@@ -42,7 +42,9 @@ class Verdict:
     reason: str
 
 
-def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rnn_primal_distance"]) -> Verdict:
+def judge(
+    variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rnn_primal_distance"], method: str = "euler"
+) -> Verdict:
     """Run ``variant`` cold at the ``high`` profile and classify what it converged to.
 
     ``converges to the reference optimum`` means the network reached an equilibrium whose
@@ -50,7 +52,7 @@ def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rn
     another optimum`` that its answer is certified at ``high`` with the reference's objective
     (a merely PSD ``P`` has a set of optima).
     """
-    result = RNNSolver(variant).solve(qp, PROFILES["high"])
+    result = RNNSolver(variant, method=method).solve(qp, PROFILES["high"])
     steps = result.iterations
     time_eps = float(result.extras.get("time_eps", np.nan))
     distance, certified = np.nan, False
@@ -73,18 +75,24 @@ def judge(variant: str, qp: QP, x_ref: np.ndarray, tolerance: float = CHECKS["rn
     return Verdict(qp.problem_id, variant, verdict, distance, steps, time_eps, certified, result.reason)
 
 
-def verify(problems: list[QP], variants: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Per-problem verdicts and the per-(chapter, variant) summary on the feasible problems."""
+def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per-problem verdicts and the per-(chapter, variant) summary on the feasible problems.
+
+    ``method`` integrates the networks (``euler`` as the book's simulations, or ``lsoda``
+    to tell a network that cannot converge from one that is only too stiff for Euler).
+    """
     rows = []
     for qp in problems:
         reference = compute_reference(qp)
         if not reference.certified:
             continue  # infeasible (or uncertifiable) instances have no optimum to reach
         for variant in variants:
-            verdict = judge(variant, qp, reference.x)
+            verdict = judge(variant, qp, reference.x, method=method)
             rows.append({"chapter": qp.metadata.chapter, **verdict.__dict__})
     detail = pd.DataFrame(rows)
     summary = []
+    if detail.empty:
+        return detail, pd.DataFrame(summary)
     for (chapter, variant), group in detail.groupby(["chapter", "variant"], sort=True):
         counts = Counter(group["verdict"])
         if counts["not applicable"] == len(group):
