@@ -22,19 +22,49 @@ class PointObstacle:
         """``dO_j``, zero for a static obstacle."""
         return np.zeros_like(self.position) if self.velocity is None else np.asarray(self.velocity)
 
+    def separation(self, A: np.ndarray) -> tuple[float, np.ndarray]:
+        """Distance ``|A O_j|`` (m) and the unit vector ``u = (A - O_j) / |A O_j|`` (4.7)."""
+        offset = A - self.position
+        distance = float(np.linalg.norm(offset))
+        if distance == 0.0:
+            raise ModelError("a key point coincides with an obstacle point: direction undefined")
+        return distance, offset / distance
 
-def compute_distances(key_points: np.ndarray, obstacles: tuple[PointObstacle, ...]) -> np.ndarray:
-    """``|A_i O_j|`` for every key point and obstacle, shape ``(a, b)`` (m)."""
-    if not obstacles:
-        return np.zeros((key_points.shape[0], 0))
-    O = np.array([o.position for o in obstacles])
-    return np.linalg.norm(key_points[:, None, :] - O[None, :, :], axis=2)
+
+@dataclass(frozen=True)
+class HalfPlaneObstacle:
+    """The half-plane behind the line through ``point`` with unit ``normal`` towards the free side.
+
+    Chapter 5's wall ``x = -0.05`` (normal +x) and corridor ``|y| <= 0.15`` (two of them): the
+    distance of a key point is ``normal^T (A - point)``, its direction ``normal`` (Remark 5.5).
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    velocity: np.ndarray | None = None
+
+    def velocity_or_zero(self) -> np.ndarray:
+        """Velocity of the line (m/s), zero for a static wall."""
+        return np.zeros_like(self.point) if self.velocity is None else np.asarray(self.velocity)
+
+    def separation(self, A: np.ndarray) -> tuple[float, np.ndarray]:
+        """Signed distance (m, negative behind the wall) and the unit normal."""
+        n = self.normal / np.linalg.norm(self.normal)
+        return float(n @ (A - self.point)), n
+
+
+Obstacle = PointObstacle | HalfPlaneObstacle
+
+
+def compute_distances(key_points: np.ndarray, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
+    """Distance of every key point to every obstacle, shape ``(a, b)`` (m)."""
+    return np.array([[o.separation(A)[0] for o in obstacles] for A in key_points]).reshape(len(key_points), -1)
 
 
 def compute_obstacle_rows(
     key_points: np.ndarray,
     key_jacobians: np.ndarray,
-    obstacles: tuple[PointObstacle, ...],
+    obstacles: tuple[Obstacle, ...],
     d: float,
     g: ClassK,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +80,7 @@ def compute_obstacle_rows(
     key_jacobians : (a, m, n)
         Key-point Jacobians ``J_Ai``.
     obstacles :
-        Obstacle points ``O_j`` with velocities.
+        Obstacle points ``O_j`` (or half-planes, chapter 5) with velocities.
     d :
         Safety distance (m).
     g :
@@ -59,16 +89,12 @@ def compute_obstacle_rows(
     Raises
     ------
     ModelError
-        If a key point coincides with an obstacle (the unit vector is undefined).
+        If a key point coincides with an obstacle point (the unit vector is undefined).
     """
     rows, bounds = [], []
-    for i, (A, J_A) in enumerate(zip(key_points, key_jacobians)):
-        for j, obstacle in enumerate(obstacles):
-            offset = A - obstacle.position
-            distance = float(np.linalg.norm(offset))
-            if distance == 0.0:
-                raise ModelError(f"key point {i + 1} coincides with obstacle {j + 1}: direction undefined")
-            u = offset / distance
+    for A, J_A in zip(key_points, key_jacobians):
+        for obstacle in obstacles:
+            distance, u = obstacle.separation(A)
             rows.append(-u @ J_A)
             bounds.append(float(g.signed(np.array(distance - d))) - u @ obstacle.velocity_or_zero())
     n = key_jacobians.shape[2]
