@@ -135,6 +135,23 @@ class Robot:
         jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
         return positions, jacobians
 
+    def compute_spatial_jacobian(self, theta: np.ndarray, a_hat: np.ndarray | None = None) -> np.ndarray:
+        """End-effector Jacobian of ``[linear; angular]`` velocity in world axes, shape ``(6, n)``.
+
+        With ``a_hat`` the linear rows use the estimated lengths (2.7); the angular rows do not
+        depend on lengths.
+        """
+        theta = self._check_theta(theta)
+        self._update(theta)
+        J = pin.getFrameJacobian(self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        if a_hat is not None:
+            zero, units = self._parameter_basis
+            J0 = zero.compute_spatial_jacobian(theta)
+            J = J0 + sum(a_i * (unit.compute_spatial_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
+            J[3:] = pin.getFrameJacobian(self.model, self.data, self._frame_id("ee"),
+                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+        return np.array(J)
+
     def compute_jacobian_derivatives(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
         """``dJ/dtheta_i`` of ``frame`` for every joint, shape ``(n, m, n)`` (Pinocchio time variation).
 
