@@ -2,7 +2,7 @@
 
 Instances are harvested every ``harvest_every`` ticks of the ch. 4 single-obstacle run
 (Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), both driven by a reference solver, and
-completed with seeded random states of chapters 2, 4 and 6. The suite is deterministic; it is cached
+completed with seeded random states of all six chapters. The suite is deterministic; it is cached
 as ``.npz`` files keyed by a hash of the code that builds it.
 """
 
@@ -21,13 +21,18 @@ from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver, reference_backends
 from qpbench.tolerances import PROFILES
 
+from .ch1_repeatability import Ch1Inputs, build_ch1_qp
 from .ch2_mvn import Ch2Inputs, build_ch2_qp
+from .ch3_admittance import Ch3Inputs, build_ch3_qp
 from .ch4_obstacle import Ch4Inputs, build_ch4_qp
+from .ch5_compliance import Ch5Inputs, build_ch5_qp
 from .ch6_motion_force import Ch6Inputs, build_ch6_qp
 from .class_k import SHAPES, ClassK
 from .limits import JointLimits
-from .obstacles import PointObstacle
-from .robots import planar4
+from .obstacles import HalfPlaneObstacle, PointObstacle
+from .robots import iiwa, planar4
+from .robots.iiwa import NOMINAL_PARAMETERS as iiwa_nominal
+from .robots.planar4 import NOMINAL_LINK_LENGTHS
 from .scenarios import Ch2Circle, Ch4SingleObstacle
 from .simulation import simulate
 from .surfaces import PlaneSurface, compute_contact_force
@@ -61,7 +66,7 @@ def classify_active_set(qp: QP) -> str:
     x = compute_reference(qp).x
     if x is None:
         return "infeasible"
-    bounds = bool(np.isclose(x, qp.lb, atol=1e-8).any() or np.isclose(x, qp.ub, atol=1e-8).any())
+    bounds = qp.lb is not None and bool(np.isclose(x, qp.lb, atol=1e-8).any() or np.isclose(x, qp.ub, atol=1e-8).any())
     rows = qp.G is not None and bool(np.isclose(qp.G @ x, qp.h, atol=1e-8).any())
     return {(True, True): "rows+bounds", (True, False): "rows", (False, True): "bounds"}.get((rows, bounds), "interior")
 
@@ -157,6 +162,60 @@ def random_ch6(count: int, rng: np.random.Generator) -> list[QP]:
     return problems
 
 
+def random_ch1(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm away from theta_ini = [pi/2, -pi/2, 0, 0] (Sect. 1.4), nominal lengths, K in [0, 10]."""
+    robot, theta_ini = planar4(), np.array([np.pi / 2, -np.pi / 2, 0.0, 0.0])
+    problems = []
+    for i in range(count):
+        inputs = Ch1Inputs(robot, theta_ini + rng.normal(0.0, 0.3, 4), theta_ini, np.array(NOMINAL_LINK_LENGTHS),
+                           rng.normal(0.0, 0.2, 2), float(rng.uniform(0.0, 10.0)))
+        problems.append(build_ch1_qp(inputs, problem_id=f"ch1-random-{i:02d}", scenario="random"))
+    return problems
+
+
+def random_ch3(count: int, rng: np.random.Generator) -> list[QP]:
+    """iiwa near the Sect. 3.4 contact posture, nominal lengths, K_p/K_d nominal 4500/15."""
+    robot = iiwa()
+    start = np.array([0.0, np.pi / 3, 0.0, np.pi / 3, 0.0, np.pi / 3, 0.0])
+    problems = []
+    for i in range(count):
+        theta = start + rng.normal(0.0, 0.05, 7)
+        placement = robot.compute_placement(theta)
+        target = robot.compute_placement(start)
+        inputs = Ch3Inputs(
+            robot, theta, iiwa_nominal.copy(), placement.translation, placement.rotation,
+            # near the contact equilibrium K_p (x - x_d) = -F_d n, where the admittance law is slow
+            placement.translation + np.array([rng.normal(0.0, 0.01), rng.normal(0.0, 0.01), 20.0 / 4500.0]),
+            np.array([rng.normal(0.0, 0.05), rng.normal(0.0, 0.05), 0.0]), target.rotation,
+            np.array([0.0, 0.0, 1.0]), 20.0, 4500.0, 15.0, JointLimits.symmetric(7, np.inf, 2.0), 8.0,
+        )
+        problems.append(build_ch3_qp(inputs, problem_id=f"ch3-random-{i:02d}", scenario="random"))
+    return problems
+
+
+def random_ch5(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm near Sect. 5.4 starts, with the wall x = -0.05 or the corridor |y| <= 0.15."""
+    robot = planar4()
+    wall = (HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0])),)
+    corridor = (HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
+                HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])))
+    starts = {"wall": (np.array([1.57, -0.628, -0.524, -0.524]), wall, np.array([1.0, -1.0]) / np.sqrt(2.0)),
+              "corridor": (np.array([0.393, -1.05, 1.57, -0.785]), corridor, np.array([0.0, -1.0]))}
+    problems = []
+    for i in range(count):
+        start, obstacles, direction = starts["wall" if i % 2 == 0 else "corridor"]
+        theta = start + rng.normal(0.0, 0.1, 4)
+        x = robot.compute_position(theta)
+        inputs = Ch5Inputs(
+            # x_d near the contact equilibrium K_p (x - x_d) = F_d of (5.3)
+            robot, theta, x - 20.0 * direction / 4000.0 + rng.normal(0.0, 0.002, 2), rng.normal(0.0, 0.05, 2),
+            20.0 * direction, 4000.0, 80.0,
+            JointLimits.symmetric(4, 3.0, 1.0), 8.0, obstacles, 0.01, ClassK("linear", 200.0),
+        )
+        problems.append(build_ch5_qp(inputs, problem_id=f"ch5-random-{i:02d}", scenario="random"))
+    return problems
+
+
 def build_default_suite() -> list[QP]:
     """Build the default suite from scratch (about 15 s)."""
     rng = np.random.default_rng(SEED)
@@ -166,6 +225,9 @@ def build_default_suite() -> list[QP]:
         + harvest(Ch2Circle(), every=500)
         + random_ch2(8, rng)
         + random_ch6(8, rng)
+        + random_ch1(4, rng)
+        + random_ch3(6, rng)
+        + random_ch5(8, rng)
     )
 
 

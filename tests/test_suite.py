@@ -32,7 +32,7 @@ def test_suite_is_deterministic_and_cached(default_suite):
 def test_suite_covers_chapters_active_sets_and_infeasible_instances(default_suite):
     ids = [qp.problem_id for qp in default_suite]
     assert len(ids) == len(set(ids))
-    assert {qp.metadata.chapter for qp in default_suite} == {2, 4, 6}
+    assert {qp.metadata.chapter for qp in default_suite} == {1, 2, 3, 4, 5, 6}
     assert {qp.metadata.scenario for qp in default_suite} == {"ch4-single-obstacle", "ch2-circle", "random"}
     labels = Counter(classify_active_set(qp) for qp in default_suite)
     assert labels["rows"] + labels["rows+bounds"] >= 5  # obstacle rows bind
