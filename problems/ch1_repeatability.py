@@ -77,7 +77,7 @@ def build_ch1_qp(inputs: Ch1Inputs, problem_id: str = "ch1", scenario: str = "")
             problem_id=problem_id,
             chapter=1,
             scenario=scenario,
-            theta=tuple(float(v) for v in inputs.theta),
+            theta=inputs.theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=f"ch. 1 pseudo-inverse + null-space repeatability on {robot.name}, K = {inputs.K:g}",

@@ -81,7 +81,7 @@ def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "")
             problem_id=problem_id,
             chapter=2,
             scenario=scenario,
-            theta=tuple(float(v) for v in inputs.theta),
+            theta=inputs.theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=f"ch. 2 MVN on {inputs.robot.name}: J_hat u = xd_dot + k (x_d - x), escape-velocity box",

@@ -112,7 +112,7 @@ def build_ch3_qp(inputs: Ch3Inputs, problem_id: str = "ch3", scenario: str = "")
             problem_id=problem_id,
             chapter=3,
             scenario=scenario,
-            theta=tuple(float(v) for v in inputs.theta),
+            theta=inputs.theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=(f"ch. 3 admittance QP on {robot.name}: F_d = {inputs.F_d:g} N along the normal, "

@@ -89,7 +89,7 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
             problem_id=problem_id,
             chapter=4,
             scenario=scenario,
-            theta=tuple(float(v) for v in theta),
+            theta=theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=(

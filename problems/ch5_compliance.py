@@ -102,7 +102,7 @@ def build_ch5_qp(inputs: Ch5Inputs, problem_id: str = "ch5", scenario: str = "")
             problem_id=problem_id,
             chapter=5,
             scenario=scenario,
-            theta=tuple(float(v) for v in theta),
+            theta=theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=(f"ch. 5 compliance QP on {robot.name}, |F_d| = {np.linalg.norm(inputs.F_d):g} N, "

@@ -136,7 +136,7 @@ def build_ch6_qp(inputs: Ch6Inputs, problem_id: str = "ch6", scenario: str = "")
             problem_id=problem_id,
             chapter=6,
             scenario=scenario,
-            theta=tuple(float(v) for v in theta),
+            theta=theta,
             t=inputs.t,
             equations=EQUATIONS,
             description=(f"ch. 6 motion-force QP on {robot.name}, {objective} the torque-rate objective, "

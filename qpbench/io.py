@@ -75,9 +75,6 @@ def load_qp(path: str | Path) -> QP:
             raise ProblemFileError(f"{path}: missing key '{key}' (expected qpsolvers keys {KEYS})")
     try:
         metadata = meta.get("metadata", {"problem_id": path.stem})
-        if metadata.get("theta") is not None:
-            metadata["theta"] = tuple(metadata["theta"])
-        metadata["equations"] = tuple(metadata.get("equations", ()))
         return QP(
             **arrays,
             eq_blocks=[Block(**b) for b in meta["eq_blocks"]] if "eq_blocks" in meta else None,

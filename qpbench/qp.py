@@ -87,6 +87,14 @@ class Metadata:
     equations: tuple[str, ...] = ()
     description: str = ""
 
+    def __post_init__(self) -> None:
+        # Any sequence or array of angles is stored as a tuple of floats (hashable, JSON-friendly).
+        if self.theta is not None:
+            object.__setattr__(self, "theta", tuple(float(v) for v in self.theta))
+        if self.t is not None:
+            object.__setattr__(self, "t", float(self.t))
+        object.__setattr__(self, "equations", tuple(self.equations))
+
 
 @dataclass(frozen=True)
 class Constraint:

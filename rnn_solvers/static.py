@@ -9,7 +9,6 @@ from importlib import metadata
 import numpy as np
 
 from qpbench.certificate import compute_certificate
-from qpbench.exceptions import ProblemError
 from qpbench.qp import QP
 from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
@@ -74,10 +73,9 @@ class RNNSolver(Solver):
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
-        try:
-            network = self.variant.build(qp)
-        except ProblemError as error:
-            result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)
+        network, why = self.variant.try_build(qp)
+        if network is None:
+            result.status, result.reason = SolveStatus.UNSUPPORTED, why
             result.wall_time = time.perf_counter() - start
             return result
         if self.method == "lsoda":  # adaptive: its budget is RNN time alone, counted in units of eps

@@ -14,7 +14,7 @@ from importlib import metadata
 
 import numpy as np
 
-from qpbench.exceptions import ProblemError, QPBenchError
+from qpbench.exceptions import QPBenchError
 from qpbench.qp import QP
 from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
@@ -78,10 +78,9 @@ class TrackingRNN(Solver):
             raise QPBenchError(f"{self.name}: call start_episode(dt) before the first tick")
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
-        try:
-            network = self.variant.build(qp)
-        except ProblemError as error:
-            result.status, result.reason = SolveStatus.UNSUPPORTED, str(error)
+        network, why = self.variant.try_build(qp)
+        if network is None:
+            result.status, result.reason = SolveStatus.UNSUPPORTED, why
             return result
         xi = self._initial_state(qp, network.size)
         period_eps = self.dt / self.eps

@@ -160,6 +160,13 @@ class Variant:
     build: Callable[[QP], AffineNetwork]
     note: str
 
+    def try_build(self, qp: QP) -> tuple[AffineNetwork | None, str]:
+        """The network for ``qp``, or ``None`` and why this network does not apply to it."""
+        try:
+            return self.build(qp), ""
+        except ProblemError as error:
+            return None, str(error)
+
 
 VARIANTS: dict[str, Variant] = {
     v.name: v
