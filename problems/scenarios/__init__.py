@@ -1,0 +1,36 @@
+"""The book's experiments as closed-loop scenarios, one file per chapter.
+
+A scenario owns the plant and controller state (joint angles, estimates, contact force),
+builds the chapter QP each tick (``build_qp``), advances the state from the commanded joint
+velocity (``advance``) and reports what the book plots (``measure``).
+"""
+
+from __future__ import annotations
+
+from qpbench.exceptions import ScenarioError
+
+from .ch2 import Ch2Circle
+from .ch4 import Ch4SingleObstacle
+from .ch6 import CH6_SCENARIOS, Ch6MotionForce
+
+#: Scenarios by name (``qpbench simulate NAME``).
+SCENARIOS = {Ch4SingleObstacle.name: Ch4SingleObstacle, Ch2Circle.name: Ch2Circle, **CH6_SCENARIOS}
+
+
+def get_scenario(name: str, **overrides):
+    """A fresh scenario ``name`` with some fields overridden (``duration=5.0``, ...).
+
+    Raises
+    ------
+    ScenarioError
+        If ``name`` is unknown or an override is not a field of the scenario.
+    """
+    if name not in SCENARIOS:
+        raise ScenarioError(f"unknown scenario '{name}', expected one of {sorted(SCENARIOS)}")
+    try:
+        return SCENARIOS[name](**overrides)
+    except TypeError as error:
+        raise ScenarioError(f"scenario '{name}': {error}") from None
+
+
+__all__ = ["SCENARIOS", "Ch2Circle", "Ch4SingleObstacle", "Ch6MotionForce", "get_scenario"]

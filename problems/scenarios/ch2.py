@@ -1,0 +1,74 @@
+"""Sect. 2.4.3: JACO2 tracks a tilted circle with the adaptive Jacobian (chapter 2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qpbench.qp import QP
+
+from ..ch2_mvn import Ch2Inputs, build_ch2_qp
+from ..limits import JointLimits
+from ..paths import CirclePath, tilted_basis
+from ..robots import Robot, jaco2
+from ..robots.jaco2 import NOMINAL_PARAMETERS
+
+State = dict[str, np.ndarray]
+
+
+@dataclass
+class Ch2Circle:
+    """Sect. 2.4.3: JACO2 tracks a circle, centre [0.3, 0.3, 0.3] m, r = 0.1732 m, tilted 45 deg
+    about x, 0.5 rad/s, with the adaptive Jacobian (2.9).
+
+    Book parameters (Sect. 2.4.1): theta0 = [0.5, 0, 1.5, 0, 0, 0], a_hat(0) = nominal,
+    |u| <= 2 rad/s, k = 8, Gamma1 = 0.5 I, eps = 0.008 (Sect. 2.4.3). The book gives no joint-angle limits for ch. 2, so
+    the angle part of the box is inactive (infinite limits); ``alpha`` then plays no role.
+    ``dt`` is ours (1 ms).
+    """
+
+    name: str = "ch2-circle"
+    chapter: int = 2
+    section: str = "2.4.3"
+    duration: float = 10.0
+    dt: float = 1e-3
+    eps: float = 8e-3
+    robot: Robot = field(default_factory=jaco2)
+    theta0: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.0, 1.5, 0.0, 0.0, 0.0]))
+    a_hat0: np.ndarray = field(default_factory=lambda: NOMINAL_PARAMETERS.copy())
+    path: CirclePath = field(
+        default_factory=lambda: CirclePath(np.array([0.3, 0.3, 0.3]), 0.1732, 0.5, tilted_basis(np.pi / 4))
+    )
+    k: float = 8.0
+    alpha: float = 8.0
+    gamma1: float = 0.5
+    limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(6, np.inf, 2.0))
+
+    def initial_state(self) -> State:
+        """Joint angles and parameter estimate at t = 0."""
+        return {"theta": self.theta0.copy(), "a_hat": self.a_hat0.copy()}
+
+    def inputs(self, state: State, t: float) -> Ch2Inputs:
+        """Chapter-2 QP inputs; ``x`` is measured on the true arm."""
+        x_d, xd_dot = self.path(t)
+        x = self.robot.compute_position(state["theta"])
+        return Ch2Inputs(
+            self.robot, state["theta"], state["a_hat"], x, x_d, xd_dot, self.k, self.limits, self.alpha, t
+        )
+
+    def build_qp(self, state: State, t: float, problem_id: str) -> QP:
+        """The chapter-2 QP (2.10) at ``state``."""
+        return build_ch2_qp(self.inputs(state, t), problem_id=problem_id, scenario=self.name)
+
+    def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
+        """``theta += dt u`` and the adaptation law (2.9): ``a_hat' = -Gamma1 Y^T(theta, u) e``."""
+        x_d, _ = self.path(t)
+        e = x_d - self.robot.compute_position(state["theta"])
+        Y = self.robot.compute_regressor(state["theta"], u)
+        return {"theta": state["theta"] + dt * u, "a_hat": state["a_hat"] - dt * self.gamma1 * (Y.T @ e)}
+
+    def measure(self, state: State, t: float) -> dict[str, float]:
+        """Tracking error (m)."""
+        x_d, _ = self.path(t)
+        return {"tracking_error": float(np.linalg.norm(x_d - self.robot.compute_position(state["theta"])))}

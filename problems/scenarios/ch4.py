@@ -1,0 +1,77 @@
+"""Sect. 4.4.2: the planar arm tracks a circle past a point obstacle (chapter 4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qpbench.qp import QP
+
+from ..ch4_obstacle import Ch4Inputs, build_ch4_qp
+from ..class_k import ClassK
+from ..limits import JointLimits
+from ..obstacles import PointObstacle, compute_distances
+from ..paths import CirclePath
+from ..robots import Robot, planar4
+
+State = dict[str, np.ndarray]
+
+
+@dataclass
+class Ch4SingleObstacle:
+    """Sect. 4.4.2: planar arm, obstacle at [-0.1, 0.2] m, circle centre [0.4, 0.4] m, r = 0.1 m.
+
+    Book parameters: eps = 0.001 (RNN time constant), alpha = 8, k = 8, |theta| <= 3 rad,
+    |dtheta| <= 1 rad/s, d = 0.1 m, g = 200 |D|, theta0 = [pi/2, -pi/3, -pi/4, 0].
+    ``dt`` (control period) is ours: 1 ms, so that ``K_1 dt = 0.2`` keeps the distance
+    dynamics ``D' = -200 D`` well resolved.
+    """
+
+    name: str = "ch4-single-obstacle"
+    chapter: int = 4
+    section: str = "4.4.2"
+    duration: float = 15.0
+    dt: float = 1e-3
+    eps: float = 1e-3
+    robot: Robot = field(default_factory=planar4)
+    theta0: np.ndarray = field(default_factory=lambda: np.array([np.pi / 2, -np.pi / 3, -np.pi / 4, 0.0]))
+    path: CirclePath = field(
+        default_factory=lambda: CirclePath(np.array([0.4, 0.4]), 0.1, 0.5, np.eye(2))
+    )
+    obstacles: tuple[PointObstacle, ...] = (PointObstacle(np.array([-0.1, 0.2])),)
+    k: float = 8.0
+    alpha: float = 8.0
+    limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(4, 3.0, 1.0))
+    d: float = 0.1
+    g: ClassK = ClassK("linear", 200.0)
+
+    def initial_state(self) -> State:
+        """Joint angles at t = 0."""
+        return {"theta": self.theta0.copy()}
+
+    def inputs(self, state: State, t: float) -> Ch4Inputs:
+        """Chapter-4 QP inputs at ``state`` and time ``t``."""
+        x_d, xd_dot = self.path(t)
+        return Ch4Inputs(
+            self.robot, state["theta"], x_d, xd_dot, self.k, self.limits, self.alpha,
+            self.obstacles, self.d, self.g, t,
+        )
+
+    def build_qp(self, state: State, t: float, problem_id: str) -> QP:
+        """The chapter-4 QP (4.11) at ``state``."""
+        return build_ch4_qp(self.inputs(state, t), problem_id=problem_id, scenario=self.name)
+
+    def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
+        """Kinematic plant: ``theta += dt u``."""
+        return {"theta": state["theta"] + dt * u}
+
+    def measure(self, state: State, t: float) -> dict[str, float]:
+        """Tracking error (m) and the smallest key-point distance to an obstacle (m)."""
+        x_d, _ = self.path(t)
+        x = self.robot.compute_position(state["theta"])
+        key_points, _ = self.robot.compute_key_points(state["theta"])
+        return {
+            "tracking_error": float(np.linalg.norm(x_d - x)),
+            "min_distance": float(compute_distances(key_points, self.obstacles).min()),
+        }
