@@ -1,4 +1,4 @@
-"""Command line: ``qpbench list | show | run | simulate | verify-rnn | bench``."""
+"""Command line: ``qpbench list | show | run | simulate | claims | verify-rnn | bench``."""
 
 from __future__ import annotations
 
@@ -167,6 +167,21 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_claims(args: argparse.Namespace) -> int:
+    """Run the scenarios behind the book's claims and print claim, book value, measurement, verdict."""
+    from problems.claims import evaluate_claims
+
+    get_solver(args.solver)  # an unknown name fails here
+    rows = evaluate_claims(lambda scenario: _loop_solver(args.solver, scenario))
+    table = pd.DataFrame(rows)[["claim", "section", "quantity", "book", "measured", "verdict", "reason"]]
+    print(f"The book's claims with {args.solver} in the loop:\n")
+    print(format_table(table))
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        pd.DataFrame(rows).to_csv(Path(args.out) / "claims.csv", index=False)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the ``qpbench`` command."""
     parser = argparse.ArgumentParser(prog="qpbench", description=__doc__)
@@ -200,6 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive_float, help="simulated time (s), default the scenario's")
     p.add_argument("--out", default="results/simulate", help="output directory")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("claims", help="the book's numeric claims: book value, measured value, verdict")
+    p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
+    p.add_argument("--out", help="directory for claims.csv")
+    p.set_defaults(func=cmd_claims)
 
     p = sub.add_parser("verify-rnn", help="does each RNN reach the reference optimum? verdicts per chapter")
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")

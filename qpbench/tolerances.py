@@ -83,6 +83,8 @@ CHECKS: dict[str, float] = {
     # RNN verdict: primal distance (rad/s) to the reference optimum that counts as reaching it
     # (the mid profile's tolerance).
     "rnn_primal_distance": 1e-6,
+    # A book number counts as reproduced within this relative deviation (claims table).
+    "claim_relative": 0.1,
     # Compiled and pure-NumPy integration of the same network: same trajectory (max-norm).
     "compiled_vs_python": 1e-12,
 }

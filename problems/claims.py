@@ -1,0 +1,179 @@
+"""The numeric claims of the book's numerical sections, as data, and how each is measured.
+
+Each :class:`Claim` names its section, the book's value, the quantity and how qpbench measures
+it on a closed-loop run with any solver in the loop. A claim whose experiment qpbench does not
+simulate yet is reported ``not measurable``, with the reason; one measured but off the book's
+value is ``not reproduced``, with the numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from qpbench.tolerances import CHECKS, PROFILES
+
+from .metrics import compute_metrics
+from .scenarios import get_scenario
+from .simulation import Trajectory, simulate
+
+#: Verdicts.
+REPRODUCED, NOT_REPRODUCED, NOT_MEASURABLE = "reproduced", "not reproduced", "not measurable"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the book.
+
+    Attributes
+    ----------
+    key :
+        Identifier, e.g. ``ch4-steady-error``.
+    section :
+        Book section (and figure).
+    text :
+        The claim in the book's words.
+    quantity :
+        What is measured, with its unit.
+    book_value :
+        The book's number (text).
+    scenarios :
+        Scenarios the measurement runs (none: not simulated yet).
+    measure :
+        ``measure(runs) -> float`` from ``{scenario: (trajectory, scenario object)}``.
+    holds :
+        ``holds(value) -> bool``: does the measurement reproduce the claim?
+    missing :
+        Why the claim cannot be measured yet (empty when it can).
+    """
+
+    key: str
+    section: str
+    text: str
+    quantity: str
+    book_value: str
+    scenarios: tuple[str, ...] = ()
+    measure: Callable[[dict], float] | None = None
+    holds: Callable[[float], bool] | None = None
+    missing: str = ""
+
+
+def _metric(scenario: str, name: str) -> Callable[[dict], float]:
+    def measure(runs: dict) -> float:
+        trajectory, simulated = runs[scenario]
+        return compute_metrics(trajectory, simulated)[name]
+
+    return measure
+
+
+def _settling_time(scenario: str, threshold: float) -> Callable[[dict], float]:
+    """First time after which the tracking error stays below ``threshold`` (s); inf if never."""
+
+    def measure(runs: dict) -> float:
+        trajectory: Trajectory = runs[scenario][0]
+        above = np.flatnonzero(trajectory.measures["tracking_error"] >= threshold)
+        if above.size == 0:
+            return 0.0
+        return float(trajectory.t[above[-1] + 1]) if above[-1] + 1 < len(trajectory.t) else np.inf
+
+    return measure
+
+
+def _torque_integral(scenario: str) -> Callable[[dict], float]:
+    """``J_tau = int ||tau||^2 dt`` (N^2 m^2 s) over the run."""
+
+    def measure(runs: dict) -> float:
+        trajectory, simulated = runs[scenario]
+        return float(np.sum(trajectory.measures["torque_norm_sq"]) * simulated.dt)
+
+    return measure
+
+
+def _steady_torque(scenario: str) -> Callable[[dict], float]:
+    """``||tau||`` (N m) at the end of the run."""
+
+    def measure(runs: dict) -> float:
+        return float(np.sqrt(runs[scenario][0].measures["torque_norm_sq"][-1]))
+
+    return measure
+
+
+def _reduction(measure_with: Callable, measure_without: Callable) -> Callable[[dict], float]:
+    """Relative reduction ``1 - with / without`` (fraction); NaN when the baseline is zero."""
+
+    def measure(runs: dict) -> float:
+        baseline = measure_without(runs)
+        return 1.0 - measure_with(runs) / baseline if baseline > 0 else np.nan
+
+    return measure
+
+
+def _near(value: float) -> Callable[[float], bool]:
+    return lambda measured: abs(measured - value) <= CHECKS["claim_relative"] * abs(value)
+
+
+NOT_SIMULATED = "the scenario of this section is not simulated yet (issue 3)"
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("ch1-error", "1.4.2-1.4.3", "tracking error < 1 mm with parameter estimation", "tracking error (m)",
+          "< 1e-3", missing=NOT_SIMULATED),
+    Claim("ch1-repeat", "1.4.4", "||theta - theta_ini|| = 0 at t = T, 2T, ...", "joint drift per cycle (rad)", "0",
+          missing=NOT_SIMULATED),
+    Claim("ch2-settling", "2.4.3, Fig. 2.4b", "convergence time about 0.5 s (circle)", "time until error < 1 mm (s)",
+          "~0.5", ("ch2-circle",), _settling_time("ch2-circle", 1e-3), lambda v: v <= 1.0),
+    Claim("ch2-speed-limit", "2.4.2-2.4.4", "u never exceeds its limit |u| <= 2 rad/s", "limit violation (rad/s)",
+          "0", ("ch2-circle",), _metric("ch2-circle", "dtheta_limit_violation"), lambda v: v <= 1e-9),
+    Claim("ch3-limits", "3.4.2-3.4.3", "joint limits never exceeded", "limit violation", "0", missing=NOT_SIMULATED),
+    Claim("ch4-steady-error", "4.4.2, Fig. 4.3c", "steady tracking error < 1e-4 m", "max error for t > 5 s (m)",
+          "< 1e-4", ("ch4-single-obstacle",), _metric("ch4-single-obstacle", "steady_tracking_error_max"),
+          lambda v: v < CHECKS["ch4_steady_tracking_error"]),
+    Claim("ch4-distance", "4.4.2, Fig. 4.3d", "||A1 O1|| held at d = 0.1 m", "min key-point distance (m)", "0.1",
+          ("ch4-single-obstacle",), _metric("ch4-single-obstacle", "min_obstacle_distance"),
+          lambda v: v >= 0.1 - CHECKS["ch4_rnn_distance_dip"]),
+    Claim("ch5-distance", "5.4.3, Fig. 5.2f", "minimum distance to the wall about 0.01 m", "min distance (m)", "0.01",
+          missing=NOT_SIMULATED),
+    Claim("ch6-line-jtau", "6.5.3 (2), Fig. 6.5d", "J_tau drops 16.2 % (142 -> 119) on the line",
+          "J_tau reduction (fraction)", "0.162", ("ch6-line", "ch6-line-without-optimization"),
+          _reduction(_torque_integral("ch6-line"), _torque_integral("ch6-line-without-optimization")), _near(0.162)),
+    Claim("ch6-arc-jtau", "6.5.3 (3), Fig. 6.6e", "J_tau drops 17.6 % (88.1 -> 72.6) on the arc",
+          "J_tau reduction (fraction)", "0.176", ("ch6-arc", "ch6-arc-without-optimization"),
+          _reduction(_torque_integral("ch6-arc"), _torque_integral("ch6-arc-without-optimization")), _near(0.176)),
+    Claim("ch6-fixed-point-torque", "6.5.3 (1), Fig. 6.4d", "steady ||tau|| 4.3 -> 3.7 at the fixed point",
+          "steady ||tau|| with optimization (N m)", "3.7", ("ch6-fixed-point",),
+          _steady_torque("ch6-fixed-point"), _near(3.7)),
+    Claim("ch6-fixed-point-torque-baseline", "6.5.3 (1), Fig. 6.4d", "steady ||tau|| 4.3 without optimization",
+          "steady ||tau|| without optimization (N m)", "4.3", ("ch6-fixed-point-without-optimization",),
+          _steady_torque("ch6-fixed-point-without-optimization"), _near(4.3)),
+)
+
+
+def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS) -> list[dict]:
+    """Run the scenarios the claims need (each once) with ``make_solver(scenario)`` in the loop.
+
+    Returns one row per claim: key, section, claim, book value, measured value, verdict, reason.
+    """
+    runs: dict = {}
+    rows = []
+    for claim in claims:
+        row = {"claim": claim.key, "section": claim.section, "text": claim.text, "quantity": claim.quantity,
+               "book": claim.book_value, "measured": np.nan}
+        if claim.missing:
+            rows.append({**row, "verdict": NOT_MEASURABLE, "reason": claim.missing})
+            continue
+        for name in claim.scenarios:
+            if name not in runs:
+                scenario = get_scenario(name)
+                runs[name] = (simulate(scenario, make_solver(scenario), PROFILES["mid"]), scenario)
+        value = claim.measure(runs)
+        failed = sum(runs[name][0].failures for name in claim.scenarios)
+        verdict = REPRODUCED if np.isfinite(value) and claim.holds(value) else NOT_REPRODUCED
+        reasons = [f"{failed} failed ticks (least-violation fallback)"] if failed else []
+        if np.isnan(value):
+            reasons.append("undefined: the baseline run is zero (no contact force ever built up)")
+        elif np.isinf(value):
+            reasons.append("never settles within the run")
+        reason = "; ".join(reasons)
+        rows.append({**row, "measured": value, "verdict": verdict, "reason": reason})
+    return rows
