@@ -15,7 +15,7 @@ import numpy as np
 
 from qpbench.tolerances import CHECKS, PROFILES
 
-from .metrics import compute_metrics
+from .metrics import STEADY_AFTER, compute_metrics
 from .scenarios import get_scenario
 from .simulation import Trajectory, simulate
 
@@ -66,6 +66,21 @@ def _metric(scenario: str, name: str) -> Callable[[dict], float]:
         return compute_metrics(trajectory, simulated)[name]
 
     return measure
+
+
+def _steady(scenario: str, measure_name: str) -> Callable[[dict], float]:
+    """Largest value of a per-tick measure after the steady time (t > 5 s)."""
+
+    def measure(runs: dict) -> float:
+        trajectory = runs[scenario][0]
+        return float(trajectory.measures[measure_name][trajectory.t > STEADY_AFTER].max())
+
+    return measure
+
+
+def _final(scenario: str, measure_name: str) -> Callable[[dict], float]:
+    """Value of a per-tick measure at the end of the run."""
+    return lambda runs: float(runs[scenario][0].measures[measure_name][-1])
 
 
 def _settling_time(scenario: str, threshold: float) -> Callable[[dict], float]:
@@ -133,7 +148,11 @@ CLAIMS: tuple[Claim, ...] = (
           ("ch4-single-obstacle",), _metric("ch4-single-obstacle", "min_obstacle_distance"),
           lambda v: v >= 0.1 - CHECKS["ch4_rnn_distance_dip"]),
     Claim("ch5-distance", "5.4.3, Fig. 5.2f", "minimum distance to the wall about 0.01 m", "min distance (m)", "0.01",
-          missing=NOT_SIMULATED),
+          ("ch5-wall",), _metric("ch5-wall", "min_obstacle_distance"), _near(0.01)),
+    Claim("ch5-force", "5.4.3, Fig. 5.2c", "contact force converges to 20 N with the wall", "force error, t > 5 s (N)",
+          "0", ("ch5-wall",), _steady("ch5-wall", "force_error"), lambda v: v <= CHECKS["claim_force_error"]),
+    Claim("ch5-estimates", "5.4.4, Fig. 5.4e", "K_p_hat converges to the real K_p = 5000 (from 4000)",
+          "final K_p_hat (N/m)", "5000", ("ch5-wall-uncertain",), _final("ch5-wall-uncertain", "K_p_hat"), _near(5000.0)),
     Claim("ch6-line-jtau", "6.5.3 (2), Fig. 6.5d", "J_tau drops 16.2 % (142 -> 119) on the line",
           "J_tau reduction (fraction)", "0.162", ("ch6-line", "ch6-line-without-optimization"),
           _reduction(_torque_integral("ch6-line"), _torque_integral("ch6-line-without-optimization")), _near(0.162)),

@@ -20,7 +20,19 @@ def test_unsimulated_claims_are_not_measurable_with_a_reason():
     assert rows and all(r["verdict"] == NOT_MEASURABLE and r["reason"] for r in rows)
 
 
-def test_chapter_4_claims_are_reproduced_with_a_reference_solver():
-    claims = tuple(c for c in CLAIMS if c.key.startswith("ch4-"))
+def test_chapter_4_and_5_claims_are_reproduced_with_a_reference_solver():
+    claims = tuple(c for c in CLAIMS if c.key in ("ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force"))
     rows = evaluate_claims(lambda scenario: get_solver(loop_solver_name()), claims)
     assert [r["verdict"] for r in rows] == [REPRODUCED] * len(claims), rows
+
+
+def test_every_scenario_runs_a_second_with_a_reference_solver():
+    """Every experiment of SCENARIOS builds its QPs and completes (short runs)."""
+    from problems.scenarios import SCENARIOS, get_scenario
+    from problems.simulation import simulate
+    from qpbench.tolerances import PROFILES
+
+    for name in SCENARIOS:
+        scenario = get_scenario(name, duration=0.2)
+        trajectory = simulate(scenario, get_solver(loop_solver_name()), PROFILES["mid"])
+        assert len(trajectory.t) == round(0.2 / scenario.dt) and "tracking_error" in trajectory.measures, name
