@@ -69,19 +69,12 @@ def build_ch1_qp(inputs: Ch1Inputs, problem_id: str = "ch1", scenario: str = "")
     robot = inputs.robot
     J_hat = robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)
     alpha = inputs.theta_ini - inputs.theta  # (1.25)
+    description = f"ch. 1 pseudo-inverse + null-space repeatability on {robot.name}, K = {inputs.K:g}"
     return QP.from_blocks(
         np.eye(robot.n),
         -inputs.K * alpha,
         equalities=[Constraint("task", J_hat, inputs.v_ref, "(1.26b)")],
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=1,
-            scenario=scenario,
-            theta=inputs.theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=f"ch. 1 pseudo-inverse + null-space repeatability on {robot.name}, K = {inputs.K:g}",
-        ),
+        metadata=Metadata(problem_id, 1, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from qpbench.qp import QP, Constraint, Metadata
 
-from .limits import JointLimits, compute_escape_velocity_box
+from .limits import JointLimits, escape_velocity_block
 from .paths import compute_task_velocity
 from .robots import Robot
 
@@ -68,24 +68,13 @@ def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "")
     """Canonical QP of (2.10): ``P = I``, ``q = 0``, task equality, escape-velocity box."""
     n = inputs.robot.n
     J_hat = inputs.robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)
-    lb, ub = compute_escape_velocity_box(inputs.theta, inputs.limits, inputs.alpha)
+    description = f"ch. 2 MVN on {inputs.robot.name}: J_hat u = xd_dot + k (x_d - x), escape-velocity box"
     return QP.from_blocks(
         np.eye(n),
         np.zeros(n),
         equalities=[Constraint("task", J_hat, compute_task_velocity(inputs.x, inputs.x_d, inputs.xd_dot, inputs.k), "(2.10b)")],
-        lb=lb,
-        ub=ub,
-        box_name="escape_velocity",
-        box_equation="(2.10c)",
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=2,
-            scenario=scenario,
-            theta=inputs.theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=f"ch. 2 MVN on {inputs.robot.name}: J_hat u = xd_dot + k (x_d - x), escape-velocity box",
-        ),
+        **escape_velocity_block(inputs.theta, inputs.limits, inputs.alpha, "(2.10c)"),
+        metadata=Metadata(problem_id, 2, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )
 
 

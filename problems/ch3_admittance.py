@@ -24,7 +24,7 @@ import pinocchio as pin
 from qpbench.exceptions import ModelError
 from qpbench.qp import QP, Constraint, Metadata
 
-from .limits import JointLimits, compute_escape_velocity_box
+from .limits import JointLimits, escape_velocity_block
 from .robots import Robot
 
 EQUATIONS = ("(3.4)", "(3.9)", "(3.10a)", "(3.10b)", "(3.10c)", "(3.10d)")
@@ -98,24 +98,15 @@ def compute_admittance_velocity(inputs: Ch3Inputs) -> np.ndarray:
 def build_ch3_qp(inputs: Ch3Inputs, problem_id: str = "ch3", scenario: str = "") -> QP:
     """Canonical QP of (3.10): ``P = I``, 6-row admittance equality, escape-velocity box."""
     robot = inputs.robot
-    lb, ub = compute_escape_velocity_box(inputs.theta, inputs.limits, inputs.alpha)
+    description = (
+        f"ch. 3 admittance QP on {robot.name}: F_d = {inputs.F_d:g} N along the normal, "
+        f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}"
+    )
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("admittance", robot.compute_spatial_jacobian(inputs.theta, inputs.a_hat),
                                compute_admittance_velocity(inputs), "(3.10b)")],
-        lb=lb,
-        ub=ub,
-        box_name="escape_velocity",
-        box_equation="(3.10c-d)",
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=3,
-            scenario=scenario,
-            theta=inputs.theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=(f"ch. 3 admittance QP on {robot.name}: F_d = {inputs.F_d:g} N along the normal, "
-                         f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}"),
-        ),
+        **escape_velocity_block(inputs.theta, inputs.limits, inputs.alpha, "(3.10c-d)"),
+        metadata=Metadata(problem_id, 3, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )

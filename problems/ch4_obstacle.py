@@ -19,7 +19,7 @@ import numpy as np
 from qpbench.qp import QP, Constraint, Metadata
 
 from .class_k import ClassK
-from .limits import JointLimits, compute_escape_velocity_box
+from .limits import JointLimits, escape_velocity_block
 from .obstacles import PointObstacle, compute_obstacle_rows
 from .paths import compute_task_velocity
 from .robots import Robot
@@ -75,28 +75,17 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
     x = robot.compute_position(theta)
     key_points, key_jacobians = robot.compute_key_points(theta)
     J_o, B = compute_obstacle_rows(key_points, key_jacobians, inputs.obstacles, inputs.d, inputs.g)
-    lb, ub = compute_escape_velocity_box(theta, inputs.limits, inputs.alpha)
+    description = (
+        f"ch. 4 MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
+        f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
+    )
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("task", J, compute_task_velocity(x, inputs.x_d, inputs.xd_dot, inputs.k), "(4.11b)")],
         inequalities=[Constraint("obstacle", J_o, B, "(4.11d)")],
-        lb=lb,
-        ub=ub,
-        box_name="escape_velocity",
-        box_equation="(4.11c)",
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=4,
-            scenario=scenario,
-            theta=theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=(
-                f"ch. 4 MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
-                f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
-            ),
-        ),
+        **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(4.11c)"),
+        metadata=Metadata(problem_id, 4, scenario, theta, inputs.t, EQUATIONS, description),
     )
 
 

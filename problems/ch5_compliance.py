@@ -25,7 +25,7 @@ from qpbench.exceptions import ModelError
 from qpbench.qp import QP, Constraint, Metadata
 
 from .class_k import ClassK
-from .limits import JointLimits, compute_escape_velocity_box
+from .limits import JointLimits, escape_velocity_block
 from .obstacles import Obstacle, compute_obstacle_rows
 from .robots import Robot
 
@@ -88,24 +88,15 @@ def build_ch5_qp(inputs: Ch5Inputs, problem_id: str = "ch5", scenario: str = "")
     x = robot.compute_position(theta)
     key_points, key_jacobians = robot.compute_key_points(theta)
     J_o, B = compute_obstacle_rows(key_points, key_jacobians, inputs.obstacles, inputs.d, inputs.g)
-    lb, ub = compute_escape_velocity_box(theta, inputs.limits, inputs.alpha)
+    description = (
+        f"ch. 5 compliance QP on {robot.name}, |F_d| = {np.linalg.norm(inputs.F_d):g} N, "
+        f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}, {len(inputs.obstacles)} obstacle(s)"
+    )
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("compliance", robot.compute_jacobian(theta), compute_compliance_velocity(x, inputs), "(5.11b)")],
         inequalities=[Constraint("obstacle", J_o, B, "(5.11d)")],
-        lb=lb,
-        ub=ub,
-        box_name="escape_velocity",
-        box_equation="(5.11c)",
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=5,
-            scenario=scenario,
-            theta=theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=(f"ch. 5 compliance QP on {robot.name}, |F_d| = {np.linalg.norm(inputs.F_d):g} N, "
-                         f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}, {len(inputs.obstacles)} obstacle(s)"),
-        ),
+        **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(5.11c)"),
+        metadata=Metadata(problem_id, 5, scenario, theta, inputs.t, EQUATIONS, description),
     )

@@ -23,7 +23,7 @@ import numpy as np
 
 from qpbench.qp import QP, Constraint, Metadata
 
-from .limits import JointLimits, compute_escape_velocity_box
+from .limits import JointLimits, escape_velocity_block
 from .robots import Robot
 
 EQUATIONS = ("(6.7)", "(6.12)", "(6.14)", "(6.16)", "(6.17)", "(6.18)", "(6.20a)", "(6.20b)", "(6.20c)", "(6.20d)")
@@ -113,8 +113,11 @@ def build_ch6_qp(inputs: Ch6Inputs, problem_id: str = "ch6", scenario: str = "")
     torque_term = H.T @ J.T @ inputs.F_d if inputs.torque_objective else np.zeros(robot.n)
     tau = J.T @ inputs.F
     feedforward = J.T @ inputs.Fd_dot
-    lb, ub = compute_escape_velocity_box(theta, inputs.limits, inputs.alpha)
     objective = "with" if inputs.torque_objective else "without"
+    description = (
+        f"ch. 6 motion-force QP on {robot.name}, {objective} the torque-rate objective, "
+        f"k_f = {inputs.k_f:g} N/m"
+    )
     return QP.from_blocks(
         2.0 * AJ.T @ AJ,
         torque_term - 2.0 * AJ.T @ r_r,
@@ -128,18 +131,6 @@ def build_ch6_qp(inputs: Ch6Inputs, problem_id: str = "ch6", scenario: str = "")
                 "(6.18)",
             )
         ],
-        lb=lb,
-        ub=ub,
-        box_name="escape_velocity",
-        box_equation="(6.17)",
-        metadata=Metadata(
-            problem_id=problem_id,
-            chapter=6,
-            scenario=scenario,
-            theta=theta,
-            t=inputs.t,
-            equations=EQUATIONS,
-            description=(f"ch. 6 motion-force QP on {robot.name}, {objective} the torque-rate objective, "
-                         f"k_f = {inputs.k_f:g} N/m"),
-        ),
+        **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(6.17)"),
+        metadata=Metadata(problem_id, 6, scenario, theta, inputs.t, EQUATIONS, description),
     )

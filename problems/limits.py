@@ -43,3 +43,13 @@ def compute_escape_velocity_box(
         lb = np.maximum(alpha * (limits.theta_min - theta), limits.dtheta_min)
         ub = np.minimum(alpha * (limits.theta_max - theta), limits.dtheta_max)
     return lb, ub
+
+
+def escape_velocity_block(theta: np.ndarray, limits: JointLimits, alpha: float, equation: str) -> dict:
+    """The escape-velocity box as keyword arguments of :meth:`qpbench.qp.QP.from_blocks`.
+
+    ``lb``, ``ub`` from :func:`compute_escape_velocity_box`, named ``escape_velocity`` and tagged
+    with the book ``equation`` it comes from.
+    """
+    lb, ub = compute_escape_velocity_box(theta, limits, alpha)
+    return {"lb": lb, "ub": ub, "box_name": "escape_velocity", "box_equation": equation}
