@@ -20,7 +20,7 @@ from qpbench.qp import QP, Constraint, Metadata
 
 from .class_k import ClassK
 from .limits import JointLimits, escape_velocity_block
-from .obstacles import PointObstacle, compute_obstacle_rows
+from .obstacles import PointObstacle, obstacle_constraint
 from .paths import compute_task_velocity
 from .robots import Robot
 
@@ -73,8 +73,6 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
     robot, theta = inputs.robot, inputs.theta
     J = robot.compute_jacobian(theta)
     x = robot.compute_position(theta)
-    key_points, key_jacobians = robot.compute_key_points(theta)
-    J_o, B = compute_obstacle_rows(key_points, key_jacobians, inputs.obstacles, inputs.d, inputs.g)
     description = (
         f"ch. 4 MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
         f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
@@ -83,7 +81,7 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("task", J, compute_task_velocity(x, inputs.x_d, inputs.xd_dot, inputs.k), "(4.11b)")],
-        inequalities=[Constraint("obstacle", J_o, B, "(4.11d)")],
+        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(4.11d)")],
         **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(4.11c)"),
         metadata=Metadata(problem_id, 4, scenario, theta, inputs.t, EQUATIONS, description),
     )

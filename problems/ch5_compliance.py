@@ -26,7 +26,7 @@ from qpbench.qp import QP, Constraint, Metadata
 
 from .class_k import ClassK
 from .limits import JointLimits, escape_velocity_block
-from .obstacles import Obstacle, compute_obstacle_rows
+from .obstacles import Obstacle, obstacle_constraint
 from .robots import Robot
 
 EQUATIONS = ("(5.3)", "(5.4)", "(5.10)", "(5.11a)", "(5.11b)", "(5.11c)", "(5.11d)")
@@ -86,8 +86,6 @@ def build_ch5_qp(inputs: Ch5Inputs, problem_id: str = "ch5", scenario: str = "")
     """Canonical QP of (5.11): ``P = I``, compliance equality, obstacle rows, escape-velocity box."""
     robot, theta = inputs.robot, inputs.theta
     x = robot.compute_position(theta)
-    key_points, key_jacobians = robot.compute_key_points(theta)
-    J_o, B = compute_obstacle_rows(key_points, key_jacobians, inputs.obstacles, inputs.d, inputs.g)
     description = (
         f"ch. 5 compliance QP on {robot.name}, |F_d| = {np.linalg.norm(inputs.F_d):g} N, "
         f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}, {len(inputs.obstacles)} obstacle(s)"
@@ -96,7 +94,7 @@ def build_ch5_qp(inputs: Ch5Inputs, problem_id: str = "ch5", scenario: str = "")
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("compliance", robot.compute_jacobian(theta), compute_compliance_velocity(x, inputs), "(5.11b)")],
-        inequalities=[Constraint("obstacle", J_o, B, "(5.11d)")],
+        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(5.11d)")],
         **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(5.11c)"),
         metadata=Metadata(problem_id, 5, scenario, theta, inputs.t, EQUATIONS, description),
     )

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qpbench.exceptions import ModelError
+from qpbench.qp import Constraint
 
 from .class_k import ClassK
 
@@ -99,3 +100,11 @@ def compute_obstacle_rows(
             bounds.append(float(g.signed(np.array(distance - d))) - u @ obstacle.velocity_or_zero())
     n = key_jacobians.shape[2]
     return np.array(rows).reshape(-1, n), np.array(bounds)
+
+
+def obstacle_constraint(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...], d: float, g: ClassK,
+                        equation: str) -> Constraint:
+    """The ``obstacle`` block ``J_o x <= B`` of ``robot``'s key points at ``theta`` ((4.11d), (5.11d))."""
+    key_points, key_jacobians = robot.compute_key_points(theta)
+    J_o, B = compute_obstacle_rows(key_points, key_jacobians, obstacles, d, g)
+    return Constraint("obstacle", J_o, B, equation)
