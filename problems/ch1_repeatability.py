@@ -45,6 +45,10 @@ class Ch1Inputs:
         Repeatability weight of (1.27) at this time (1/s).
     t :
         Scenario time (s).
+    x_nominal : (n,), optional
+        Joint velocity to stay close to besides ``K alpha`` (rad/s): with ``theta_dot_j`` of
+        (1.26b) here and ``v_ref = J_hat theta_dot_j`` the optimum is exactly (1.26a),
+        ``theta_dot_j + (I - J^+ J) K alpha``, null-space part of ``theta_dot_j`` included.
     """
 
     robot: Robot
@@ -54,6 +58,7 @@ class Ch1Inputs:
     v_ref: np.ndarray
     K: float
     t: float | None = None
+    x_nominal: np.ndarray | None = None
 
 
 def compute_repeatability_weight(t: float, period: float, K_max: float) -> float:
@@ -69,10 +74,11 @@ def build_ch1_qp(inputs: Ch1Inputs, problem_id: str = "ch1", scenario: str = "")
     robot = inputs.robot
     J_hat = robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)
     alpha = inputs.theta_ini - inputs.theta  # (1.25)
+    nominal = np.zeros(robot.n) if inputs.x_nominal is None else inputs.x_nominal
     description = f"ch. 1 pseudo-inverse + null-space repeatability on {robot.name}, K = {inputs.K:g}"
     return QP.from_blocks(
         np.eye(robot.n),
-        -inputs.K * alpha,
+        -(nominal + inputs.K * alpha),
         equalities=[Constraint("task", J_hat, inputs.v_ref, "(1.26b)")],
         metadata=Metadata(problem_id, 1, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )
@@ -82,4 +88,6 @@ def compute_pseudo_inverse_command(inputs: Ch1Inputs) -> np.ndarray:
     """The book's closed form ``J^+ v_ref + (I - J^+ J) K alpha`` (1.11c)/(1.26c), a test oracle."""
     J = inputs.robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)
     J_pinv = J.T @ np.linalg.inv(J @ J.T)
-    return J_pinv @ inputs.v_ref + (np.eye(J.shape[1]) - J_pinv @ J) @ (inputs.K * (inputs.theta_ini - inputs.theta))
+    nominal = np.zeros(J.shape[1]) if inputs.x_nominal is None else inputs.x_nominal
+    null = np.eye(J.shape[1]) - J_pinv @ J
+    return J_pinv @ inputs.v_ref + null @ (nominal + inputs.K * (inputs.theta_ini - inputs.theta))

@@ -68,12 +68,24 @@ def _metric(scenario: str, name: str) -> Callable[[dict], float]:
     return measure
 
 
-def _steady(scenario: str, measure_name: str) -> Callable[[dict], float]:
-    """Largest value of a per-tick measure after the steady time (t > 5 s)."""
+def _steady(scenario: str, measure_name: str, after: float = STEADY_AFTER) -> Callable[[dict], float]:
+    """Largest value of a per-tick measure after the steady time (default t > 5 s)."""
 
     def measure(runs: dict) -> float:
         trajectory = runs[scenario][0]
-        return float(trajectory.measures[measure_name][trajectory.t > STEADY_AFTER].max())
+        return float(trajectory.measures[measure_name][trajectory.t > after].max())
+
+    return measure
+
+
+def _drift_at_periods(scenario: str) -> Callable[[dict], float]:
+    """Largest ``||theta - theta_ini||`` (rad) at the ends of the periods after the first."""
+
+    def measure(runs: dict) -> float:
+        trajectory, simulated = runs[scenario]
+        ends = np.arange(2, int(simulated.duration / simulated.period + 1e-9) + 1) * simulated.period
+        ticks = np.minimum(np.round(ends / simulated.dt).astype(int), len(trajectory.t)) - 1
+        return float(trajectory.measures["joint_drift"][ticks].max())
 
     return measure
 
@@ -132,10 +144,18 @@ def _near(value: float) -> Callable[[float], bool]:
 NOT_SIMULATED = "the scenario of this section is not simulated yet (issue 3)"
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("ch1-error", "1.4.2-1.4.3", "tracking error < 1 mm with parameter estimation", "tracking error (m)",
-          "< 1e-3", missing=NOT_SIMULATED),
-    Claim("ch1-repeat", "1.4.4", "||theta - theta_ini|| = 0 at t = T, 2T, ...", "joint drift per cycle (rad)", "0",
-          missing=NOT_SIMULATED),
+    Claim("ch1-error", "1.4.2, Fig. 1.3b", "tracking error < 1 mm with parameter estimation ((1.26d) as printed)",
+          "max error for t > T (m)", "< 1e-3", ("ch1-circle-estimation",),
+          _steady("ch1-circle-estimation", "tracking_error", after=np.pi), lambda v: v < 1e-3),
+    Claim("ch1-error-corrected", "1.4.2, Fig. 1.3b", "the same with the filter-only adaptation law",
+          "max error for t > T (m)", "< 1e-3", ("ch1-circle-estimation-filter-only",),
+          _steady("ch1-circle-estimation-filter-only", "tracking_error", after=np.pi), lambda v: v < 1e-3),
+    Claim("ch1-repeat", "1.4.3, Fig. 1.4d", "||theta - theta_ini|| = 0 at t = T, 2T, ... ((1.26) as printed)",
+          "max drift at t = 2T, 3T (rad)", "0", ("ch1-circle-repeatability",),
+          _drift_at_periods("ch1-circle-repeatability"), lambda v: v < CHECKS["claim_joint_drift"]),
+    Claim("ch1-repeat-corrected", "1.4.3, Fig. 1.4d", "the same with theta_dot_j damped and filter-only adaptation",
+          "max drift at t = 2T, 3T (rad)", "0", ("ch1-circle-repeatability-corrected",),
+          _drift_at_periods("ch1-circle-repeatability-corrected"), lambda v: v < CHECKS["claim_joint_drift"]),
     Claim("ch2-settling", "2.4.3, Fig. 2.4b", "convergence time about 0.5 s (circle)", "time until error < 1 mm (s)",
           "~0.5", ("ch2-circle",), _settling_time("ch2-circle", 1e-3), lambda v: v <= 1.0),
     Claim("ch2-speed-limit", "2.4.2-2.4.4", "u never exceeds its limit |u| <= 2 rad/s", "limit violation (rad/s)",

@@ -85,6 +85,8 @@ CHECKS: dict[str, float] = {
     "rnn_primal_distance": 1e-6,
     # A book number counts as reproduced within this relative deviation (claims table).
     "claim_relative": 0.1,
+    # "||theta - theta_ini|| = 0 at t = T, 2T": joint drift counted as zero (rad).
+    "claim_joint_drift": 1e-2,
     # A force that "converges to F_d": steady force error (N).
     "claim_force_error": 0.1,
     # Compiled and pure-NumPy integration of the same network: same trajectory (max-norm).

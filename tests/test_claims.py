@@ -20,8 +20,9 @@ def test_unsimulated_claims_are_not_measurable_with_a_reason():
     assert rows and all(r["verdict"] == NOT_MEASURABLE and r["reason"] for r in rows)
 
 
-def test_chapter_4_and_5_claims_are_reproduced_with_a_reference_solver():
-    claims = tuple(c for c in CLAIMS if c.key in ("ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force"))
+def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver():
+    claims = tuple(c for c in CLAIMS if c.key in (
+        "ch1-error-corrected", "ch1-repeat-corrected", "ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force"))
     rows = evaluate_claims(lambda scenario: get_solver(loop_solver_name()), claims)
     assert [r["verdict"] for r in rows] == [REPRODUCED] * len(claims), rows
 

@@ -202,6 +202,21 @@ class Robot:
         J0 = zero.compute_jacobian(theta)
         return J0 + sum(a_i * (unit.compute_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
 
+    def compute_jacobian_time_variation(self, theta: np.ndarray, v: np.ndarray, a_hat: np.ndarray | None = None) -> np.ndarray:
+        """``dJ/dt`` of the end effector along joint velocity ``v`` (task rows), with lengths ``a_hat`` if given.
+
+        The time variation is linear in the lengths as ``J`` is (book (1.13) uses ``J_hat_dot``).
+        """
+        theta, v = self._check_theta(theta), np.asarray(v, dtype=float)
+        if a_hat is not None:
+            zero, units = self._parameter_basis
+            dJ0 = zero.compute_jacobian_time_variation(theta, v)
+            return dJ0 + sum(a_i * (unit.compute_jacobian_time_variation(theta, v) - dJ0) for a_i, unit in zip(a_hat, units))
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, v)
+        pin.updateFramePlacements(self.model, self.data)
+        dJ = pin.getFrameJacobianTimeVariation(self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return dJ[self._axes, :]
+
     def compute_regressor(self, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Kinematic regressor ``Y(theta, v)``, shape ``(m, l)``: ``J(theta, a) v = Y a``, book (2.3).
 

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 from qpbench.exceptions import ScenarioError
 
+from .ch1 import CH1_SCENARIOS, Ch1Adaptive
 from .ch2 import Ch2Circle
 from .ch4 import Ch4SingleObstacle
 from .ch5 import CH5_SCENARIOS, Ch5Compliance
 from .ch6 import CH6_SCENARIOS, Ch6MotionForce
 
 #: Scenarios by name (``qpbench simulate NAME``).
-SCENARIOS = {Ch4SingleObstacle.name: Ch4SingleObstacle, Ch2Circle.name: Ch2Circle, **CH5_SCENARIOS, **CH6_SCENARIOS}
+SCENARIOS = {**CH1_SCENARIOS, Ch4SingleObstacle.name: Ch4SingleObstacle, Ch2Circle.name: Ch2Circle, **CH5_SCENARIOS, **CH6_SCENARIOS}
 
 
 def get_scenario(name: str, **overrides):
@@ -34,4 +35,4 @@ def get_scenario(name: str, **overrides):
         raise ScenarioError(f"scenario '{name}': {error}") from None
 
 
-__all__ = ["SCENARIOS", "Ch2Circle", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
+__all__ = ["SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
