@@ -31,6 +31,7 @@ import numpy as np
 from qpbench.qp import QP
 
 from ..ch1_repeatability import Ch1Inputs, build_ch1_qp, compute_repeatability_weight
+from ..limits import JointLimits
 from ..robots import Robot, planar4
 from ..robots.planar4 import NOMINAL_LINK_LENGTHS
 
@@ -82,10 +83,8 @@ class Ch1Adaptive:
     damp_theta_dot_j: bool = False
 
     @property
-    def limits(self):
+    def limits(self) -> JointLimits:
         """Chapter 1 has no joint limits (infinite)."""
-        from ..limits import JointLimits
-
         return JointLimits.symmetric(self.robot.n, np.inf, np.inf)
 
     def initial_state(self) -> State:
