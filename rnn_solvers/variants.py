@@ -90,6 +90,29 @@ def build_ch2_printed(qp: QP) -> AffineNetwork:
     return _network(qp, K, c, None, y_sign=1.0, z_sign=1.0)
 
 
+def _ch3_matrix(qp: QP, couple: bool) -> AffineNetwork:
+    """(3.8)/(3.11a-b): ``eps w' = -w + P(-J^T l)``, ``eps l' = [J w] - x_r'`` (``y = l``)."""
+    _require_mvn(qp, 3, ("admittance",))
+    n, m = qp.n, qp.n_eq
+    K = np.zeros((n + m, n + m))
+    K[:n, n:] = -qp.A.T
+    if couple:
+        K[n:, :n] = qp.A
+    K[n:, n:] = np.eye(m)
+    c = np.concatenate([np.zeros(n), -qp.b])
+    return _network(qp, K, c, None, y_sign=1.0, z_sign=1.0)
+
+
+def build_ch3_printed(qp: QP) -> AffineNetwork:
+    """(3.8a-b) as printed: ``eps lambda' = -K_d^{-1} F_d + K_d^{-1} K_p (x - x_d) - xd_dot`` has no ``J w`` term."""
+    return _ch3_matrix(qp, couple=False)
+
+
+def build_ch3_corrected(qp: QP) -> AffineNetwork:
+    """(3.8) with the ``J w`` term of (3.11b): ``eps lambda' = J w - x_r'``."""
+    return _ch3_matrix(qp, couple=True)
+
+
 def _ch4_matrix(qp: QP, B_sign: float) -> AffineNetwork:
     _require_mvn(qp, 4, ("task", "obstacle"))
     A, b, G, h, _, _ = qp_blocks(qp)
@@ -174,6 +197,9 @@ VARIANTS: dict[str, Variant] = {
         Variant("rnn-generic", "SPEC 5, (4.24)", build_generic, "projection network for the canonical QP"),
         Variant("rnn-lvi", "LVI-PDNN", build_lvi, "(I + M^T)-scaled primal-dual network, for merely PSD P"),
         Variant("rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed"),
+        Variant("rnn-ch3-printed", "(3.8a-b)", build_ch3_printed, "chapter 3 nominal network as printed"),
+        Variant("rnn-ch3-corrected", "(3.8a), (3.11b)", build_ch3_corrected,
+                "chapter 3 network with the J omega term of (3.11b)"),
         Variant("rnn-ch4-printed", "(4.15a-c)", build_ch4_printed, "chapter 4 network as printed"),
         Variant(
             "rnn-ch4-424-printed", "(4.24), F_3 as printed", build_ch4_424_printed,

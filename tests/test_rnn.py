@@ -32,13 +32,15 @@ def feasible(default_suite):
 
 
 def test_rnn_solvers_are_registered():
-    assert {"rnn-generic", "rnn-lvi", "rnn-ch2-printed", "rnn-ch4-printed", "rnn-ch4-424-printed"} <= set(list_solvers())
+    assert {"rnn-generic", "rnn-lvi", "rnn-ch2-printed", "rnn-ch3-printed", "rnn-ch3-corrected", "rnn-ch4-printed",
+            "rnn-ch4-424-printed", "rnn-ch6-printed", "rnn-ch6-corrected"} <= set(list_solvers())
     assert get_solver("rnn-generic-rk4").name == "rnn-generic-rk4"
 
 
 @pytest.mark.parametrize(
     "chapter, variant",
-    [(2, "rnn-generic"), (2, "rnn-ch2-printed"), (2, "rnn-lvi"), (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi")],
+    [(2, "rnn-generic"), (2, "rnn-ch2-printed"), (2, "rnn-lvi"), (3, "rnn-ch3-corrected"),
+     (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi")],
 )
 def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, chapter, variant):
     for qp, x_ref in feasible[chapter]:
@@ -47,9 +49,10 @@ def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, c
         assert verdict.primal_distance <= CHECKS["rnn_primal_distance"]
 
 
-def test_compact_form_424_as_printed_does_not_reach_the_optimum(feasible):
-    qp, x_ref = feasible[4][0]
-    assert judge("rnn-ch4-424-printed", qp, x_ref).verdict != VERDICTS[0]
+@pytest.mark.parametrize("chapter, variant", [(4, "rnn-ch4-424-printed"), (3, "rnn-ch3-printed")])
+def test_suspected_misprints_do_not_reach_the_optimum(feasible, chapter, variant):
+    qp, x_ref = feasible[chapter][0]
+    assert judge(variant, qp, x_ref).verdict != VERDICTS[0]
 
 
 def test_cold_solve_is_certified_at_every_profile(feasible):
