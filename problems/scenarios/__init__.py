@@ -10,13 +10,13 @@ from __future__ import annotations
 from qpbench.exceptions import ScenarioError
 
 from .ch1 import CH1_SCENARIOS, Ch1Adaptive
-from .ch2 import Ch2Circle
-from .ch4 import Ch4SingleObstacle
+from .ch2 import CH2_SCENARIOS, Ch2Circle
+from .ch4 import CH4_SCENARIOS, Ch4SingleObstacle
 from .ch5 import CH5_SCENARIOS, Ch5Compliance
 from .ch6 import CH6_SCENARIOS, Ch6MotionForce
 
 #: Scenarios by name (``qpbench simulate NAME``).
-SCENARIOS = {**CH1_SCENARIOS, Ch4SingleObstacle.name: Ch4SingleObstacle, Ch2Circle.name: Ch2Circle, **CH5_SCENARIOS, **CH6_SCENARIOS}
+SCENARIOS = {**CH1_SCENARIOS, **CH2_SCENARIOS, **CH4_SCENARIOS, **CH5_SCENARIOS, **CH6_SCENARIOS}
 
 
 def get_scenario(name: str, **overrides):

@@ -1,8 +1,9 @@
-"""Sect. 2.4.3: JACO2 tracks a tilted circle with the adaptive Jacobian (chapter 2)."""
+"""Sect. 2.4.2-2.4.3: JACO2 regulates to a point or tracks a tilted circle with the adaptive Jacobian (chapter 2)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -72,3 +73,12 @@ class Ch2Circle:
         """Tracking error (m)."""
         x_d, _ = self.path(t)
         return {"tracking_error": float(np.linalg.norm(x_d - self.robot.compute_position(state["theta"])))}
+
+
+
+#: Sect. 2.4.2: regulation to the fixed point [0.3, 0.4, 0.4] m (same start and gains).
+CH2_SCENARIOS = {
+    "ch2-circle": Ch2Circle,
+    "ch2-fixed-point": partial(Ch2Circle, name="ch2-fixed-point", section="2.4.2", duration=5.0,
+                               path=CirclePath(np.array([0.3, 0.4, 0.4]), 0.0, 0.0, tilted_basis(0.0))),
+}

@@ -1,8 +1,10 @@
-"""Sect. 4.4.2: the planar arm tracks a circle past a point obstacle (chapter 4)."""
+"""Sect. 4.4.2-4.4.5: the planar arm tracks a circle past point obstacles (chapter 4)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
+from typing import Callable
 
 import numpy as np
 
@@ -75,3 +77,28 @@ class Ch4SingleObstacle:
             "tracking_error": float(np.linalg.norm(x_d - x)),
             "min_distance": float(compute_distances(key_points, self.obstacles).min()),
         }
+
+
+def _variant(name: str, section: str, **fields) -> Callable[..., Ch4SingleObstacle]:
+    return partial(Ch4SingleObstacle, name=name, section=section, **fields)
+
+
+#: Sect. 4.4.3-4.4.5. The class-K comparison's common gain K is not given: K = 200, as in
+#: Sect. 4.4.2. The rectangle case gives no path or start: those of Sect. 4.4.2. The two-obstacle
+#: start, printed "[1.5, -1 -1, 0]" and read [1.5, -1, -1, 0], puts A1 0.093 m from O1, inside
+#: d = 0.1: every tick is then infeasible for a reference solver.
+CH4_SCENARIOS: dict[str, Callable[..., Ch4SingleObstacle]] = {
+    "ch4-single-obstacle": Ch4SingleObstacle,
+    **{f"ch4-classk-{kind}": _variant(f"ch4-classk-{kind}", "4.4.3", g=ClassK(kind, 200.0))
+       for kind in ("quadratic", "linear", "tanh5", "tanh10")},
+    "ch4-two-obstacles": _variant(
+        "ch4-two-obstacles", "4.4.4", duration=20.0,
+        obstacles=(PointObstacle(np.array([0.1, 0.25])), PointObstacle(np.array([0.0, 0.4]))),
+        path=CirclePath(np.array([0.45, 0.4]), 0.1, 0.5, np.eye(2)),
+        theta0=np.array([1.5, -1.0, -1.0, 0.0]), g=ClassK("sigmoid", 200.0),
+    ),
+    "ch4-rectangle": _variant(
+        "ch4-rectangle", "4.4.5",
+        obstacles=tuple(PointObstacle(np.array([x, 0.55])) for x in (0.05, 0.15, 0.25, 0.35)),
+    ),
+}
