@@ -141,8 +141,6 @@ def _near(value: float) -> Callable[[float], bool]:
     return lambda measured: abs(measured - value) <= CHECKS["claim_relative"] * abs(value)
 
 
-NOT_SIMULATED = "the scenario of this section is not simulated yet (issue 3)"
-
 CLAIMS: tuple[Claim, ...] = (
     Claim("ch1-error", "1.4.2, Fig. 1.3b", "tracking error < 1 mm with parameter estimation ((1.26d) as printed)",
           "max error for t > T (m)", "< 1e-3", ("ch1-circle-estimation",),
@@ -163,7 +161,13 @@ CLAIMS: tuple[Claim, ...] = (
           lambda v: v <= 1.0),
     Claim("ch2-speed-limit", "2.4.2-2.4.4", "u never exceeds its limit |u| <= 2 rad/s", "limit violation (rad/s)",
           "0", ("ch2-circle",), _metric("ch2-circle", "dtheta_limit_violation"), lambda v: v <= 1e-9),
-    Claim("ch3-limits", "3.4.2-3.4.3", "joint limits never exceeded", "limit violation", "0", missing=NOT_SIMULATED),
+    Claim("ch3-limits", "3.4.3 (1), Fig. 3.5", "joint angles and velocities never exceed their limits",
+          "largest angle or velocity limit violation (rad, rad/s)", "0", ("ch3-fixed-points",),
+          lambda runs: max(_metric("ch3-fixed-points", "theta_limit_violation")(runs),
+                           _metric("ch3-fixed-points", "dtheta_limit_violation")(runs)), lambda v: v <= 1e-9),
+    Claim("ch3-force", "3.4.3 (1), Fig. 3.5", "contact force converges to F_d = 20 N with adapting K_p, K_d",
+          "force error at the end (N)", "0", ("ch3-fixed-points",), _final("ch3-fixed-points", "force_error"),
+          lambda v: v <= CHECKS["claim_force_error"]),
     Claim("ch4-steady-error", "4.4.2, Fig. 4.3c", "steady tracking error < 1e-4 m", "max error for t > 5 s (m)",
           "< 1e-4", ("ch4-single-obstacle",), _metric("ch4-single-obstacle", "steady_tracking_error_max"),
           lambda v: v < CHECKS["ch4_steady_tracking_error"]),

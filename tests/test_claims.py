@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, evaluate_claims
+from problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
 from problems.suite import loop_solver_name
 from qpbench.solvers import get_solver
 
@@ -15,14 +15,16 @@ def test_every_claim_is_data_with_a_measurement_or_a_reason():
         assert bool(claim.missing) != bool(claim.scenarios and claim.measure and claim.holds)
 
 
-def test_unsimulated_claims_are_not_measurable_with_a_reason():
-    rows = evaluate_claims(lambda scenario: get_solver("daqp"), tuple(c for c in CLAIMS if c.missing))
-    assert rows and all(r["verdict"] == NOT_MEASURABLE and r["reason"] for r in rows)
+def test_a_claim_without_its_experiment_is_not_measurable_with_the_reason():
+    claim = Claim("ch9-x", "9.9", "a claim", "a quantity", "1", missing="the experiment is not simulated")
+    rows = evaluate_claims(lambda scenario: get_solver("daqp"), (claim,))
+    assert rows[0]["verdict"] == NOT_MEASURABLE and rows[0]["reason"] == "the experiment is not simulated"
 
 
 def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver():
     claims = tuple(c for c in CLAIMS if c.key in (
-        "ch1-error-corrected", "ch1-repeat-corrected", "ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force"))
+        "ch1-error-corrected", "ch1-repeat-corrected", "ch2-fixed-point-settling", "ch3-limits",
+        "ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force"))
     rows = evaluate_claims(lambda scenario: get_solver(loop_solver_name()), claims)
     assert [r["verdict"] for r in rows] == [REPRODUCED] * len(claims), rows
 

@@ -11,12 +11,13 @@ from qpbench.exceptions import ScenarioError
 
 from .ch1 import CH1_SCENARIOS, Ch1Adaptive
 from .ch2 import CH2_SCENARIOS, Ch2Circle
+from .ch3 import CH3_SCENARIOS, Ch3Admittance
 from .ch4 import CH4_SCENARIOS, Ch4SingleObstacle
 from .ch5 import CH5_SCENARIOS, Ch5Compliance
 from .ch6 import CH6_SCENARIOS, Ch6MotionForce
 
 #: Scenarios by name (``qpbench simulate NAME``).
-SCENARIOS = {**CH1_SCENARIOS, **CH2_SCENARIOS, **CH4_SCENARIOS, **CH5_SCENARIOS, **CH6_SCENARIOS}
+SCENARIOS = {**CH1_SCENARIOS, **CH2_SCENARIOS, **CH3_SCENARIOS, **CH4_SCENARIOS, **CH5_SCENARIOS, **CH6_SCENARIOS}
 
 
 def get_scenario(name: str, **overrides):
@@ -35,4 +36,4 @@ def get_scenario(name: str, **overrides):
         raise ScenarioError(f"scenario '{name}': {error}") from None
 
 
-__all__ = ["SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
+__all__ = ["SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch3Admittance", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
