@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .exceptions import ProblemError
 from .qp import QP
 from .tolerances import Profile
 from .validation import as_vector
