@@ -1,11 +1,15 @@
 """Sect. 6.5: the planar arm presses on a surface while tracking a path (chapter 6).
 
-Book parameters (Sect. 6.5.1): k_f = 1000 N/mm (1e6 N/m), alpha = beta = 10, k = 8,
+Book parameters (Sect. 6.5.1): k_f = 1000 N/mm, alpha = beta = 10, k = 8,
 eps = 0.005, |theta| <= 2 rad, |dtheta| <= 2 rad/s, |tau| <= 10 N m; control period 10 ms
 (Sect. 6.6, Q6). The plant integrates the joint angles and measures the contact force of a
 penetration-only spring (damping 0) on the surface; the torque is ``tau = J^T F`` (6.8).
 Choices where the book is silent or inconsistent, kept here:
 
+- stiffness: k_f = 1000 N/m. As printed (1000 N/mm = 1e6 N/m) the fixed point never settles
+  in contact (the end effector hovers 0.16 mm above the surface, 10 N force error, with 10 ms or
+  1 ms ticks); with 1000 N/m the book's steady torques come out (3.7 / 4.3 N m). The printed
+  value runs as ``ch6-fixed-point-kf-as-printed``;
 - force sign: the fixed-point case writes ``F_d = [0, -10]`` (pressing on y = 0, the sign
   convention of (6.3)); the line case's ``F_d = [0, 20 - 2 cos 0.5t]`` is taken as pressing too,
   ``[0, -(20 - 2 cos 0.5t)]``;
@@ -80,7 +84,7 @@ class Ch6MotionForce:
     surface: object = field(default_factory=PlaneSurface)
     path: Signal = field(default_factory=lambda: _constant([0.3, 0.0]))
     force: Signal = field(default_factory=lambda: _constant([0.0, -10.0]))
-    k_f: float = 1e6
+    k_f: float = 1e3
     k: float = 8.0
     alpha: float = 10.0
     beta: float = 10.0
@@ -140,6 +144,7 @@ for _optimised, _suffix in ((True, ""), (False, "-without-optimization")):
         ("ch6-on-target", "6.5.3 (4)", {"theta0": np.array([1.8850, -1.8850, -1.2566, 0.0])}),
     ):
         CH6_SCENARIOS[_name + _suffix] = _variant(_name + _suffix, _section, torque_objective=_optimised, **_fields)
+CH6_SCENARIOS["ch6-fixed-point-kf-as-printed"] = _variant("ch6-fixed-point-kf-as-printed", "6.5.3 (1)", k_f=1e6)
 for _letter, _theta in zip("abcdef", (
     [0.9, -0.75, -1.5, -1.6], [1.8, -0.3, -1.6, 0.6], [1.9, -1.5, -1.6, -0.6],
     [0.5, -0.5, -1.6, -0.6], [0.7, -0.3, -2.0, 0.2], [0.3, -1.5, -1.6, -0.6],
