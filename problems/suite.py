@@ -1,8 +1,9 @@
 """The default static suite: closed-loop instances of the book's scenarios plus seeded random states.
 
 Instances are harvested every ``harvest_every`` ticks of the ch. 4 single-obstacle run
-(Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), both driven by a reference solver, and
-completed with seeded random states of all six chapters. The suite is deterministic; it is cached
+(Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), three times from the ch. 1, 3, 5 and 6
+closed loops, all driven by a reference solver, and completed with seeded random states of all
+six chapters. The suite is deterministic; it is cached
 as ``.npz`` files keyed by a hash of the code that builds it.
 """
 
@@ -33,7 +34,7 @@ from .obstacles import HalfPlaneObstacle, PointObstacle
 from .robots import iiwa, planar4
 from .robots.iiwa import NOMINAL_PARAMETERS as iiwa_nominal
 from .robots.planar4 import NOMINAL_LINK_LENGTHS
-from .scenarios import Ch2Circle, Ch4SingleObstacle
+from .scenarios import Ch2Circle, Ch4SingleObstacle, get_scenario
 from .simulation import simulate
 from .surfaces import PlaneSurface, compute_contact_force
 
@@ -216,10 +217,14 @@ def random_ch5(count: int, rng: np.random.Generator) -> list[QP]:
     return problems
 
 
+#: Further closed loops harvested three times each (at t = T/3, 2T/3 and the start).
+HARVESTED = ("ch1-circle-estimation-filter-only", "ch3-fixed-points", "ch5-wall", "ch6-fixed-point")
+
+
 def build_default_suite() -> list[QP]:
-    """Build the default suite from scratch (about 15 s)."""
+    """Build the default suite from scratch (about 35 s)."""
     rng = np.random.default_rng(SEED)
-    return (
+    problems = (
         harvest(Ch4SingleObstacle(), every=600)
         + random_ch4(12, rng)
         + harvest(Ch2Circle(), every=500)
@@ -229,6 +234,10 @@ def build_default_suite() -> list[QP]:
         + random_ch3(6, rng)
         + random_ch5(8, rng)
     )
+    for name in HARVESTED:
+        scenario = get_scenario(name)
+        problems += harvest(scenario, every=int(round(scenario.duration / scenario.dt / 3)))
+    return problems
 
 
 SUITES = {"default": build_default_suite}

@@ -2,7 +2,8 @@
 
 Keys ``P, q, G, h, A, b, lb, ub`` are those of :meth:`qpsolvers.Problem.save`, so
 :meth:`qpsolvers.Problem.load` (and qpbenchmark) read our files. An absent constraint set is
-stored as an empty array (``G`` of shape ``(0, n)``) rather than qpsolvers' pickled ``None``.
+stored as an empty array (``G`` of shape ``(0, n)``) and an absent box as infinite bounds,
+rather than qpsolvers' pickled ``None``; both read back as absent.
 Blocks and metadata go in one extra key, ``qpbench``, holding a JSON string.
 """
 
@@ -70,6 +71,9 @@ def load_qp(path: str | Path) -> QP:
     with data:
         arrays = {key: _optional(data, key) for key in KEYS}
         meta = json.loads(str(data[META_KEY])) if META_KEY in data.files else {}
+    lb, ub = arrays["lb"], arrays["ub"]
+    if lb is not None and ub is not None and np.all(np.isneginf(lb)) and np.all(np.isposinf(ub)):
+        arrays["lb"] = arrays["ub"] = None  # an infinite box is no box (how save_qp writes "none")
     for key in ("P", "q"):
         if arrays[key] is None:
             raise ProblemFileError(f"{path}: missing key '{key}' (expected qpsolvers keys {KEYS})")

@@ -2,8 +2,9 @@
 
 Importing this package registers, for every network of :data:`~rnn_solvers.variants.VARIANTS`,
 a compiled explicit-Euler cold-start solver under the variant's name (``rnn-generic``,
-``rnn-ch4-printed``, ...), plus reference integrations of the generic network:
-``rnn-generic-rk4``, ``rnn-generic-lsoda`` (SciPy) and ``rnn-generic-euler-python`` (pure NumPy).
+``rnn-ch4-printed``, ...), plus reference integrations of the generic network, left out of the
+default ``qpbench run`` (name them with ``--solver``): ``rnn-generic-rk4``, ``rnn-generic-lsoda``
+(SciPy) and ``rnn-generic-euler-python`` (pure NumPy).
 """
 
 from qpbench.solvers.registry import register_solver
@@ -14,7 +15,7 @@ from .variants import VARIANTS
 
 for _name in VARIANTS:
     register_solver(_name, lambda _name=_name: RNNSolver(_name))
-register_solver("rnn-generic-rk4", lambda: RNNSolver("rnn-generic", method="rk4"))
+register_solver("rnn-generic-rk4", lambda: RNNSolver("rnn-generic", method="rk4"), default=False)
 register_solver("rnn-generic-lsoda", lambda: RNNSolver("rnn-generic", method="lsoda"), default=False)
 register_solver("rnn-generic-euler-python", lambda: RNNSolver("rnn-generic", backend="python"), default=False)
 

@@ -24,10 +24,11 @@ def test_agrees_with_qpsolvers_solution_methods(default_suite, solver):
         if not solution.found:
             continue
         cert = compute_certificate(qp, solution.x, solution.y, solution.z, solution.z_box)
-        terms = [solution.x @ qp.P @ solution.x, qp.q @ solution.x]
-        terms += [qp.b @ solution.y] if qp.A is not None else []
-        terms += [qp.h @ solution.z] if qp.G is not None else []
-        terms += [np.abs(qp.lb @ solution.z_box), np.abs(qp.ub @ solution.z_box)] if qp.lb is not None else []
+        x, a = solution.x, np.abs
+        terms = [a(x) @ a(qp.P) @ a(x), a(qp.q) @ a(x)]  # magnitudes of every product in the sums
+        terms += [a(qp.b) @ a(solution.y)] if qp.A is not None else []
+        terms += [a(qp.h) @ a(solution.z)] if qp.G is not None else []
+        terms += [a(qp.lb) @ a(solution.z_box), a(qp.ub) @ a(solution.z_box)] if qp.lb is not None else []
         tolerance = CHECKS["certificate_vs_qpsolvers"] + CHECKS["certificate_vs_qpsolvers_rel"] * sum(map(abs, terms))
         for ours, theirs in [
             (cert.primal_residual, solution.primal_residual()),

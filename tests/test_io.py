@@ -31,6 +31,14 @@ def test_no_pickle_and_qpsolvers_reads_our_file(tmp_path, default_suite):
     assert np.max(np.abs(ours.x - theirs.x)) < CHECKS["solver_agreement"]
 
 
+def test_absent_box_reads_back_as_absent(tmp_path):
+    from qpbench.qp import QP
+
+    qp = QP(np.eye(2), np.ones(2), A=np.ones((1, 2)), b=np.ones(1))
+    loaded = load_qp(save_qp(qp, tmp_path / "nobox"))
+    assert loaded.lb is None and loaded.ub is None and loaded.G is None
+
+
 def test_reads_file_written_by_qpsolvers(tmp_path, small_qp):
     problem = qpsolvers.Problem(small_qp.P, small_qp.q, None, None, small_qp.A, small_qp.b)
     path = tmp_path / "theirs.npz"

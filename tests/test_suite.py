@@ -6,7 +6,7 @@ from collections import Counter
 
 import numpy as np
 
-from problems.suite import classify_active_set, load_suite
+from problems.suite import HARVESTED, classify_active_set, load_suite
 from qpbench.tolerances import CHECKS
 
 
@@ -33,7 +33,7 @@ def test_suite_covers_chapters_active_sets_and_infeasible_instances(default_suit
     ids = [qp.problem_id for qp in default_suite]
     assert len(ids) == len(set(ids))
     assert {qp.metadata.chapter for qp in default_suite} == {1, 2, 3, 4, 5, 6}
-    assert {qp.metadata.scenario for qp in default_suite} == {"ch4-single-obstacle", "ch2-circle", "random"}
+    assert {qp.metadata.scenario for qp in default_suite} == {"ch4-single-obstacle", "ch2-circle", "random", *HARVESTED}
     labels = Counter(classify_active_set(qp) for qp in default_suite)
     assert labels["rows"] + labels["rows+bounds"] >= 5  # obstacle rows bind
     assert labels["bounds"] + labels["rows+bounds"] >= 5  # escape-velocity bounds bind
