@@ -36,13 +36,18 @@ class TrackingRNN(Solver):
         The network's time constant (s), e.g. 0.001 in Sect. 4.4.
     method :
         ``euler`` or ``rk4``; each tick takes the fewest equal steps of at most the stable step.
+    max_steps_per_tick :
+        Cap on those steps (stiff networks, e.g. chapter 6's, would need millions): past it the
+        tick runs with a larger step than the stable one, and a divergence is reported as such.
     """
 
-    def __init__(self, variant: str = "rnn-generic", eps: float = 1e-3, method: str = "euler") -> None:
+    def __init__(
+        self, variant: str = "rnn-generic", eps: float = 1e-3, method: str = "euler", max_steps_per_tick: int = 10_000
+    ) -> None:
         if not eps > 0:
             raise QPBenchError(f"eps must be > 0 (s), got {eps}")
         self.variant = VARIANTS[variant]
-        self.eps, self.method = eps, method
+        self.eps, self.method, self.max_steps_per_tick = eps, method, max_steps_per_tick
         self.name = f"{variant}-tracking"
         self.version = metadata.version("qpbench")
         self.dt: float | None = None
@@ -84,7 +89,7 @@ class TrackingRNN(Solver):
             return result
         xi = self._initial_state(qp, network.size)
         period_eps = self.dt / self.eps
-        steps = max(1, math.ceil(period_eps / stable_step(network)))
+        steps = min(max(1, math.ceil(period_eps / stable_step(network))), self.max_steps_per_tick)
         integration = integrate(network, xi, period_eps / steps, steps, 0.0, self.method)
         result.wall_time = time.perf_counter() - start
         result.iterations = integration.steps
