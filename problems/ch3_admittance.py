@@ -58,6 +58,9 @@ class Ch3Inputs:
         Joint limits and escape-velocity gain (1/s).
     k_position, k_orientation :
         Tangential position and orientation feedback gains (1/s), our choice (8).
+    orientation :
+        Whether the task has the 3 orientation rows (m = 6) or position only (m = 3, the
+        comparison of Sect. 3.4.2 "without considering the orientation control").
     t :
         Scenario time (s).
     """
@@ -78,6 +81,7 @@ class Ch3Inputs:
     alpha: float
     k_position: float = 8.0
     k_orientation: float = 8.0
+    orientation: bool = True
     t: float | None = None
 
 
@@ -91,13 +95,16 @@ def compute_admittance_velocity(inputs: Ch3Inputs) -> np.ndarray:
     admittance = (force - inputs.K_p * (inputs.x - inputs.x_d)) / inputs.K_d
     linear = inputs.xd_dot + normal_part @ admittance + (np.eye(3) - normal_part) @ (
         inputs.k_position * (inputs.x_d - inputs.x))
+    if not inputs.orientation:
+        return linear
     angular = inputs.k_orientation * pin.log3(inputs.R_d @ inputs.R.T)
     return np.concatenate([linear, angular])
 
 
 def build_ch3_qp(inputs: Ch3Inputs, problem_id: str = "ch3", scenario: str = "") -> QP:
-    """Canonical QP of (3.10): ``P = I``, 6-row admittance equality, escape-velocity box."""
+    """Canonical QP of (3.10): ``P = I``, 6-row (3 without orientation) admittance equality, escape-velocity box."""
     robot = inputs.robot
+    J = robot.compute_spatial_jacobian(inputs.theta, inputs.a_hat)
     description = (
         f"ch. 3 admittance QP on {robot.name}: F_d = {inputs.F_d:g} N along the normal, "
         f"K_p = {inputs.K_p:g}, K_d = {inputs.K_d:g}"
@@ -105,7 +112,7 @@ def build_ch3_qp(inputs: Ch3Inputs, problem_id: str = "ch3", scenario: str = "")
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
-        equalities=[Constraint("admittance", robot.compute_spatial_jacobian(inputs.theta, inputs.a_hat),
+        equalities=[Constraint("admittance", J if inputs.orientation else J[:3],
                                compute_admittance_velocity(inputs), "(3.10b)")],
         **escape_velocity_block(inputs.theta, inputs.limits, inputs.alpha, "(3.10c-d)"),
         metadata=Metadata(problem_id, 3, scenario, inputs.theta, inputs.t, EQUATIONS, description),

@@ -16,7 +16,7 @@ import numpy as np
 from qpbench.tolerances import CHECKS, PROFILES
 
 from .metrics import STEADY_AFTER, compute_metrics
-from .scenarios import get_scenario
+from .scenarios import fixed_controller, get_scenario
 from .simulation import Trajectory, simulate
 
 #: Verdicts.
@@ -168,6 +168,16 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("ch3-force", "3.4.3 (1), Fig. 3.5", "contact force converges to F_d = 20 N with adapting K_p, K_d",
           "force error at the end (N)", "0", ("ch3-fixed-points",), _final("ch3-fixed-points", "force_error"),
           lambda v: v <= CHECKS["claim_force_error"]),
+    Claim("ch3-jmpi-speed", "3.4.2, Fig. 3.4b", "the JMPI output is big at the start, ||theta_dot|| about 20 rad/s",
+          "peak ||u|| with JMPI (rad/s)", "~20", ("ch3-comparison-jmpi",), _metric("ch3-comparison-jmpi", "peak_speed"),
+          _near(20.0)),
+    Claim("ch3-jmpi-limit", "3.4.2, Fig. 3.4c", "with JMPI theta_6 exceeds its upper bound during 0.2-1 s",
+          "largest joint-angle limit violation with JMPI (rad)", "> 0", ("ch3-comparison-jmpi",),
+          _metric("ch3-comparison-jmpi", "theta_limit_violation"), lambda v: v > 0),
+    Claim("ch3-comparison-limits", "3.4.2, Fig. 3.4e-f", "the QP controller keeps joint angles and speeds in their limits",
+          "largest angle or velocity limit violation (rad, rad/s)", "0", ("ch3-comparison",),
+          lambda runs: max(_metric("ch3-comparison", "theta_limit_violation")(runs),
+                           _metric("ch3-comparison", "dtheta_limit_violation")(runs)), lambda v: v <= 1e-9),
     Claim("ch4-steady-error", "4.4.2, Fig. 4.3c", "steady tracking error < 1e-4 m", "max error for t > 5 s (m)",
           "< 1e-4", ("ch4-single-obstacle",), _metric("ch4-single-obstacle", "steady_tracking_error_max"),
           lambda v: v < CHECKS["ch4_steady_tracking_error"]),
@@ -219,7 +229,8 @@ def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS) -
         for name in claim.scenarios:
             if name not in runs:
                 scenario = get_scenario(name)
-                runs[name] = (simulate(scenario, make_solver(scenario), PROFILES["mid"]), scenario)
+                solver = fixed_controller(scenario) or make_solver(scenario)
+                runs[name] = (simulate(scenario, solver, PROFILES["mid"]), scenario)
         value = claim.measure(runs)
         failed = sum(runs[name][0].failures for name in claim.scenarios)
         verdict = REPRODUCED if np.isfinite(value) and claim.holds(value) else NOT_REPRODUCED

@@ -27,6 +27,7 @@ def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEA
         "final_tracking_error": float(error[-1]),
         "theta_limit_violation": float(max(np.max(theta - limits.theta_max), np.max(limits.theta_min - theta), 0.0)),
         "dtheta_limit_violation": float(max(np.max(u - limits.dtheta_max), np.max(limits.dtheta_min - u), 0.0)),
+        "peak_speed": float(np.linalg.norm(u, axis=1).max()),
         "failed_ticks": trajectory.failures,
         "ticks": len(t),
     }

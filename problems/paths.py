@@ -36,6 +36,34 @@ class CirclePath:
         return x_d, xd_dot
 
 
+@dataclass(frozen=True)
+class PolygonPath:
+    """Closed polygon through ``corners`` run at constant speed, once per ``period``.
+
+    Attributes
+    ----------
+    corners : (k, m)
+        Vertices in the order visited (m); the last edge returns to the first.
+    period :
+        Time of one lap (s).
+    """
+
+    corners: np.ndarray
+
+    period: float
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(x_d(t), xd_dot(t))`` in m and m/s."""
+        edges = np.roll(self.corners, -1, axis=0) - self.corners
+        lengths = np.linalg.norm(edges, axis=1)
+        speed = lengths.sum() / self.period
+        s = (t % self.period) * speed
+        i = min(int(np.searchsorted(np.cumsum(lengths), s, side="right")), len(lengths) - 1)
+        along = s - (np.cumsum(lengths)[i] - lengths[i])
+        direction = edges[i] / lengths[i]
+        return self.corners[i] + along * direction, speed * direction
+
+
 def tilted_basis(angle: float) -> np.ndarray:
     """Plane basis of a circle rotated by ``angle`` (rad) about the x axis (3-D task)."""
     c, s = np.cos(angle), np.sin(angle)

@@ -100,9 +100,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _loop_solver(name: str, scenario):
-    """The solver for a closed loop: an RNN variant runs in tracking mode with the scenario's eps."""
+    """The solver for a closed loop: an RNN variant runs in tracking mode with the scenario's eps.
+
+    A baseline scenario (``ch3-comparison-jmpi``) runs its own controller whatever is asked.
+    """
+    from problems.scenarios import fixed_controller
     from rnn_solvers import VARIANTS, TrackingRNN
 
+    if (fixed := fixed_controller(scenario)) is not None:
+        return fixed
     if name in VARIANTS:
         return TrackingRNN(name, eps=scenario.eps)
     return get_solver(name)

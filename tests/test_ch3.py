@@ -48,3 +48,27 @@ def test_estimated_lengths_change_only_the_linear_rows():
 def test_bad_interaction_parameters_raise():
     with pytest.raises(ModelError, match="K_p and K_d"):
         build_ch3_qp(_inputs(K_p=-1.0))
+
+
+def test_position_only_task_has_three_rows_and_jmpi_is_the_pseudo_inverse():
+    from qpbench.solvers import get_solver
+    from qpbench.tolerances import PROFILES
+
+    qp = build_ch3_qp(_inputs(orientation=False))
+    assert qp.block("admittance").size == 3
+    x = get_solver("jmpi").solve(qp, PROFILES["mid"]).x
+    assert np.allclose(x, np.linalg.pinv(qp.A) @ qp.b, atol=1e-12)
+
+
+def test_adaptation_moves_the_estimates_toward_the_true_interaction():
+    """(3.11c) with eta along the inward normal: F = W^T eta, so K_p_hat climbs from 4500 toward 5000."""
+    from problems.scenarios import get_scenario
+    from problems.simulation import simulate
+    from qpbench.solvers import get_solver
+    from qpbench.tolerances import PROFILES
+
+    trajectory = simulate(get_scenario("ch3-fixed-points", duration=2.0), get_solver("daqp"), PROFILES["mid"])
+    K_p_hat, force_error = trajectory.measures["K_p_hat"], trajectory.measures["force_error"]
+    settled = trajectory.t > 1.0
+    assert 4500.0 < K_p_hat[settled][0] < K_p_hat[-1] < 5000.0
+    assert np.all(np.diff(force_error[settled]) < 0)

@@ -100,3 +100,18 @@ def test_obstacle_row_keeps_distance_dynamics():
 def test_class_k_rejects_unknown_kind():
     with pytest.raises(ModelError, match="unknown"):
         ClassK("cubic", 1.0)
+
+
+def test_polygon_path_runs_its_edges_at_constant_speed_and_closes():
+    from problems.paths import PolygonPath
+
+    corners = np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2], [0.2, 0.3, 0.3]])
+    path = PolygonPath(corners, 12.56)
+    perimeter = np.sum(np.linalg.norm(np.roll(corners, -1, axis=0) - corners, axis=1))
+    times = np.linspace(0.0, 12.56, 2001)
+    points = np.array([path(t)[0] for t in times])
+    assert np.allclose(points[0], corners[0]) and np.allclose(points[-1], corners[0])
+    assert np.allclose([np.linalg.norm(path(t)[1]) for t in times], perimeter / 12.56)
+    finite_difference = np.diff(points, axis=0) / np.diff(times)[:, None]
+    mismatch = np.linalg.norm(finite_difference - np.array([path(t)[1] for t in times[:-1]]), axis=1)
+    assert np.sum(mismatch > 1e-9) <= len(corners)  # only the steps across a corner

@@ -8,6 +8,7 @@ velocity (``advance``) and reports what the book plots (``measure``).
 from __future__ import annotations
 
 from qpbench.exceptions import ScenarioError
+from qpbench.solvers import Solver, get_solver
 
 from .ch1 import CH1_SCENARIOS, Ch1Adaptive
 from .ch2 import CH2_SCENARIOS, Ch2Circle
@@ -36,4 +37,10 @@ def get_scenario(name: str, **overrides):
         raise ScenarioError(f"scenario '{name}': {error}") from None
 
 
-__all__ = ["SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch3Admittance", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
+def fixed_controller(scenario) -> Solver | None:
+    """The solver a baseline scenario always runs (``controller``, e.g. ``jmpi``), else None."""
+    name = getattr(scenario, "controller", None)
+    return get_solver(name) if name else None
+
+
+__all__ = ["fixed_controller", "SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch3Admittance", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]

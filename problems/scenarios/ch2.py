@@ -1,4 +1,10 @@
-"""Sect. 2.4.2-2.4.3: JACO2 regulates to a point or tracks a tilted circle with the adaptive Jacobian (chapter 2)."""
+"""Sect. 2.4.2-2.4.4: JACO2 regulates to a point, tracks a tilted circle or a "square" with the adaptive Jacobian (chapter 2).
+
+The square of Sect. 2.4.4 has the printed corners [0.3, 0.4, 0.4], [0.4, 0.3, 0.4],
+[0.3, 0.2, 0.2], [0.2, 0.3, 0.3] m: its edges are 0.141, 0.245, 0.173 and 0.173 m long and the
+corners are not coplanar, so it is a closed quadrilateral, run at constant speed with a lap of
+12.56 s as printed. The book gives no duration: one lap.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +17,7 @@ from qpbench.qp import QP
 
 from ..ch2_mvn import Ch2Inputs, build_ch2_qp
 from ..limits import JointLimits
-from ..paths import CirclePath, tilted_basis
+from ..paths import CirclePath, PolygonPath, tilted_basis
 from ..robots import Robot, jaco2
 from ..robots.jaco2 import NOMINAL_PARAMETERS
 
@@ -81,4 +87,7 @@ CH2_SCENARIOS = {
     "ch2-circle": Ch2Circle,
     "ch2-fixed-point": partial(Ch2Circle, name="ch2-fixed-point", section="2.4.2", duration=5.0,
                                path=CirclePath(np.array([0.3, 0.4, 0.4]), 0.0, 0.0, tilted_basis(0.0))),
+    "ch2-square": partial(Ch2Circle, name="ch2-square", section="2.4.4", duration=12.56,
+                          path=PolygonPath(np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2],
+                                                     [0.2, 0.3, 0.3]]), 12.56)),
 }

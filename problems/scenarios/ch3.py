@@ -7,8 +7,21 @@ eps = 0.002, F_d = 20 N; fixed points P1 = [0.2, -0.6, 0.094] then P2 = [0.2, -0
 t = 5 s; circle x_d = [-0.1 + 0.1 cos .5t, -0.6 - 0.1 sin .5t, 0.094]. Orientation held at the
 initial one. The environment is the spring-damper (3.4) with the true K_p, K_d, pushing only
 when penetrated. Adaptation as printed: (3.11c) ``W' = -Gamma1 eta (F_d - F)`` with
-``eta = [n.(x - x_d), n.(x_r' - xd_dot)]`` (normal components) and (3.11d)
+``eta = [n.(x - x_d), n.(x_r' - xd_dot)]`` along the inward normal ``n = -z`` (the direction in which
+(3.4) ``F = K_p (x - x_d) + K_d (x' - xd')`` is a pressing force, so that ``F = W^T eta``; with the
+outward normal the law climbs away from the true gains) and (3.11d)
 ``a_hat' = -Gamma2 Y^T (J_hat omega - x_dot)``. Control period (ours): 1 ms.
+
+Discretised at 1 ms, (3.11c) with Gamma1 = diag(5000, 3000) overshoots on the first tick (the
+robot starts 0.79 m from P1 and the admittance velocity is F_d / K_d = 1.3 m/s): K_d_hat leaves
+for 5e5 and the force never settles. The scenarios therefore project the estimates onto
+``K_p in [1000, 20000], K_d in [5, 100]`` (our choice; the standard projection modification of
+adaptive control), ``W_bounds``.
+
+Sect. 3.4.2 compares with the pseudo-inverse (JMPI) controller: exact K_p, K_d and lengths (the
+nominal network (3.8)), position task only, P1 printed as [0.2, 0.6, 0.094] (3.4.3 prints
+[0.2, -0.6, 0.094]; the iiwa is symmetric in y). ``ch3-comparison`` runs the QP with the solver
+asked for, ``ch3-comparison-jmpi`` always runs the JMPI baseline (``controller``).
 """
 
 from __future__ import annotations
@@ -37,6 +50,23 @@ def fixed_points(t: float) -> tuple[np.ndarray, np.ndarray]:
     return (np.array([0.2, -0.6, PLANE_Z]) if t < 5.0 else np.array([0.2, -0.4, PLANE_Z])), np.zeros(3)
 
 
+def comparison_point(t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sect. 3.4.2: ``P1 = [0.2, 0.6, 0.094]`` as printed."""
+    return np.array([0.2, 0.6, PLANE_Z]), np.zeros(3)
+
+
+def rhodonea(t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sect. 3.4.3 (3): ``[0.1 sin .4t cos .2t, 0.15 sin .4t sin .2t - 0.6, 0.094]``."""
+    s4, c4, s2, c2 = np.sin(0.4 * t), np.cos(0.4 * t), np.sin(0.2 * t), np.cos(0.2 * t)
+    return (np.array([0.1 * s4 * c2, 0.15 * s4 * s2 - 0.6, PLANE_Z]),
+            np.array([0.04 * c4 * c2 - 0.02 * s4 * s2, 0.06 * c4 * s2 + 0.03 * s4 * c2, 0.0]))
+
+
+def rhodonea_force(t: float) -> float:
+    """Sect. 3.4.3 (3): ``F_d = 20 + 5 sin(0.2 t)`` N."""
+    return 20.0 + 5.0 * np.sin(0.2 * t)
+
+
 def circle(t: float) -> tuple[np.ndarray, np.ndarray]:
     """Sect. 3.4.3 (2): ``[-0.1 + 0.1 cos .5t, -0.6 - 0.1 sin .5t, 0.094]``."""
     return (np.array([-0.1 + 0.1 * np.cos(0.5 * t), -0.6 - 0.1 * np.sin(0.5 * t), PLANE_Z]),
@@ -56,7 +86,7 @@ class Ch3Admittance:
     robot: Robot = field(default_factory=iiwa)
     theta0: np.ndarray = field(default_factory=lambda: np.array([0.0, np.pi / 3, 0.0, np.pi / 3, 0.0, np.pi / 3, 0.0]))
     path: Callable = fixed_points
-    F_d: float = 20.0
+    F_d: float | Callable[[float], float] = 20.0
     K_p: float = 5000.0
     K_d: float = 20.0
     K_p0: float = 4500.0
@@ -65,34 +95,47 @@ class Ch3Admittance:
     gamma1: tuple[float, float] = (5000.0, 3000.0)
     gamma2: float = 100.0
     alpha: float = 8.0
+    W_bounds: tuple[tuple[float, float], tuple[float, float]] = ((1000.0, 5.0), (20000.0, 100.0))
+    adapt: bool = True
+    orientation: bool = True
+    controller: str | None = None
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(7, 2.0, 2.0))
 
     def initial_state(self) -> State:
-        """Start posture, nominal estimates, no force."""
-        return {"theta": self.theta0.copy(), "W": np.array([self.K_p0, self.K_d0]), "a_hat": self.a_hat0.copy(),
+        """Start posture, nominal estimates (true values without adaptation), no force."""
+        W, a_hat = ([self.K_p0, self.K_d0], self.a_hat0) if self.adapt else (
+            [self.K_p, self.K_d], self.robot.true_parameters)
+        return {"theta": self.theta0.copy(), "W": np.array(W, dtype=float), "a_hat": np.array(a_hat, dtype=float),
                 "F": 0.0, "R_d": self.robot.compute_placement(self.theta0).rotation}
+
+    def desired_force(self, t: float) -> float:
+        """``F_d(t)`` (N)."""
+        return float(self.F_d(t)) if callable(self.F_d) else float(self.F_d)
 
     def _inputs(self, state: State, t: float) -> Ch3Inputs:
         placement = self.robot.compute_placement(state["theta"])
         x_d, xd_dot = self.path(t)
         return Ch3Inputs(self.robot, state["theta"], state["a_hat"], placement.translation, placement.rotation,
-                         x_d, xd_dot, state["R_d"], NORMAL, self.F_d, state["W"][0], state["W"][1],
-                         self.limits, self.alpha, t=t)
+                         x_d, xd_dot, state["R_d"], NORMAL, self.desired_force(t), state["W"][0], state["W"][1],
+                         self.limits, self.alpha, orientation=self.orientation, t=t)
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-3 QP (3.10) with the current estimates."""
         return build_ch3_qp(self._inputs(state, t), problem_id=problem_id, scenario=self.name)
 
     def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
-        """``theta += dt u``; environment force (3.4); adaptation (3.11c), (3.11d) as printed."""
-        inputs = self._inputs(state, t)
-        x_dot = self.robot.compute_jacobian(state["theta"]) @ u
-        x_r = compute_admittance_velocity(inputs)[:3]
-        eta = np.array([NORMAL @ (inputs.x - inputs.x_d), NORMAL @ (x_r - inputs.xd_dot)])
-        W = np.maximum(state["W"] - dt * np.array(self.gamma1) * eta * (self.F_d - state["F"]), 1e-3)
-        J_hat = self.robot.compute_estimated_jacobian(state["theta"], state["a_hat"])
-        Y = self.robot.compute_regressor(state["theta"], u)
-        a_hat = state["a_hat"] - dt * self.gamma2 * Y.T @ (J_hat @ u - x_dot)
+        """``theta += dt u``; environment force (3.4); adaptation (3.11c) (projected), (3.11d)."""
+        W, a_hat = state["W"], state["a_hat"]
+        if self.adapt:
+            inputs = self._inputs(state, t)
+            x_dot = self.robot.compute_jacobian(state["theta"]) @ u
+            x_r = compute_admittance_velocity(inputs)[:3]
+            inward = -NORMAL  # (3.4) measures x into the surface: F = W^T eta
+            eta = np.array([inward @ (inputs.x - inputs.x_d), inward @ (x_r - inputs.xd_dot)])
+            W = np.clip(W - dt * np.array(self.gamma1) * eta * (inputs.F_d - state["F"]), *self.W_bounds)
+            J_hat = self.robot.compute_estimated_jacobian(state["theta"], a_hat)
+            Y = self.robot.compute_regressor(state["theta"], u)
+            a_hat = a_hat - dt * self.gamma2 * Y.T @ (J_hat @ u - x_dot)
         theta = state["theta"] + dt * u
         z = self.robot.compute_position(theta)[2]
         depth = PLANE_Z - z
@@ -106,7 +149,7 @@ class Ch3Admittance:
         offset = placement.translation - x_d
         return {
             "tracking_error": float(np.linalg.norm(offset - NORMAL * (NORMAL @ offset))),
-            "force_error": float(abs(state["F"] - self.F_d)),
+            "force_error": float(abs(state["F"] - self.desired_force(t))),
             "orientation_error": float(np.linalg.norm(pin.log3(state["R_d"] @ placement.rotation.T))),
             "K_p_hat": float(state["W"][0]),
             "K_d_hat": float(state["W"][1]),
@@ -116,4 +159,11 @@ class Ch3Admittance:
 CH3_SCENARIOS = {
     "ch3-fixed-points": Ch3Admittance,
     "ch3-circle": partial(Ch3Admittance, name="ch3-circle", section="3.4.3 (2)", path=circle, duration=15.0),
+    "ch3-rhodonea": partial(Ch3Admittance, name="ch3-rhodonea", section="3.4.3 (3)", path=rhodonea,
+                            F_d=rhodonea_force, duration=30.0),
+    "ch3-comparison": partial(Ch3Admittance, name="ch3-comparison", section="3.4.2", path=comparison_point,
+                              duration=3.0, adapt=False, orientation=False),
+    "ch3-comparison-jmpi": partial(Ch3Admittance, name="ch3-comparison-jmpi", section="3.4.2",
+                                   path=comparison_point, duration=3.0, adapt=False, orientation=False,
+                                   controller="jmpi"),
 }

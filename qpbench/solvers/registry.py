@@ -13,6 +13,7 @@ import qpsolvers
 
 from ..exceptions import SolverNotFound
 from .base import Solver
+from .jmpi import JmpiSolver
 from .qpsolvers_backend import QpsolversSolver
 
 #: Packages whose import registers solvers.
@@ -55,6 +56,9 @@ def list_solvers() -> list[str]:
 def default_solvers() -> list[str]:
     """Solvers that ``qpbench run`` uses when none is named."""
     return [name for name in list_solvers() if name not in _NOT_DEFAULT]
+
+
+register_solver("jmpi", JmpiSolver, default=False)  # the book's baseline, not a QP solver
 
 
 def get_solver(name: str) -> Solver:
