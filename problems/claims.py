@@ -108,6 +108,20 @@ def _settling_time(scenario: str, threshold: float) -> Callable[[dict], float]:
     return measure
 
 
+def _objective_difference_share(scenario: str, baseline: str, window: tuple[float, float],
+                                after: float = 0.5) -> Callable[[dict], float]:
+    """Share of ``int | ||u||^2 - ||u_baseline||^2 | dt`` over ``t > after`` that falls in ``window``."""
+
+    def measure(runs: dict) -> float:
+        trajectory, baseline_run = runs[scenario][0], runs[baseline][0]
+        difference = np.abs(np.sum(trajectory.u**2, axis=1) - np.sum(baseline_run.u**2, axis=1))
+        t = trajectory.t
+        inside = (t >= window[0]) & (t <= window[1])
+        return float(difference[inside].sum() / difference[t > after].sum())
+
+    return measure
+
+
 def _torque_integral(scenario: str) -> Callable[[dict], float]:
     """``J_tau = int ||tau||^2 dt`` (N^2 m^2 s) over the run."""
 
@@ -193,6 +207,14 @@ CLAIMS: tuple[Claim, ...] = (
           "0", ("ch5-wall",), _steady("ch5-wall", "force_error"), lambda v: v <= CHECKS["claim_force_error"]),
     Claim("ch5-estimates", "5.4.4, Fig. 5.4e", "K_p_hat converges to the real K_p = 5000 (from 4000)",
           "final K_p_hat (N/m)", "5000", ("ch5-wall-uncertain",), _final("ch5-wall-uncertain", "K_p_hat"), _near(5000.0)),
+    Claim("ch5-jmpi-objective", "5.4.3, Fig. 5.3f",
+          "the objective ||theta_dot||^2 differs from the JMPI one at about t = 1.2-5 s (obstacle avoidance)",
+          "share of the objective difference after 0.5 s that falls in 1.2-5 s", "most",
+          ("ch5-wall", "ch5-wall-jmpi"), _objective_difference_share("ch5-wall", "ch5-wall-jmpi", (1.2, 5.0)),
+          lambda v: v >= 0.5),
+    Claim("ch5-jmpi-wall", "5.4.3, Fig. 5.3f", "obstacle avoidance is not considered in the JMPI method",
+          "min key-point distance to the wall with JMPI (m)", "< d = 0.01", ("ch5-wall-jmpi",),
+          _metric("ch5-wall-jmpi", "min_obstacle_distance"), lambda v: v < 0.01),
     Claim("ch6-line-jtau", "6.5.3 (2), Fig. 6.5d", "J_tau drops 16.2 % (142 -> 119) on the line",
           "J_tau reduction (fraction)", "0.162", ("ch6-line", "ch6-line-without-optimization"),
           _reduction(_torque_integral("ch6-line"), _torque_integral("ch6-line-without-optimization")), _near(0.162)),

@@ -43,13 +43,16 @@ def integrate(
     method: str = "euler",
     backend: str = "numba",
 ) -> Integration:
-    """Advance ``xi`` in place until the natural residual is ``<= tol`` or ``max_steps`` are spent."""
+    """Advance ``xi`` in place until the natural residual is ``<= tol`` or ``max_steps`` are spent.
+
+    A network with a nonlinear term runs on the ``python`` backend whatever ``backend`` says.
+    """
     if method not in METHODS or backend not in BACKENDS:
         raise QPBenchError(f"unknown integrator {method!r}/{backend!r}: expected {METHODS} / {BACKENDS}")
     if method == "lsoda":
         return _integrate_lsoda(network, xi, tau * max_steps, tol)
     rk4 = method == "rk4"
-    if backend == "numba":
+    if backend == "numba" and network.nonlinear is None:
         W = network.W if network.W is not None else np.zeros((0, 0))
         outcome, steps, residual = kernels.run_loop(
             network.K, network.c, network.lower, network.upper, W, network.W is not None,

@@ -11,11 +11,16 @@ multipliers free, inequality multipliers on ``[0, inf)``). ``W = I`` gives the p
 network of SPEC Sect. 5 and the book's (2.12), (4.15), (4.24); ``W = I + M^T`` the LVI-based
 primal-dual network. A linear map turns the state into qpsolvers' duals ``(y, z)``; ``z_box``
 follows from stationarity, so the certificate applies unchanged.
+
+A network as printed may add a nonlinear term inside the projection,
+``P(K xi + c + g(xi))`` (chapter 5's ``-theta_dot / ||theta_dot||^2``, (5.15a)); such a network
+runs on the NumPy integrators only (the compiled kernels take ``K, c``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -39,9 +44,12 @@ class AffineNetwork:
     n, n_eq, n_ineq :
         Sizes of the blocks of ``xi = [x; l; mu]``.
     y_sign, z_sign :
-        qpsolvers duals are ``y = y_sign * l`` and ``z = z_sign * mu``.
+        qpsolvers duals are ``y = y_sign * l`` and ``z = z_sign * mu`` (per row for an
+        equilibrated network, see :mod:`rnn_solvers.equilibration`).
     qp :
         The QP the network solves.
+    nonlinear :
+        ``g(xi)`` added inside the projection, or ``None`` (affine network).
     """
 
     K: np.ndarray
@@ -52,23 +60,31 @@ class AffineNetwork:
     n: int
     n_eq: int
     n_ineq: int
-    y_sign: float
-    z_sign: float
+    y_sign: float | np.ndarray
+    z_sign: float | np.ndarray
     qp: QP
+    nonlinear: Callable[[np.ndarray], np.ndarray] | None = None
 
     @property
     def size(self) -> int:
         """Number of neurons ``N = n + m_e + m_i``."""
         return self.K.shape[0]
 
+    def _step(self, xi: np.ndarray) -> np.ndarray:
+        """``P(K xi + c [+ g(xi)]) - xi``."""
+        inside = self.K @ xi + self.c
+        if self.nonlinear is not None:
+            inside = inside + self.nonlinear(xi)
+        return np.clip(inside, self.lower, self.upper) - xi
+
     def rhs(self, xi: np.ndarray) -> np.ndarray:
         """``eps * d(xi)/dt`` (the time derivative in units of eps)."""
-        step = np.clip(self.K @ xi + self.c, self.lower, self.upper) - xi
+        step = self._step(xi)
         return step if self.W is None else self.W @ step
 
     def natural_residual(self, xi: np.ndarray) -> float:
         """``|P(K xi + c) - xi|_inf``: zero exactly at an equilibrium (the KKT point)."""
-        return float(np.max(np.abs(np.clip(self.K @ xi + self.c, self.lower, self.upper) - xi)))
+        return float(np.max(np.abs(self._step(xi))))
 
     def linear_rate(self) -> np.ndarray:
         """``W (K - I)``: the dynamics' matrix where no component is clipped."""

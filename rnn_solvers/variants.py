@@ -7,7 +7,7 @@ needs the chapter's structure (``P = I``, ``q = 0``, its named blocks) and raise
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -15,6 +15,7 @@ import numpy as np
 from qpbench.exceptions import ProblemError
 from qpbench.qp import QP
 
+from .equilibration import equilibrate
 from .network import AffineNetwork, qp_blocks
 
 
@@ -40,9 +41,9 @@ def _projection_box(qp: QP) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def _network(qp: QP, K, c, W, y_sign: float, z_sign: float) -> AffineNetwork:
+def _network(qp: QP, K, c, W, y_sign: float, z_sign: float, nonlinear=None) -> AffineNetwork:
     lower, upper = _projection_box(qp)
-    return AffineNetwork(K, c, lower, upper, W, qp.n, qp.n_eq, qp.n_ineq, y_sign, z_sign, qp)
+    return AffineNetwork(K, c, lower, upper, W, qp.n, qp.n_eq, qp.n_ineq, y_sign, z_sign, qp, nonlinear)
 
 
 def build_generic(qp: QP) -> AffineNetwork:
@@ -113,8 +114,8 @@ def build_ch3_corrected(qp: QP) -> AffineNetwork:
     return _ch3_matrix(qp, couple=True)
 
 
-def _ch4_matrix(qp: QP, B_sign: float) -> AffineNetwork:
-    _require_mvn(qp, 4, ("task", "obstacle"))
+def _ch4_matrix(qp: QP, B_sign: float, chapter: int = 4, blocks: tuple[str, ...] = ("task", "obstacle")) -> AffineNetwork:
+    _require_mvn(qp, chapter, blocks)
     A, b, G, h, _, _ = qp_blocks(qp)
     n, m, k = qp.n, A.shape[0], G.shape[0]
     K = np.zeros((n + m + k, n + m + k))
@@ -137,6 +138,41 @@ def build_ch4_printed(qp: QP) -> AffineNetwork:
 def build_ch4_424_printed(qp: QP) -> AffineNetwork:
     """(4.24) with ``F_3 = -J_o theta_dot - B`` as printed below (4.24) (vs ``B - J_o theta_dot``)."""
     return _ch4_matrix(qp, B_sign=1.0)
+
+
+CH5_BLOCKS = ("compliance", "obstacle")
+
+
+def _inverse_norm_gradient(n: int) -> Callable[[np.ndarray], np.ndarray]:
+    """``g(xi) = [-theta_dot / ||theta_dot||^2; 0]`` of (5.15a); NaN at ``theta_dot = 0``."""
+
+    def g(xi: np.ndarray) -> np.ndarray:
+        out = np.zeros_like(xi)
+        theta_dot = xi[:n]
+        norm_sq = float(theta_dot @ theta_dot)
+        out[:n] = -theta_dot / norm_sq if norm_sq > 0 else np.nan
+        return out
+
+    return g
+
+
+def build_ch5_printed(qp: QP) -> AffineNetwork:
+    """(5.15a-c) as printed: ``eps theta_dot' = -theta_dot + P(theta_dot - theta_dot/||theta_dot||^2
+    + J^T l1 - J_o^T l2)``, (5.15b) ``eps l1' = b_0 - J theta_dot``, (5.15c) as (4.15c).
+
+    ``theta_dot/||theta_dot||^2`` is the gradient of ``1/2 ln ||theta_dot||^2``, not of the objective
+    ``||theta_dot||^2`` (whose gradient ``2 theta_dot`` cancels the leading ``theta_dot``, giving
+    (4.15a)); it is undefined at ``theta_dot = 0``, the book's own start (Algorithm 4).
+    """
+    network = _ch4_matrix(qp, B_sign=-1.0, chapter=5, blocks=CH5_BLOCKS)
+    K = network.K.copy()
+    K[: qp.n, : qp.n] = np.eye(qp.n)
+    return _network(qp, K, network.c, None, y_sign=-1.0, z_sign=1.0, nonlinear=_inverse_norm_gradient(qp.n))
+
+
+def build_ch5_corrected(qp: QP) -> AffineNetwork:
+    """(5.15) with the objective's gradient: ``P(J^T l1 - J_o^T l2)`` in (5.15a), i.e. (4.15)."""
+    return _ch4_matrix(qp, B_sign=-1.0, chapter=5, blocks=CH5_BLOCKS)
 
 
 def _ch6_matrix(qp: QP, printed: bool) -> AffineNetwork:
@@ -176,12 +212,26 @@ def build_ch6_corrected(qp: QP) -> AffineNetwork:
 
 @dataclass(frozen=True)
 class Variant:
-    """A registered network: its solver name, equations, builder and what the text says of it."""
+    """A registered network: its solver name, equations, builder and what the text says of it.
+
+    ``equilibrated`` variants build the network on :func:`~rnn_solvers.equilibration.equilibrate`'s
+    copy of the QP and map its state back to the original problem's duals.
+    """
 
     name: str
     equations: str
-    build: Callable[[QP], AffineNetwork]
+    build_network: Callable[[QP], AffineNetwork]
     note: str
+    equilibrated: bool = False
+
+    def build(self, qp: QP) -> AffineNetwork:
+        """The network for ``qp`` (raises :class:`~qpbench.exceptions.ProblemError` if it does not apply)."""
+        if not self.equilibrated:
+            return self.build_network(qp)
+        scaled, scales = equilibrate(qp)
+        network = self.build_network(scaled)
+        y_scale, z_scale = scales.dual_scales()
+        return replace(network, qp=qp, y_sign=network.y_sign * y_scale, z_sign=network.z_sign * z_scale)  # z_box follows from stationarity on qp
 
     def try_build(self, qp: QP) -> tuple[AffineNetwork | None, str]:
         """The network for ``qp``, or ``None`` and why this network does not apply to it."""
@@ -196,6 +246,10 @@ VARIANTS: dict[str, Variant] = {
     for v in (
         Variant("rnn-generic", "SPEC 5, (4.24)", build_generic, "projection network for the canonical QP"),
         Variant("rnn-lvi", "LVI-PDNN", build_lvi, "(I + M^T)-scaled primal-dual network, for merely PSD P"),
+        Variant("rnn-generic-equilibrated", "SPEC 5 on the equilibrated QP", build_generic,
+                "projection network, unit-norm rows and ||P|| <= 1", equilibrated=True),
+        Variant("rnn-lvi-equilibrated", "LVI-PDNN on the equilibrated QP", build_lvi,
+                "LVI primal-dual network, unit-norm rows and ||P|| <= 1", equilibrated=True),
         Variant("rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed"),
         Variant("rnn-ch3-printed", "(3.8a-b)", build_ch3_printed, "chapter 3 nominal network as printed"),
         Variant("rnn-ch3-corrected", "(3.8a), (3.11b)", build_ch3_corrected,
@@ -205,6 +259,10 @@ VARIANTS: dict[str, Variant] = {
             "rnn-ch4-424-printed", "(4.24), F_3 as printed", build_ch4_424_printed,
             "the compact form (4.24) with F_3 = -J_o theta_dot - B as printed",
         ),
+        Variant("rnn-ch5-printed", "(5.15a-c)", build_ch5_printed,
+                "chapter 5 network as printed, theta_dot/||theta_dot||^2 in (5.15a)"),
+        Variant("rnn-ch5-corrected", "(5.15) with (4.15a)", build_ch5_corrected,
+                "chapter 5 network with the objective's gradient in (5.15a)"),
         Variant("rnn-ch6-printed", "(6.23a-c)", build_ch6_printed, "chapter 6 network as printed"),
         Variant(
             "rnn-ch6-corrected", "(6.23a-b), (6.23c) with the sign of (4.15c)", build_ch6_corrected,

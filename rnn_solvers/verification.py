@@ -14,7 +14,9 @@ from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.tolerances import CHECKS, PROFILES
 
+from .equilibration import equilibrate
 from .static import RNNSolver
+from .variants import VARIANTS
 
 #: Verdicts, in the order the summary reports them.
 VERDICTS = (
@@ -80,14 +82,21 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
 
     ``method`` integrates the networks (``euler`` as the book's simulations, or ``lsoda``
     to tell a network that cannot converge from one that is only too stiff for Euler).
+    An equilibrated variant is judged on the equilibrated copy of each problem, against that
+    copy's reference optimum (same minimizer set; certified with the copy's scaling).
     """
     rows = []
-    for qp in problems:
-        reference = compute_reference(qp)
-        if not reference.certified:
-            continue  # infeasible (or uncertifiable) instances have no optimum to reach
+    for original in problems:
+        copies = {False: original, True: equilibrate(original)[0]}
+        references = {}
         for variant in variants:
-            verdict = judge(variant, qp, reference.x, method=method)
+            scaled = VARIANTS[variant].equilibrated if variant in VARIANTS else False
+            qp = copies[scaled]
+            if scaled not in references:
+                references[scaled] = compute_reference(qp)
+            if not references[scaled].certified:
+                continue  # infeasible (or uncertifiable) instances have no optimum to reach
+            verdict = judge(variant, qp, references[scaled].x, method=method)
             rows.append({"chapter": qp.metadata.chapter, **verdict.__dict__})
     detail = pd.DataFrame(rows)
     summary = []

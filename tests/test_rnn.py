@@ -33,14 +33,16 @@ def feasible(default_suite):
 
 def test_rnn_solvers_are_registered():
     assert {"rnn-generic", "rnn-lvi", "rnn-ch2-printed", "rnn-ch3-printed", "rnn-ch3-corrected", "rnn-ch4-printed",
-            "rnn-ch4-424-printed", "rnn-ch6-printed", "rnn-ch6-corrected"} <= set(list_solvers())
+            "rnn-ch4-424-printed", "rnn-ch5-printed", "rnn-ch5-corrected", "rnn-ch6-printed", "rnn-ch6-corrected",
+            "rnn-generic-equilibrated", "rnn-lvi-equilibrated"} <= set(list_solvers())
     assert get_solver("rnn-generic-rk4").name == "rnn-generic-rk4"
 
 
 @pytest.mark.parametrize(
     "chapter, variant",
     [(2, "rnn-generic"), (2, "rnn-ch2-printed"), (2, "rnn-lvi"), (3, "rnn-ch3-corrected"),
-     (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi")],
+     (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi"), (5, "rnn-ch5-corrected"),
+     (4, "rnn-generic-equilibrated")],
 )
 def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, chapter, variant):
     for qp, x_ref in feasible[chapter]:
@@ -53,6 +55,46 @@ def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, c
 def test_suspected_misprints_do_not_reach_the_optimum(feasible, chapter, variant):
     qp, x_ref = feasible[chapter][0]
     assert judge(variant, qp, x_ref).verdict != VERDICTS[0]
+
+
+def test_ch5_network_as_printed_is_undefined_at_its_own_start(feasible):
+    """(5.15a) divides by ||theta_dot||^2, and Algorithm 4 starts from theta_dot = 0."""
+    for qp, x_ref in feasible[5]:
+        assert judge("rnn-ch5-printed", qp, x_ref).verdict == "undefined at the start", qp.problem_id
+
+
+def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
+    from qpbench.certificate import compute_certificate
+    from rnn_solvers.equilibration import equilibrate
+
+    qp, x_ref = feasible[6][0]
+    scaled, scales = equilibrate(qp)
+    assert np.allclose(np.linalg.norm(scaled.A, axis=1)[np.linalg.norm(qp.A, axis=1) > 0], 1.0)
+    assert np.linalg.norm(scaled.P, 2) <= 1.0 + 1e-12
+    reference = compute_reference(scaled)
+    assert np.max(np.abs(reference.x - x_ref)) < 1e-6 or abs(qp.objective(reference.x) - qp.objective(x_ref)) < 1e-6 * abs(
+        qp.objective(x_ref))
+    # the state of a network built on the scaled copy, read as duals of the original, is stationary there
+    network = VARIANTS["rnn-generic-equilibrated"].build(qp)
+    xi = network.initial_state()
+    integrate(network, xi, stable_step(network), 20_000, 1e-10)
+    x, y, z, z_box = network.split(xi)
+    certificate = compute_certificate(qp, x, y, z, z_box)
+    assert certificate.dual_residual <= 1e-6 * scales.objective
+
+
+def test_lvi_needs_fewer_steps_than_the_projection_network_on_equilibrated_ch6(default_suite):
+    """Merely PSD P (chapter 6): LVI-PDNN's (I + M^T) factor reaches the same verdicts in far fewer steps."""
+    from rnn_solvers.verification import verify
+
+    ch6 = [qp for qp in default_suite if qp.problem_id.startswith("ch6-random")]
+    detail, _ = verify(ch6, ["rnn-generic-equilibrated", "rnn-lvi-equilibrated"])
+    pairs = detail.pivot(index="problem", columns="variant", values=["verdict", "steps"])
+    converged = pairs["verdict"]["rnn-lvi-equilibrated"].str.startswith("converges to")
+    assert converged.sum() >= 4
+    assert (pairs["verdict"]["rnn-generic-equilibrated"] == pairs["verdict"]["rnn-lvi-equilibrated"]).all()
+    ratio = pairs["steps"]["rnn-generic-equilibrated"][converged] / pairs["steps"]["rnn-lvi-equilibrated"][converged]
+    assert ratio.min() >= 5.0
 
 
 def test_cold_solve_is_certified_at_every_profile(feasible):

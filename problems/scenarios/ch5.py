@@ -69,6 +69,7 @@ class Ch5Compliance:
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(4, 3.0, 1.0))
     d: float = 0.01
     g: ClassK = ClassK("linear", 200.0)
+    controller: str | None = None
 
     def initial_state(self) -> State:
         """Joint angles, interaction estimates ``[K_p, K_d]``, no contact force."""
@@ -123,6 +124,8 @@ class Ch5Compliance:
 CH5_SCENARIOS = {
     "ch5-no-obstacle": partial(Ch5Compliance),
     "ch5-wall": partial(Ch5Compliance, name="ch5-wall", section="5.4.3", obstacles=WALL),
+    "ch5-wall-jmpi": partial(Ch5Compliance, name="ch5-wall-jmpi", section="5.4.3, Fig. 5.3f", obstacles=WALL,
+                             controller="jmpi"),
     "ch5-wall-uncertain": partial(Ch5Compliance, name="ch5-wall-uncertain", section="5.4.4", obstacles=WALL,
                                   K_p0=4000.0, K_d0=80.0, adapt=True),
     "ch5-corridor": partial(Ch5Compliance, name="ch5-corridor", section="5.4.5", obstacles=CORRIDOR,
