@@ -32,6 +32,10 @@ def compute_escape_velocity_box(
     ``lb = max(alpha (theta_min - theta), dtheta_min)``,
     ``ub = min(alpha (theta_max - theta), dtheta_max)`` (rad/s).
 
+    A joint more than ``dtheta_max / alpha`` beyond a limit (a lagging network can put it
+    there) makes the book's box empty; the bound that points back inside is then held at the
+    speed limit, so the box is the single point "return at full speed" (``lb = ub``).
+
     Raises
     ------
     ModelError
@@ -40,8 +44,8 @@ def compute_escape_velocity_box(
     if not alpha > 0:
         raise ModelError(f"alpha must be > 0 (1/s), got {alpha}")
     with np.errstate(invalid="ignore"):
-        lb = np.maximum(alpha * (limits.theta_min - theta), limits.dtheta_min)
-        ub = np.minimum(alpha * (limits.theta_max - theta), limits.dtheta_max)
+        lb = np.minimum(np.maximum(alpha * (limits.theta_min - theta), limits.dtheta_min), limits.dtheta_max)
+        ub = np.maximum(np.minimum(alpha * (limits.theta_max - theta), limits.dtheta_max), limits.dtheta_min)
     return lb, ub
 
 

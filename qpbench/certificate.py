@@ -59,14 +59,7 @@ class Certificate:
 
     def failures(self, profile: Profile) -> list[str]:
         """Names of the fields that exceed ``profile``'s tolerances (NaN fails)."""
-        limits = {
-            "primal_residual": profile.primal,
-            "dual_residual": profile.dual,
-            "dual_infeasibility": profile.dual,
-            "complementarity": profile.gap,
-            "duality_gap": profile.gap,
-        }
-        return [name for name, tol in limits.items() if not getattr(self, name) <= tol]
+        return [name for name, tol in profile.limits().items() if not getattr(self, name) <= tol]
 
     def passes(self, profile: Profile) -> bool:
         """Whether every KKT field meets ``profile``'s tolerances."""

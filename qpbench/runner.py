@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import statistics
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, Iterator, Mapping, Sequence
 
 from tqdm import tqdm
 
 from .certificate import compute_certificate
-from .diagnostics import compute_diagnostics
+from .diagnostics import Diagnostics, compute_diagnostics
 from .qp import QP
 from .reference import Reference, compute_reference
 from .result import SolveResult
 from .results import Journal
-from .solvers import get_solver
+from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
 
 
@@ -43,18 +44,25 @@ def time_solve(solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveRes
     """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
 
     A solve that finds no solution is timed once: repeating a failure measures nothing useful.
+    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call.
     """
     solver.solve(qp, profile)
     times, result = [], None
     for _ in range(max(repeats, 1)):
+        start = time.perf_counter()
         result = solver.solve(qp, profile)
+        elapsed = time.perf_counter() - start
+        if not result.wall_time >= 0:
+            result.wall_time = elapsed
         times.append(result.wall_time)
         if not result.found:
             break
     return result, times
 
 
-def result_row(result: SolveResult, times: list[float], profile: Profile, reference: Reference) -> dict:
+def result_row(
+    result: SolveResult, times: list[float], profile: Profile, reference: Reference, diagnostics: Diagnostics
+) -> dict:
     """Flat record of one timed result: problem, solver, status, certificate fields, times."""
     qp = result.problem
     meta = qp.metadata
@@ -66,7 +74,8 @@ def result_row(result: SolveResult, times: list[float], profile: Profile, refere
         "n": qp.n,
         "n_eq": qp.n_eq,
         "n_ineq": qp.n_ineq,
-        "diagnostics": compute_diagnostics(qp).as_dict()["warnings"],
+        "diagnostics": "; ".join(diagnostics.warnings),
+        "unique_optimum": bool(diagnostics.P_pd),
         "solver": result.solver,
         "solver_version": result.solver_version,
         "profile": profile.name,
@@ -93,19 +102,37 @@ def result_row(result: SolveResult, times: list[float], profile: Profile, refere
     return row
 
 
+def collect(
+    todo: Sequence[tuple[QP, str, Profile]],
+    solvers: Mapping[str, Solver],
+    repeats: int,
+    progress: bool = True,
+    label: str = "qpbench run",
+) -> Iterator[dict]:
+    """Time and certify each ``(problem, solver name, profile)`` of ``todo``; yield its row."""
+    known: dict[str, tuple[Reference, Diagnostics]] = {}
+    for qp, name, profile in tqdm(todo, desc=label, unit="solve", disable=not progress, file=sys.stderr):
+        if qp.problem_id not in known:
+            known[qp.problem_id] = compute_reference(qp), compute_diagnostics(qp)
+        result, times = time_solve(solvers[name], qp, profile, repeats)
+        yield result_row(result, times, profile, *known[qp.problem_id])
+
+
 def run(
     problems: Sequence[QP],
     config: RunConfig,
     out_dir: str | Path,
     progress: bool = True,
+    solvers: Mapping[str, Solver] | None = None,
 ) -> Journal:
     """Run every (problem, solver, profile) not already in ``out_dir``'s journal.
 
     Results are appended to the journal as they finish, so an interrupted run resumes where
-    it stopped when started again with the same ``out_dir``.
+    it stopped when started again with the same ``out_dir``. ``solvers`` may pass solver
+    objects by name (a user's); the others come from :func:`~qpbench.solvers.get_solver`.
     """
     journal = Journal(out_dir)
-    solvers = {name: get_solver(name) for name in config.solvers}
+    solvers = {name: (solvers or {}).get(name) or get_solver(name) for name in config.solvers}
     profiles = [get_profile(name) for name in config.profiles]
     todo = [
         (qp, name, profile)
@@ -114,13 +141,8 @@ def run(
         for profile in profiles
         if not journal.has(qp.problem_id, name, profile.name)
     ]
-    references: dict[str, Reference] = {}
-    bar = tqdm(todo, desc="qpbench run", unit="solve", disable=not progress, file=sys.stderr)
-    for qp, name, profile in bar:
-        if qp.problem_id not in references:
-            references[qp.problem_id] = compute_reference(qp)
-        result, times = time_solve(solvers[name], qp, profile, config.repeats)
-        journal.append(result_row(result, times, profile, references[qp.problem_id]))
+    for row in collect(todo, solvers, config.repeats, progress):
+        journal.append(row)
     return journal
 
 

@@ -28,6 +28,10 @@ class Profile:
         Tolerance on the duality gap and on complementarity.
     time_limit :
         Time limit of one solve, in seconds; a slower solve is classified ``timeout``.
+    distance :
+        Largest primal distance (max-norm) to the reference optimum that ``qpbench check``
+        accepts from a solver checked against the reference (the RNNs), on problems with a
+        unique optimum (positive definite ``P``).
     """
 
     name: str
@@ -35,6 +39,17 @@ class Profile:
     dual: float
     gap: float
     time_limit: float
+    distance: float
+
+    def limits(self) -> dict[str, float]:
+        """Tolerance of each certificate field at this profile."""
+        return {
+            "primal_residual": self.primal,
+            "dual_residual": self.dual,
+            "dual_infeasibility": self.dual,
+            "complementarity": self.gap,
+            "duality_gap": self.gap,
+        }
 
     @property
     def eps_abs(self) -> float:
@@ -43,9 +58,9 @@ class Profile:
 
 
 PROFILES: dict[str, Profile] = {
-    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0),
-    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0),
-    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0),
+    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0, distance=1e-2),
+    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0, distance=1e-4),
+    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0, distance=1e-6),
 }
 
 

@@ -23,8 +23,10 @@ from .tracking import TrackingRNN
 from .variants import VARIANTS
 
 REFERENCES = ("daqp", "osqp", "proxqp")
-#: Network used in the loop of each scenario.
-LOOP_VARIANTS = {"ch4-single-obstacle": "rnn-ch4-printed", "ch2-circle": "rnn-ch2-printed"}
+#: Network run in the loop of each chapter's scenarios: the chapter's own (corrected where the
+#: printed one does not converge); chapter 1 (q != 0) and 6 (stiff, PSD) run generic networks.
+LOOP_VARIANTS = {1: "rnn-generic", 2: "rnn-ch2-printed", 3: "rnn-ch3-corrected", 4: "rnn-ch4-printed",
+                 5: "rnn-ch5-corrected", 6: "rnn-lvi-equilibrated"}
 
 
 def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
@@ -48,6 +50,8 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     for chapter in sorted({qp.metadata.chapter for qp in feasible}):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
         for name in (*REFERENCES, *VARIANTS):
+            if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
+                continue  # a chapter's network on another chapter
             solver = get_solver(name)
             timings = [_median_time(solver, qp, repeats) for qp in suite]
             ok = [t for t, certified in timings if certified]
@@ -75,10 +79,16 @@ def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, f
 
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
-    """Real-time factor (simulated s per wall s) of each scenario with its chapter network in the loop."""
+    """Real-time factor (simulated s per wall s) of every scenario with its chapter's network in the loop.
+
+    ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
+    """
     rows = []
-    for name, variant in LOOP_VARIANTS.items():
-        scenario = SCENARIOS[name]() if duration is None else SCENARIOS[name](duration=duration)
+    for name, make in SCENARIOS.items():
+        scenario = make() if duration is None else make(duration=min(duration, make().duration))
+        if getattr(scenario, "controller", None):
+            continue
+        variant = LOOP_VARIANTS[scenario.chapter]
         start = time.perf_counter()
         trajectory = simulate(scenario, TrackingRNN(variant, eps=scenario.eps), PROFILES["mid"])
         elapsed = time.perf_counter() - start

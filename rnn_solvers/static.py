@@ -68,6 +68,7 @@ class RNNSolver(Solver):
         suffix = "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
         self.name = variant + suffix
         self.version = metadata.version("qpbench")
+        self.checked_against_reference = True
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""

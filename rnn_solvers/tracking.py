@@ -50,6 +50,7 @@ class TrackingRNN(Solver):
         self.eps, self.method, self.max_steps_per_tick = eps, method, max_steps_per_tick
         self.name = f"{variant}-tracking"
         self.version = metadata.version("qpbench")
+        self.checked_against_reference = True
         self.dt: float | None = None
         self._state: dict[str, np.ndarray] = {}
 

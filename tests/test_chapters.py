@@ -115,3 +115,11 @@ def test_polygon_path_runs_its_edges_at_constant_speed_and_closes():
     finite_difference = np.diff(points, axis=0) / np.diff(times)[:, None]
     mismatch = np.linalg.norm(finite_difference - np.array([path(t)[1] for t in times[:-1]]), axis=1)
     assert np.sum(mismatch > 1e-9) <= len(corners)  # only the steps across a corner
+
+
+def test_escape_velocity_box_beyond_a_limit_returns_at_full_speed():
+    from problems.limits import JointLimits, compute_escape_velocity_box
+
+    limits = JointLimits.symmetric(3, 2.0, 1.0)
+    lb, ub = compute_escape_velocity_box(np.array([0.0, 2.5, -3.0]), limits, alpha=8.0)
+    assert np.allclose(lb, [-1.0, -1.0, 1.0]) and np.allclose(ub, [1.0, -1.0, 1.0])

@@ -65,7 +65,7 @@ def test_solver_exception_costs_one_result(monkeypatch, small_qp):
 
 
 def test_slow_solve_is_a_timeout(small_qp):
-    result = QpsolversSolver("scs").solve(small_qp, Profile("tiny", 1e-6, 1e-6, 1e-6, time_limit=1e-9))
+    result = QpsolversSolver("scs").solve(small_qp, Profile("tiny", 1e-6, 1e-6, 1e-6, time_limit=1e-9, distance=1e-4))
     assert result.status is SolveStatus.TIMEOUT and "limit" in result.reason
 
 

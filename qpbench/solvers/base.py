@@ -15,10 +15,14 @@ class Solver(ABC):
     Subclasses set :attr:`name` and :attr:`version` and implement :meth:`solve`, which must
     never raise on a solver failure: it returns a :class:`SolveResult` whose status says what
     went wrong. The closed loop calls :meth:`start_episode` first, then :meth:`solve` once a tick.
+
+    ``checked_against_reference`` solvers (the RNNs) must also land within the profile's
+    ``distance`` of the reference optimum in ``qpbench check``, on problems with a unique optimum.
     """
 
     name: str = ""
     version: str = ""
+    checked_against_reference: bool = False
 
     @abstractmethod
     def solve(self, qp: QP, profile: Profile) -> SolveResult:

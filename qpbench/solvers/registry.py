@@ -1,12 +1,17 @@
 """Solver registry: qpsolvers backends discovered at run time, plus registered solvers.
 
 Registered solvers come from plugin packages imported on first use (this project's
-``rnn_solvers``) and from :func:`register_solver` calls.
+``rnn_solvers``) and from :func:`register_solver` calls. A name ``module:callable`` loads a
+user's solver without registering it: ``callable`` is a :class:`Solver` subclass or a
+zero-argument factory returning a :class:`Solver` (``qpbench run --solver mypkg.qp:MySolver``),
+imported from the Python path or the working directory.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Callable
 
 import qpsolvers
@@ -61,14 +66,43 @@ def default_solvers() -> list[str]:
 register_solver("jmpi", JmpiSolver, default=False)  # the book's baseline, not a QP solver
 
 
-def get_solver(name: str) -> Solver:
-    """Return the solver called ``name``.
+def load_user_solver(spec: str) -> Solver:
+    """The solver ``module:callable`` names (see the module docstring).
 
     Raises
     ------
     SolverNotFound
-        If ``name`` is neither an installed qpsolvers backend nor registered.
+        If the module does not import, has no such attribute, or the callable gives no Solver.
     """
+    module_name, _, attribute = spec.partition(":")
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())  # as ``python -m`` does: modules of the working directory
+    try:
+        factory = getattr(importlib.import_module(module_name), attribute)
+    except ImportError as error:
+        raise SolverNotFound(f"solver '{spec}': cannot import module '{module_name}' ({error})") from None
+    except AttributeError:
+        raise SolverNotFound(f"solver '{spec}': module '{module_name}' has no attribute '{attribute}'") from None
+    solver = factory()
+    if not isinstance(solver, Solver):
+        raise SolverNotFound(
+            f"solver '{spec}': expected a qpbench.solvers.Solver from {attribute}(), got {type(solver).__name__}"
+        )
+    if not solver.name:
+        solver.name = spec
+    return solver
+
+
+def get_solver(name: str) -> Solver:
+    """Return the solver called ``name`` (registered, a qpsolvers backend, or ``module:callable``).
+
+    Raises
+    ------
+    SolverNotFound
+        If ``name`` is neither an installed qpsolvers backend nor registered nor loadable.
+    """
+    if ":" in name:
+        return load_user_solver(name)
     _load_plugins()
     if name in _REGISTERED:
         solver = _REGISTERED[name]()

@@ -1,0 +1,166 @@
+"""Regression checks: every answer certified, RNNs at the reference optimum, time ratios against a baseline.
+
+``qpbench check`` and :mod:`qpbench.testing` read the rows of :func:`qpbench.runner.collect`
+and turn each problem into :class:`Finding` s, each naming the solver, the problem and the
+field that failed. With a baseline (``qpbench baseline save``), a solver's time ratio to the
+anchor solver (DAQP) in the same run must not grow by more than ``max_slowdown``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .environment import describe_environment
+from .exceptions import ResultsError
+from .qp import QP
+from .runner import collect
+from .solvers import Solver
+from .tolerances import Profile
+
+#: Solver whose wall time the time ratios divide by (fast, exact on small QPs).
+ANCHOR = "daqp"
+#: Default largest accepted growth of a time ratio against the baseline (1.5: 50 % slower).
+MAX_SLOWDOWN = 1.5
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One failed check: who, on what, which field, the value and the limit it broke."""
+
+    solver: str
+    problem: str
+    field: str
+    value: str
+    limit: str
+
+    def __str__(self) -> str:
+        return f"FAIL {self.solver} on {self.problem}: {self.field} = {self.value} (limit {self.limit})"
+
+
+def collect_rows(
+    problems: Sequence[QP], solvers: Mapping[str, Solver], profile: Profile, repeats: int = 1, progress: bool = False
+) -> pd.DataFrame:
+    """Time and certify every solver on every problem at ``profile`` (rows of :func:`~qpbench.runner.collect`)."""
+    todo = [(qp, name, profile) for qp in problems for name in solvers]
+    return pd.DataFrame(collect(todo, solvers, repeats, progress=progress, label="qpbench check"))
+
+
+def run_checks(
+    problems: Sequence[QP],
+    solvers: Mapping[str, Solver],
+    profile: Profile,
+    repeats: int = 1,
+    checked: Sequence[str] | None = None,
+    baseline: dict | None = None,
+    max_slowdown: float = MAX_SLOWDOWN,
+    progress: bool = False,
+) -> tuple[pd.DataFrame, list[Finding]]:
+    """Solve, then check the ``checked`` solvers (default all) and, with a baseline, the time ratios.
+
+    ``solvers`` maps the names asked for to solver objects; with a baseline the anchor (DAQP)
+    is added to the run if missing.
+    """
+    solvers = dict(solvers)
+    if baseline is not None and baseline["anchor"] not in solvers:
+        from .solvers import get_solver
+
+        solvers[baseline["anchor"]] = get_solver(baseline["anchor"])
+    rows = collect_rows(problems, solvers, profile, repeats, progress)
+    names = {solvers[name].name for name in (checked if checked is not None else solvers)}
+    against_reference = {solver.name for solver in solvers.values() if solver.checked_against_reference}
+    findings = check_rows(rows[rows["solver"].isin(names)], profile, against_reference)
+    if baseline is not None:
+        findings += compare_to_baseline(rows, baseline, max_slowdown)
+    return rows, findings
+
+
+def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]) -> list[Finding]:
+    """Findings of one profile's rows.
+
+    A row fails when the solver claims a solution whose certificate breaks a tolerance, when
+    it finds none on a problem whose reference is certified (a feasible problem), or, for a
+    solver in ``against_reference``, when its answer lies farther than ``profile.distance``
+    from the reference optimum on a problem with a unique optimum.
+    """
+    findings = []
+    for row in rows.itertuples(index=False):
+        solver, problem = row.solver, row.problem
+        if row.status == "solved":
+            for field in row.failed_fields.split(",") if row.failed_fields else ():
+                findings.append(Finding(solver, problem, field, f"{getattr(row, field):.3g}",
+                                        f"{profile.limits()[field]:g}"))
+            distance = getattr(row, "primal_distance", np.nan)
+            if solver in against_reference and row.unique_optimum and row.reference_certified and not distance <= profile.distance:
+                findings.append(Finding(solver, problem, "primal_distance", f"{distance:.3g}", f"{profile.distance:g}"))
+        elif row.reference_certified:
+            findings.append(Finding(solver, problem, "status", f"{row.status} ({row.reason})",
+                                    "solved (the reference certifies an optimum)"))
+    return findings
+
+
+def compute_time_ratios(rows: pd.DataFrame, anchor: str = ANCHOR) -> dict[str, float]:
+    """Geometric mean over problems both certified of ``wall_time / wall_time[anchor]``, per solver."""
+    certified = rows[rows["certified"]].pivot_table(index="problem", columns="solver", values="wall_time")
+    if anchor not in certified:
+        raise ResultsError(f"time ratios need the anchor solver '{anchor}' in the run")
+    ratios = {}
+    for solver in certified.columns:
+        both = certified[[solver, anchor]].dropna()
+        ratios[solver] = float(np.exp(np.mean(np.log(both[solver] / both[anchor])))) if len(both) else np.nan
+    return ratios
+
+
+def make_baseline(rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR) -> dict:
+    """Baseline document: per solver its time ratio to ``anchor`` and how many answers it certified."""
+    ratios = compute_time_ratios(rows, anchor)
+    solvers = {}
+    for solver, group in rows.groupby("solver"):
+        solvers[solver] = {"time_ratio": ratios.get(solver, np.nan), "certified": int(group["certified"].sum()),
+                           "problems": int(len(group))}
+    return {"qpbench_baseline": 1, "suite": suite, "profile": profile.name, "anchor": anchor,
+            "solvers": solvers, "environment": describe_environment()}
+
+
+def save_baseline(path: str | Path, baseline: dict) -> None:
+    """Write ``baseline`` as JSON (NaN ratios as null)."""
+    clean = json.loads(json.dumps(baseline, default=str).replace("NaN", "null"))
+    Path(path).write_text(json.dumps(clean, indent=2) + "\n")
+
+
+def load_baseline(path: str | Path) -> dict:
+    """Read a baseline written by :func:`save_baseline`.
+
+    Raises
+    ------
+    ResultsError
+        If the file is missing, not JSON, or not a qpbench baseline.
+    """
+    try:
+        baseline = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ResultsError(f"baseline {path}: no such file") from None
+    except json.JSONDecodeError as error:
+        raise ResultsError(f"baseline {path}: not valid JSON ({error})") from None
+    if not isinstance(baseline, dict) or "solvers" not in baseline or "anchor" not in baseline:
+        raise ResultsError(f"baseline {path}: expected a qpbench baseline (keys 'solvers', 'anchor')")
+    return baseline
+
+
+def compare_to_baseline(rows: pd.DataFrame, baseline: dict, max_slowdown: float = MAX_SLOWDOWN) -> list[Finding]:
+    """Findings for solvers whose time ratio to the baseline's anchor grew by more than ``max_slowdown``."""
+    ratios = compute_time_ratios(rows, baseline["anchor"])
+    findings = []
+    for solver, then in baseline["solvers"].items():
+        before, now = then.get("time_ratio"), ratios.get(solver)
+        if before is None or now is None or not np.isfinite(now):
+            continue
+        if now > max_slowdown * before:
+            findings.append(Finding(solver, f"the {baseline.get('suite', '')} suite", f"time ratio to {baseline['anchor']}",
+                                    f"{now:.3g}", f"{max_slowdown:g} x baseline {before:.3g}"))
+    return findings

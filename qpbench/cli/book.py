@@ -1,0 +1,142 @@
+"""``qpbench simulate | claims | verify-rnn | bench``: the book's closed loops, claims and networks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from problems.metrics import compute_metrics
+from problems.scenarios import SCENARIOS, get_scenario
+from problems.simulation import simulate
+from problems.suite import load_suite
+
+from ..runner import unique
+from ..solvers import get_solver
+from ..summary import format_table
+from ..tolerances import PROFILES
+from .common import positive_float, positive_int
+
+
+def _loop_solver(name: str, scenario):
+    """The solver for a closed loop: an RNN variant runs in tracking mode with the scenario's eps.
+
+    A baseline scenario (``ch3-comparison-jmpi``) runs its own controller whatever is asked.
+    """
+    from problems.scenarios import fixed_controller
+    from rnn_solvers import VARIANTS, TrackingRNN
+
+    if (fixed := fixed_controller(scenario)) is not None:
+        return fixed
+    if name in VARIANTS:
+        return TrackingRNN(name, eps=scenario.eps)
+    return get_solver(name)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run a scenario closed loop; write the time series; print the book's metrics."""
+    overrides = {"duration": args.duration} if args.duration is not None else {}
+    scenario = get_scenario(args.scenario, **overrides)
+    solver = _loop_solver(args.solver, scenario)
+    reference = get_solver(args.reference) if args.reference else None
+    start = time.perf_counter()
+    trajectory = simulate(scenario, solver, PROFILES[args.profile], reference=reference)
+    elapsed = time.perf_counter() - start
+    metrics = compute_metrics(trajectory, scenario)
+    metrics["wall_time_s"] = elapsed
+    metrics["real_time_factor"] = scenario.duration / elapsed
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    trajectory.to_frame().to_parquet(out / f"{scenario.name}.parquet", index=False)
+    (out / f"{scenario.name}-metrics.json").write_text(json.dumps({"solver": solver.name, **metrics}, indent=2))
+    print(f"{scenario.name} (book Sect. {scenario.section}) with {solver.name}, {scenario.duration} s simulated:")
+    for key, value in metrics.items():
+        print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    print(f"wrote {out / (scenario.name + '.parquet')}")
+    return 0
+
+
+def cmd_verify_rnn(args: argparse.Namespace) -> int:
+    """Verdict of each network per chapter suite, and the ch. 4 closed loop with the RNN tracking."""
+    from rnn_solvers import VARIANTS
+    from rnn_solvers.verification import verify
+
+    variants = unique(args.variant) if args.variant else tuple(VARIANTS)
+    detail, summary = verify(load_suite(args.suite), list(variants), method=args.method)
+    print(format_table(summary))
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        detail.to_parquet(Path(args.out) / "rnn-verdicts.parquet", index=False)
+    if not args.no_closed_loop:
+        scenario = get_scenario("ch4-single-obstacle")
+        trajectory = simulate(scenario, _loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
+        metrics = compute_metrics(trajectory, scenario)
+        print(f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
+              f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
+              f"min distance {metrics['min_obstacle_distance']:.4f} m (book: held at 0.1)")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Benchmarks with ratios measured in this run (never timed assertions)."""
+    from rnn_solvers.benchmark import bench_batch, bench_closed_loop, bench_cold
+
+    problems = load_suite(args.suite)
+    print("Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run):\n")
+    print(format_table(bench_cold(problems, args.repeats)))
+    ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
+    print("\nBatch mode on chapter 4 (one compiled call for the largest same-shape group):\n")
+    print(format_table(pd.DataFrame([bench_batch(ch4)])))
+    print("\nClosed loop with the chapter's RNN tracking (simulated seconds per wall second):\n")
+    print(format_table(bench_closed_loop(args.duration)))
+    return 0
+
+
+def cmd_claims(args: argparse.Namespace) -> int:
+    """Run the scenarios behind the book's claims and print claim, book value, measurement, verdict."""
+    from problems.claims import evaluate_claims
+
+    get_solver(args.solver)  # an unknown name fails here
+    rows = evaluate_claims(lambda scenario: _loop_solver(args.solver, scenario))
+    table = pd.DataFrame(rows)[["claim", "section", "quantity", "book", "measured", "verdict", "reason"]]
+    print(f"The book's claims with {args.solver} in the loop:\n")
+    print(format_table(table))
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        pd.DataFrame(rows).to_csv(Path(args.out) / "claims.csv", index=False)
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    """Register ``simulate``, ``claims``, ``verify-rnn`` and ``bench``."""
+    p = sub.add_parser("simulate", help="run a book scenario closed loop with a solver in the loop")
+    p.add_argument("scenario", choices=sorted(SCENARIOS))
+    p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
+    p.add_argument("--reference", help="solver run alongside for the per-tick gap to the optimum")
+    p.add_argument("--profile", choices=sorted(PROFILES), default="high")
+    p.add_argument("--duration", type=positive_float, help="simulated time (s), default the scenario's")
+    p.add_argument("--out", default="results/simulate", help="output directory")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("claims", help="the book's numeric claims: book value, measured value, verdict")
+    p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
+    p.add_argument("--out", help="directory for claims.csv")
+    p.set_defaults(func=cmd_claims)
+
+    p = sub.add_parser("verify-rnn", help="does each RNN reach the reference optimum? verdicts per chapter")
+    p.add_argument("--variant", action="append", help="network (repeat; default: all)")
+    p.add_argument("--suite", default="default")
+    p.add_argument("--method", choices=("euler", "rk4", "lsoda"), default="euler", help="integrator (default euler)")
+    p.add_argument("--out", help="directory for the per-problem verdicts (parquet)")
+    p.add_argument("--no-closed-loop", action="store_true", help="skip the ch. 4 closed-loop check")
+    p.set_defaults(func=cmd_verify_rnn)
+
+    p = sub.add_parser("bench", help="benchmarks: `qpbench bench rnn`")
+    p.add_argument("what", choices=("rnn",))
+    p.add_argument("--suite", default="default")
+    p.add_argument("--repeats", type=positive_int, default=5)
+    p.add_argument("--duration", type=positive_float, help="simulated time of each closed loop (s; default: each scenario's full duration)")
+    p.set_defaults(func=cmd_bench)

@@ -1,0 +1,117 @@
+"""``qpbench list | show | run``: the suite's problems, one problem, the timed and certified run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import pandas as pd
+
+from problems.suite import find_problem, load_suite
+
+from ..diagnostics import compute_diagnostics
+from ..io import save_qp
+from ..results import write_results
+from ..runner import RunConfig, run, unique
+from ..solvers import default_solvers, get_solver, list_solvers
+from ..summary import format_table, render_markdown, summarize
+from ..tolerances import PROFILES
+from .common import positive_int
+
+
+def _problems_table(suite: str) -> pd.DataFrame:
+    rows = []
+    for qp in load_suite(suite):
+        rows.append({
+            "problem": qp.problem_id, "chapter": qp.metadata.chapter, "scenario": qp.metadata.scenario,
+            "n": qp.n, "n_eq": qp.n_eq, "n_ineq": qp.n_ineq,
+            "diagnostics": "; ".join(compute_diagnostics(qp).warnings),
+        })
+    return pd.DataFrame(rows)
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Print the suite's problems and the available solvers."""
+    if args.what in ("problems", "all"):
+        table = _problems_table(args.suite)
+        print(f"Problems of suite '{args.suite}' ({len(table)}):\n")
+        print(format_table(table))
+    if args.what in ("solvers", "all"):
+        solvers = [get_solver(name) for name in list_solvers()]
+        print(f"\nSolvers ({len(solvers)}):\n")
+        print(format_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]})))
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """Print one problem: metadata, blocks, sizes, equations, diagnostics."""
+    qp = find_problem(args.problem, args.suite)
+    meta = qp.metadata
+    print(f"{qp.problem_id}: {meta.description}")
+    print(f"chapter {meta.chapter}, scenario '{meta.scenario}', t = {meta.t}, theta = {meta.theta}")
+    print(f"book equations: {' '.join(meta.equations)}")
+    print(f"n = {qp.n} variables, {qp.n_eq} equality rows, {qp.n_ineq} inequality rows\n")
+    blocks = [{"block": b.name, "kind": b.kind, "rows": f"{b.start}:{b.stop}", "size": b.size, "equation": b.equation}
+              for b in qp.blocks]
+    if qp.lb is not None:
+        blocks.append({"block": qp.box_name, "kind": "box", "rows": "-", "size": qp.n, "equation": qp.box_equation})
+    print(format_table(pd.DataFrame(blocks)))
+    diagnostics = compute_diagnostics(qp).as_dict()
+    print("\ndiagnostics:")
+    for key, value in diagnostics.items():
+        print(f"  {key}: {value}")
+    if args.save:
+        print(f"\nsaved to {save_qp(qp, args.save)}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run the suite with the solvers and profiles asked for; write results and a summary."""
+    solvers = unique(args.solver) if args.solver else tuple(default_solvers())
+    for name in solvers:
+        get_solver(name)  # unknown names fail here, before any work
+    config = RunConfig(solvers, unique(args.profile or sorted(PROFILES)), args.repeats)
+    start = time.perf_counter()
+    problems = load_suite(args.suite)
+    try:
+        journal = run(problems, config, args.out, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished results are in {args.out}; run the same command to resume", file=sys.stderr)
+        return 130
+    names = {qp.problem_id for qp in problems}
+    frame = journal.frame()
+    frame = frame[frame["problem"].isin(names) & frame["solver"].isin(solvers) & frame["profile"].isin(config.profiles)]
+    path = write_results(frame.reset_index(drop=True), args.out)
+    elapsed = time.perf_counter() - start
+    environment = json.loads((path.parent / "environment.json").read_text())
+    markdown = render_markdown(frame, environment, elapsed)
+    (path.parent / "summary.md").write_text(markdown)
+    print(format_table(summarize(frame)))
+    print(f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
+          f"wrote {path}, {path.parent / 'summary.md'}")
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    """Register ``list``, ``show`` and ``run``."""
+    p = sub.add_parser("list", help="list the suite's problems and the available solvers")
+    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers"), default="all")
+    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("show", help="show one problem: blocks, sizes, equations, diagnostics")
+    p.add_argument("problem", help="problem id of the suite, or path to an .npz file")
+    p.add_argument("--suite", default="default")
+    p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("run", help="solve the suite with every solver and profile, certify, time")
+    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.add_argument("--solver", action="append", help="solver name (repeat; default: all installed)")
+    p.add_argument("--profile", action="append", choices=sorted(PROFILES), help="profile (repeat; default: all)")
+    p.add_argument("--out", default="results/default", help="output directory (resumed if it has results)")
+    p.add_argument("--repeats", type=positive_int, default=5, help="timed solves per result (default 5)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)

@@ -1,0 +1,78 @@
+"""Regression checks: `qpbench check`, baselines, the pytest helper, user solvers as module:callable."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from qpbench.check import Finding, check_rows
+from qpbench.cli import main
+from qpbench.solvers import get_solver
+from qpbench.testing import assert_certified, check_solver, suite_problems
+from qpbench.tolerances import PROFILES
+
+GOOD, SLOPPY = "examples.user_solver:PiqpViaQpsolvers", "examples.user_solver:Sloppy"
+CHAPTER = ["--chapter", "2", "--no-progress", "--repeats", "1"]
+
+
+def test_check_passes_a_good_user_solver_and_fails_a_broken_one_naming_problem_and_field(capsys):
+    assert main(["check", "--solver", GOOD, *CHAPTER]) == 0
+    assert "all passed" in capsys.readouterr().out
+    assert main(["check", "--solver", SLOPPY, *CHAPTER]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL sloppy-piqp on ch2-" in out and "primal_residual" in out
+
+
+def test_a_user_solver_that_cannot_be_loaded_is_one_error_line(capsys):
+    assert main(["check", "--solver", "no_such_module:Solver", *CHAPTER]) == 2
+    assert "cannot import module 'no_such_module'" in capsys.readouterr().err
+    assert main(["check", "--solver", "examples.user_solver:Missing", *CHAPTER]) == 2
+    assert "has no attribute 'Missing'" in capsys.readouterr().err
+
+
+def test_baseline_saved_then_checked_and_a_worse_time_ratio_fails(tmp_path, capsys):
+    path = tmp_path / "baseline.json"
+    assert main(["baseline", "save", str(path), "--solver", GOOD, *CHAPTER]) == 0
+    baseline = json.loads(path.read_text())
+    assert baseline["anchor"] == "daqp" and baseline["solvers"]["my-piqp"]["time_ratio"] > 0
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), "--max-slowdown", "100", *CHAPTER]) == 0
+    baseline["solvers"]["my-piqp"]["time_ratio"] /= 1000.0  # as if the baseline had been 1000 x faster
+    path.write_text(json.dumps(baseline))
+    capsys.readouterr()
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER]) == 1
+    assert "time ratio to daqp" in capsys.readouterr().out
+
+
+def test_a_malformed_baseline_is_an_error(tmp_path, capsys):
+    path = tmp_path / "baseline.json"
+    path.write_text("{}")
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER]) == 2
+    assert "expected a qpbench baseline" in capsys.readouterr().err
+
+
+def test_pytest_helper_the_way_a_user_calls_it():
+    from examples.user_solver import PiqpViaQpsolvers, Sloppy
+
+    problems = suite_problems(chapters=(4,))[:6]
+    assert_certified(PiqpViaQpsolvers(), problems=problems)
+    with pytest.raises(AssertionError, match="sloppy-piqp on ch4-"):
+        assert_certified(Sloppy(), problems=problems)
+    assert check_solver("rnn-generic", problems=problems) == []
+
+
+def test_rnn_farther_than_the_profile_distance_from_a_unique_optimum_fails():
+    row = {"solver": "rnn-x", "problem": "p", "status": "solved", "failed_fields": "", "unique_optimum": True,
+           "reference_certified": True, "primal_distance": 1e-3, "reason": ""}
+    rows = pd.DataFrame([row, {**row, "problem": "q", "unique_optimum": False}, {**row, "solver": "osqp"}])
+    findings = check_rows(rows, PROFILES["mid"], against_reference={"rnn-x"})
+    assert findings == [Finding("rnn-x", "p", "primal_distance", "0.001", "0.0001")]
+
+
+def test_user_solver_object_keeps_its_own_name():
+    solver = get_solver(GOOD)
+    qp = suite_problems(chapters=(4,))[0]
+    result = solver.solve(qp, PROFILES["mid"])
+    assert solver.name == result.solver == "my-piqp" and result.problem is qp and np.all(np.isfinite(result.x))
