@@ -1,4 +1,4 @@
-"""``qpbench list | show | run``: the suite's problems, one problem, the timed and certified run."""
+"""``qpbench list | show | run | export``: the suite's problems, one problem, the certified run, export."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import pandas as pd
 from problems.suite import find_problem, load_suite
 
 from ..diagnostics import compute_diagnostics
+from ..export import FORMATS, export_suite
 from ..io import save_qp
 from ..results import write_results
 from ..runner import RunConfig, run, unique
@@ -94,8 +95,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write the suite as .npz / .mat files or one qpbenchmark Parquet test set."""
+    problems = load_suite(args.suite)
+    files = export_suite(problems, args.format, args.out, args.suite)
+    print(f"exported {len(problems)} problems of suite '{args.suite}' as {args.format}: "
+          f"{len(files)} file(s) in {args.out}")
+    if args.format == "parquet":
+        print(f"run them with qpbenchmark: qpbenchmark {files[1]} --results-path {args.out}/results.csv run")
+    return 0
+
+
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    """Register ``list``, ``show`` and ``run``."""
+    """Register ``list``, ``show``, ``run`` and ``export``."""
     p = sub.add_parser("list", help="list the suite's problems and the available solvers")
     p.add_argument("what", nargs="?", choices=("all", "problems", "solvers"), default="all")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
@@ -115,3 +127,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--repeats", type=positive_int, default=5, help="timed solves per result (default 5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("export", help="write the suite as npz / mat files or a qpbenchmark Parquet test set")
+    p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files")
+    p.add_argument("--format", choices=FORMATS, default="npz")
+    p.add_argument("--out", default="results/export", help="output directory")
+    p.set_defaults(func=cmd_export)

@@ -1,0 +1,132 @@
+"""Export a suite: one ``.npz`` or ``.mat`` file per problem, or one Parquet file for qpbenchmark.
+
+The Parquet layout is qpbenchmark's :class:`~qpbenchmark.problem_list.ProblemList` (columns
+``P, q, G, h, A, b, lb, ub, name``, matrices flattened row-major), written by qpbenchmark
+itself, plus a ``qpbench`` column with each problem's blocks and metadata (JSON). Next to it
+goes a test-set file ``qpbench_<suite>.py`` (a :class:`~qpbenchmark.parquet_test_set.ParquetTestSet`)
+so that ``qpbenchmark DIR/qpbench_<suite>.py run`` benchmarks the suite with qpbenchmark.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+from qpbenchmark.problem import Problem
+from qpbenchmark.problem_list import ProblemList
+
+from .exceptions import ProblemFileError, QPBenchError
+from .io import META_KEY, qp_from_arrays, qp_meta, save_mat, save_qp
+from .qp import QP
+
+FORMATS = ("npz", "mat", "parquet")
+
+TEST_SET_TEMPLATE = '''"""qpbench suite '{suite}' as a qpbenchmark test set: ``qpbenchmark {file} run``.
+
+Written by ``qpbench export {suite} --format parquet``; the problems are in {parquet}.
+"""
+
+from pathlib import Path
+
+from qpbenchmark.parquet_test_set import ParquetTestSet
+
+
+class {class_name}(ParquetTestSet):
+    """The {count} velocity-level QPs of qpbench's '{suite}' suite (book chapters {chapters})."""
+
+    @property
+    def description(self) -> str:
+        return "{count} QPs of redundant-manipulator control (qpbench suite '{suite}')"
+
+    @property
+    def title(self) -> str:
+        return "qpbench {suite} suite"
+
+    @property
+    def sparse_only(self) -> bool:
+        return False
+
+    def __init__(self):
+        super().__init__(Path(__file__).with_name("{parquet}"))
+'''
+
+
+def export_suite(problems: Sequence[QP], fmt: str, out_dir: str | Path, suite: str = "default") -> list[Path]:
+    """Write ``problems`` to ``out_dir`` in format ``fmt``; return the files written.
+
+    Raises
+    ------
+    QPBenchError
+        If ``fmt`` is not one of :data:`FORMATS`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if fmt == "npz":
+        return [save_qp(qp, out / qp.problem_id) for qp in problems]
+    if fmt == "mat":
+        return [save_mat(qp, out / qp.problem_id) for qp in problems]
+    if fmt == "parquet":
+        parquet = write_parquet(problems, out / f"qpbench_{_identifier(suite)}.parquet")
+        return [parquet, write_test_set(parquet, problems, suite)]
+    raise QPBenchError(f"unknown export format '{fmt}', expected one of {FORMATS}")
+
+
+def write_parquet(problems: Sequence[QP], path: Path) -> Path:
+    """qpbenchmark's ProblemList Parquet file of ``problems``, with the ``qpbench`` column."""
+    problem_list = ProblemList()
+    for qp in problems:
+        problem_list.append(Problem.from_qpsolvers(qp.to_qpsolvers(), qp.problem_id))
+    frame = pd.DataFrame(problem_list.data)
+    frame[META_KEY] = [qp_meta(qp) for qp in problems]
+    frame.to_parquet(path, engine="pyarrow", index=False)
+    return path
+
+
+def read_parquet(path: str | Path) -> list[QP]:
+    """The QPs of a Parquet file written by :func:`write_parquet` (or any ProblemList file).
+
+    Raises
+    ------
+    ProblemFileError
+        If the file is missing or lacks the ProblemList columns.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ProblemFileError(f"{path}: no such file")
+    frame = pd.read_parquet(path, engine="pyarrow")
+    missing = set(ProblemList.KEYS) - set(frame.columns)
+    if missing:
+        raise ProblemFileError(f"{path}: missing ProblemList columns {sorted(missing)}")
+    problems = []
+    for row in frame.itertuples(index=False):
+        n = row.q.size
+        arrays = {key: _matrix(getattr(row, key), n) if key in ("P", "G", "A") else getattr(row, key)
+                  for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
+        meta = json.loads(getattr(row, META_KEY)) if META_KEY in frame.columns else {"metadata": {"problem_id": row.name}}
+        problems.append(qp_from_arrays(arrays, meta, f"{path}:{row.name}"))
+    return problems
+
+
+def write_test_set(parquet: Path, problems: Sequence[QP], suite: str) -> Path:
+    """The qpbenchmark test-set file beside ``parquet`` (its class name follows qpbenchmark's rule)."""
+    name = parquet.stem
+    path = parquet.with_suffix(".py")
+    chapters = ", ".join(str(c) for c in sorted({qp.metadata.chapter for qp in problems if qp.metadata.chapter}))
+    path.write_text(TEST_SET_TEMPLATE.format(
+        suite=suite, file=path.name, parquet=parquet.name, class_name=name.title().replace("_", ""),
+        count=len(problems), chapters=chapters or "-",
+    ))
+    return path
+
+
+def _matrix(flat: np.ndarray | None, n: int) -> np.ndarray | None:
+    return None if flat is None else np.asarray(flat, dtype=float).reshape(-1, n)
+
+
+def _identifier(suite: str) -> str:
+    """A Python-module-safe version of a suite name (qpbenchmark imports the test-set file)."""
+    return re.sub(r"\W", "_", Path(suite).name) or "suite"

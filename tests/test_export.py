@@ -1,0 +1,81 @@
+"""Suite export: npz, mat and qpbenchmark Parquet round trips; the test set runs under qpbenchmark."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from qpbench.cli import main
+from qpbench.exceptions import ProblemFileError
+from qpbench.export import read_parquet
+from qpbench.io import load_mat, load_qp
+
+KEYS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
+
+
+@pytest.fixture(scope="module")
+def sample(default_suite):
+    """One problem per chapter, plus an unboxed and an infeasible one where the suite has them."""
+    chosen = {}
+    for qp in default_suite:
+        chosen.setdefault(qp.metadata.chapter, qp)
+    return list(chosen.values())
+
+
+def _same(a, b) -> None:
+    for key in KEYS:
+        x, y = getattr(a, key), getattr(b, key)
+        assert (x is None) == (y is None), (a.problem_id, key)
+        if x is not None:
+            assert np.array_equal(x, y), (a.problem_id, key)
+    assert a.metadata == b.metadata and a.blocks == b.blocks and a.box_name == b.box_name
+
+
+@pytest.mark.parametrize("fmt, load", [("npz", load_qp), ("mat", load_mat)])
+def test_per_problem_formats_round_trip(tmp_path, default_suite, fmt, load, capsys):
+    assert main(["export", "--format", fmt, "--out", str(tmp_path)]) == 0
+    files = sorted(tmp_path.glob(f"*.{fmt}"))
+    assert len(files) == len(default_suite)
+    by_id = {qp.problem_id: qp for qp in default_suite}
+    for path in files:
+        back = load(path)
+        _same(by_id[back.problem_id], back)
+
+
+def test_mat_file_is_what_matlab_quadprog_takes(tmp_path, sample):
+    import scipy.io
+
+    from qpbench.io import save_mat
+
+    path = save_mat(sample[0], tmp_path / "p")
+    data = scipy.io.loadmat(path)
+    assert data["q"].shape == (sample[0].n, 1) and data["P"].shape == (sample[0].n, sample[0].n)
+
+
+def test_parquet_round_trips_and_runs_under_qpbenchmark(tmp_path, default_suite):
+    from qpbenchmark.benchmark import load_test_set
+    from qpbenchmark.results import Results
+    from qpbenchmark.run import run
+
+    assert main(["export", "--format", "parquet", "--out", str(tmp_path)]) == 0
+    for original, back in zip(default_suite, read_parquet(tmp_path / "qpbench_default.parquet")):
+        _same(original, back)
+    test_set = load_test_set(str(tmp_path / "qpbench_default.py"))
+    names = [problem.name for problem in test_set]
+    assert names == [qp.problem_id for qp in default_suite]
+    from qpbench.reference import compute_reference
+
+    feasible = next(qp.problem_id for qp in default_suite if qp.metadata.chapter == 4 and compute_reference(qp).certified)
+    results = Results(str(tmp_path / "results.csv"), test_set)
+    run(test_set, results, only_problem=feasible, only_solver="daqp", only_settings="high_accuracy")
+    frame = results.df
+    assert frame[(frame.problem == feasible) & (frame.solver == "daqp")].found.all()
+
+
+def test_reading_a_parquet_that_is_not_a_problem_list_fails_clearly(tmp_path):
+    import pandas as pd
+
+    path = tmp_path / "x.parquet"
+    pd.DataFrame({"a": [1]}).to_parquet(path)
+    with pytest.raises(ProblemFileError, match="missing ProblemList columns"):
+        read_parquet(path)
