@@ -235,12 +235,14 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS) -> list[dict]:
+def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS, runs: dict | None = None) -> list[dict]:
     """Run the scenarios the claims need (each once) with ``make_solver(scenario)`` in the loop.
 
     Returns one row per claim: key, section, claim, book value, measured value, verdict, reason.
+    ``runs``, if given, receives ``{scenario: (trajectory, scenario object)}`` (for figures), and
+    scenarios already in it are not run again.
     """
-    runs: dict = {}
+    runs = {} if runs is None else runs
     rows = []
     for claim in claims:
         row = {"claim": claim.key, "section": claim.section, "text": claim.text, "quantity": claim.quantity,

@@ -11,7 +11,7 @@ from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
-from qpbench.solvers import Solver
+from qpbench.solvers import Solver, get_solver
 from qpbench.tolerances import Profile
 
 
@@ -57,6 +57,15 @@ class Trajectory:
         columns["status"] = [s.value for s in self.status]
         columns.update(self.measures)
         return pd.DataFrame(columns)
+
+
+def loop_solver(name: str, scenario) -> Solver:
+    """The solver ``name`` as it runs in ``scenario``'s loop (an RNN in tracking mode, eps from the
+    scenario); a baseline scenario (``ch3-comparison-jmpi``) runs its own controller whatever is asked.
+    """
+    from .scenarios import fixed_controller
+
+    return fixed_controller(scenario) or get_solver(name).for_closed_loop(scenario.eps)
 
 
 def simulate(

@@ -50,7 +50,8 @@ class RNNSolver(Solver):
         Step in units of eps; ``None`` for :func:`~rnn_solvers.network.stable_step`.
     history_every :
         If set, record ``(time in eps, natural residual, primal residual)`` every that many
-        steps in ``result.extras["history"]`` (for convergence plots).
+        steps in ``result.extras["history"]`` and the primal state then in
+        ``result.extras["history_x"]`` (for convergence plots).
     """
 
     def __init__(
@@ -70,6 +71,12 @@ class RNNSolver(Solver):
         self.version = metadata.version("qpbench")
         self.checked_against_reference = True
 
+    def for_closed_loop(self, eps: float) -> Solver:
+        """The same network in tracking mode with time constant ``eps`` (s); LSODA becomes Euler."""
+        from .tracking import TrackingRNN
+
+        return TrackingRNN(self.variant.name, eps=eps, method=self.method if self.method != "lsoda" else "euler")
+
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
         start = time.perf_counter()
@@ -85,7 +92,7 @@ class RNNSolver(Solver):
             tau = self.tau if self.tau is not None else stable_step(network)
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
-        steps, time_eps, integration, history = 0, 0.0, None, []
+        steps, time_eps, integration, history, states = 0, 0.0, None, [], []
         for fraction in TIGHTENING:
             while True:  # one chunk, or many when a residual history is recorded
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
@@ -95,6 +102,7 @@ class RNNSolver(Solver):
                 if self.history_every is not None:
                     x = network.split(xi)[0]
                     history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
+                    states.append(x.copy())
                 if integration.outcome != "budget" or round(time_eps / tau) >= max_steps:
                     break
             if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
@@ -107,6 +115,7 @@ class RNNSolver(Solver):
         result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
         if self.history_every is not None:
             result.extras["history"] = np.array(history)
+            result.extras["history_x"] = np.array(states)
         if integration.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"

@@ -114,6 +114,17 @@ class Robot:
         pin.updateFramePlacements(self.model, self.data)
         return self._task_position(self._frame_id(frame))
 
+    def compute_joint_positions(self, theta: np.ndarray) -> np.ndarray:
+        """Task-space positions of every joint origin, then the end effector, shape ``(n + 1, m)`` (m).
+
+        The polyline through them draws the arm (report snapshots).
+        """
+        theta = self._check_theta(theta)
+        pin.forwardKinematics(self.model, self.data, theta)
+        pin.updateFramePlacements(self.model, self.data)
+        joints = [self.data.oMi[j].translation[self._axes] for j in range(1, self.model.njoints)]
+        return np.array([*joints, self._task_position(self._frame_id("ee"))])
+
     def compute_placement(self, theta: np.ndarray, frame: str = "ee") -> pin.SE3:
         """World placement (rotation and translation) of ``frame``."""
         theta = self._check_theta(theta)

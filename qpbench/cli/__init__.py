@@ -10,14 +10,14 @@ import sys
 from typing import Sequence
 
 from ..exceptions import QPBenchError
-from . import book, regression, suite
+from . import book, regression, report, suite
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the ``qpbench`` command."""
     parser = argparse.ArgumentParser(prog="qpbench", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (suite, regression, book):
+    for module in (suite, regression, report, book):
         module.add_parsers(sub)
     return parser
 

@@ -11,7 +11,7 @@ import pandas as pd
 
 from problems.metrics import compute_metrics
 from problems.scenarios import SCENARIOS, get_scenario
-from problems.simulation import simulate
+from problems.simulation import loop_solver, simulate
 from problems.suite import load_suite
 
 from ..runner import unique
@@ -21,26 +21,11 @@ from ..tolerances import PROFILES
 from .common import positive_float, positive_int
 
 
-def _loop_solver(name: str, scenario):
-    """The solver for a closed loop: an RNN variant runs in tracking mode with the scenario's eps.
-
-    A baseline scenario (``ch3-comparison-jmpi``) runs its own controller whatever is asked.
-    """
-    from problems.scenarios import fixed_controller
-    from rnn_solvers import VARIANTS, TrackingRNN
-
-    if (fixed := fixed_controller(scenario)) is not None:
-        return fixed
-    if name in VARIANTS:
-        return TrackingRNN(name, eps=scenario.eps)
-    return get_solver(name)
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run a scenario closed loop; write the time series; print the book's metrics."""
     overrides = {"duration": args.duration} if args.duration is not None else {}
     scenario = get_scenario(args.scenario, **overrides)
-    solver = _loop_solver(args.solver, scenario)
+    solver = loop_solver(args.solver, scenario)
     reference = get_solver(args.reference) if args.reference else None
     start = time.perf_counter()
     trajectory = simulate(scenario, solver, PROFILES[args.profile], reference=reference)
@@ -72,7 +57,7 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
         detail.to_parquet(Path(args.out) / "rnn-verdicts.parquet", index=False)
     if not args.no_closed_loop:
         scenario = get_scenario("ch4-single-obstacle")
-        trajectory = simulate(scenario, _loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
+        trajectory = simulate(scenario, loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
         metrics = compute_metrics(trajectory, scenario)
         print(f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
               f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
@@ -100,7 +85,7 @@ def cmd_claims(args: argparse.Namespace) -> int:
     from problems.claims import evaluate_claims
 
     get_solver(args.solver)  # an unknown name fails here
-    rows = evaluate_claims(lambda scenario: _loop_solver(args.solver, scenario))
+    rows = evaluate_claims(lambda scenario: loop_solver(args.solver, scenario))
     table = pd.DataFrame(rows)[["claim", "section", "quantity", "book", "measured", "verdict", "reason"]]
     print(f"The book's claims with {args.solver} in the loop:\n")
     print(format_table(table))

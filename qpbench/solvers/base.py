@@ -35,5 +35,13 @@ class Solver(ABC):
         state here and then carries it from one :meth:`solve` call (tick) to the next.
         """
 
+    def for_closed_loop(self, eps: float) -> "Solver":
+        """The solver to run in a closed loop whose networks have time constant ``eps`` (s).
+
+        A stateless solver is its own closed-loop solver; a static RNN returns its network in
+        tracking mode (one control period of integration per tick).
+        """
+        return self
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, version={self.version!r})"
