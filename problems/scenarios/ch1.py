@@ -94,14 +94,15 @@ class Ch1Adaptive:
         return {"theta": self.theta_ini.copy(), "theta_dot": np.zeros(n), "theta_dot_j": np.zeros(n),
                 "a_hat": self.a_hat0.copy(), "xi": x0, "W": np.zeros((m, l))}
 
-    def _K(self, t: float) -> float:
+    def K(self, t: float) -> float:
+        """The null-space weight K(t) of (1.27) (0 without repeatability)."""
         return compute_repeatability_weight(t, self.period, self.K_max) if self.repeatability else 0.0
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-1 QP whose optimum is (1.26a) at this tick."""
         J_hat = self.robot.compute_estimated_jacobian(state["theta"], state["a_hat"])
         inputs = Ch1Inputs(self.robot, state["theta"], self.theta_ini, state["a_hat"], J_hat @ state["theta_dot_j"],
-                           self._K(t), t, x_nominal=state["theta_dot_j"])
+                           self.K(t), t, x_nominal=state["theta_dot_j"])
         return build_ch1_qp(inputs, problem_id=problem_id, scenario=self.name)
 
     def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:

@@ -1,0 +1,63 @@
+"""What the chapter examples share: where figures go, the fast switch, solve-and-certify printing."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from qpbench.certificate import compute_certificate
+from qpbench.qp import QP
+from qpbench.reference import compute_reference
+from qpbench.result import SolveResult
+from qpbench.solvers import get_solver
+from qpbench.tolerances import PROFILES
+
+#: Figures are written here (``QPBENCH_EXAMPLES_OUT``, default ``results/examples``).
+OUT = Path(os.environ.get("QPBENCH_EXAMPLES_OUT", "results/examples"))
+#: ``QPBENCH_EXAMPLES_FAST=1`` (the test suite) shortens the closed loops to ``FAST_DURATION``.
+FAST = os.environ.get("QPBENCH_EXAMPLES_FAST") == "1"
+FAST_DURATION = 0.5
+
+
+def duration(full: float) -> float:
+    """The closed-loop duration to simulate (s)."""
+    return min(full, FAST_DURATION) if FAST else full
+
+
+def solve_and_certify(qp: QP, solver_name: str, profile: str = "high") -> SolveResult:
+    """Solve ``qp`` with ``solver_name``, print its status, certificate and distance to the reference."""
+    result = get_solver(solver_name).solve(qp, PROFILES[profile])
+    line = f"{solver_name:>22}: {result.status.value}"
+    if result.found:
+        reference = compute_reference(qp)
+        certificate = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=reference.x)
+        failures = certificate.failures(PROFILES[profile])
+        distance = "no certified reference" if not reference.certified else (
+            f"distance to the reference {certificate.primal_distance:.1e} rad/s")
+        line += (f", certified at {profile}: {not failures}" + (f" (fails {', '.join(failures)})" if failures else "")
+                 + f", primal residual {certificate.primal_residual:.1e}, {distance}")
+    else:
+        line += f" - {result.reason}"
+    print(line)
+    return result
+
+
+def qp_after(scenario_name: str, seconds: float) -> QP:
+    """The scenario's QP ``seconds`` into a run with DAQP in the loop (past the start transient,
+    whose first ticks are often infeasible), as the suite harvests it."""
+    from problems.scenarios import get_scenario
+    from problems.simulation import simulate
+
+    scenario = get_scenario(scenario_name, duration=seconds)
+    ticks = round(seconds / scenario.dt)
+    trajectory = simulate(scenario, get_solver("daqp"), PROFILES["mid"], harvest_every=ticks - 1)
+    return trajectory.harvested[-1]
+
+
+def save_figure(name: str, png: bytes) -> Path:
+    """Write a PNG figure to :data:`OUT` and say where."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / name
+    path.write_bytes(png)
+    print(f"figure: {path}")
+    return path

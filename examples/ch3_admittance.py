@@ -1,0 +1,48 @@
+# %% [markdown]
+# # Chapter 3: admittance force control of the 7-DOF iiwa (book Sect. 3.2-3.4)
+#
+# The end effector presses with F_d = 20 N on the plane z = 0.094 m. The admittance law (3.9)
+# turns the force error into a reference velocity along the normal,
+# ``x_r' = K_d^-1 F_d - K_d^-1 K_p (x - x_d) + xd_dot``, and (3.10) asks for
+#
+#     min ||omega||^2   s.t.   J(theta, a_hat) omega = x_r'   (6 rows: position and orientation)
+#                              omega in the escape-velocity box (3.10c-d)
+#
+# Sect. 3.4.2 compares the QP with the pseudo-inverse (JMPI) controller, which ignores the limits.
+
+# %%
+import numpy as np
+from _teaching import duration, qp_after, save_figure, solve_and_certify
+
+from problems.scenarios import get_scenario
+from problems.simulation import loop_solver, simulate
+from qpbench.tolerances import PROFILES
+from reports.figures import plot_closed_loop
+
+scenario = get_scenario("ch3-comparison", duration=duration(3.0))
+qp = qp_after("ch3-comparison", 0.3)  # the QP 0.3 s into the run (the first ticks are infeasible)
+print(qp, "book", " ".join(qp.metadata.equations))
+print(qp.metadata.description)
+
+# %% [markdown]
+# ## At the start: the QP respects the speed limits, JMPI does not
+# The nominal network (3.8) as printed has no ``J omega`` term in its multiplier dynamics: the
+# run shows that it cannot converge; with (3.11b)'s term it does.
+
+# %%
+for name in ("daqp", "jmpi", "rnn-ch3-printed", "rnn-ch3-corrected"):
+    result = solve_and_certify(qp, name)
+    if result.found:
+        print(f"{'':>24}peak |omega_i| = {np.max(np.abs(result.x)):.2f} rad/s (limit 2)")
+
+# %% [markdown]
+# ## Closed loop: QP controller against the JMPI baseline (Fig. 3.4)
+
+# %%
+runs = {}
+for name in ("ch3-comparison", "ch3-comparison-jmpi"):
+    loop = get_scenario(name, duration=duration(3.0))
+    runs[name] = simulate(loop, loop_solver("daqp", loop), PROFILES["mid"])
+    speed = np.linalg.norm(runs[name].u, axis=1).max()
+    print(f"{name}: peak ||omega|| {speed:.2f} rad/s, final force error {runs[name].measures['force_error'][-1]:.2e} N")
+save_figure("ch3_admittance.png", plot_closed_loop(runs["ch3-comparison"], scenario, "daqp"))

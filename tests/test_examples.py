@@ -1,0 +1,28 @@
+"""The teaching examples (one per chapter) run end to end with short closed loops, so they never rot."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+CHAPTERS = sorted(EXAMPLES.glob("ch*_*.py"))
+
+
+def test_there_is_one_example_per_chapter():
+    assert [p.name[:3] for p in CHAPTERS] == [f"ch{i}" for i in range(1, 7)]
+
+
+@pytest.mark.parametrize("script", CHAPTERS, ids=lambda p: p.stem)
+def test_example_runs_and_draws_its_figure(script, tmp_path):
+    env = {**os.environ, "QPBENCH_EXAMPLES_FAST": "1", "QPBENCH_EXAMPLES_OUT": str(tmp_path), "MPLBACKEND": "Agg"}
+    done = subprocess.run([sys.executable, script.name], cwd=EXAMPLES, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "daqp: solved, certified at" in done.stdout  # a reference solver certified on the chapter's QP
+    figures = list(tmp_path.glob("*.png"))
+    assert len(figures) == 1 and figures[0].read_bytes().startswith(b"\x89PNG")
