@@ -1,9 +1,10 @@
-# Two entry points: `make run` (default suite) and `make test`.
+# Two entry points: `make run` (default suite, then its report) and `make test`.
 # Both create or reuse a local virtual environment in .venv and install qpbench into it.
 PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= results/default
+REPORT ?= results/report
 
 .PHONY: run test clean
 
@@ -16,6 +17,7 @@ $(BIN)/.installed: pyproject.toml
 
 run: $(BIN)/.installed
 	$(BIN)/qpbench run --suite default --out $(OUT)
+	$(BIN)/qpbench report $(OUT) --out $(REPORT)
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
