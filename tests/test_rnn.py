@@ -211,3 +211,24 @@ def test_residual_history_for_convergence_plots(feasible):
     assert history.shape[1] == 3 and len(history) >= traced.iterations // 10
     assert np.all(np.diff(history[:, 0]) > 0) and history[-1, 1] <= PROFILES["mid"].primal
     assert traced.iterations == plain.iterations and np.allclose(traced.x, plain.x)
+
+
+@pytest.mark.parametrize("scenario_name, variant, seconds", [
+    ("ch2-fixed-point", "rnn-ch2-printed", 4.0),  # (2.9) adapts the link lengths alongside (2.12)
+    ("ch3-fixed-points", "rnn-ch3-corrected", 2.0),  # (3.11c-d) alongside (3.11a-b)
+    ("ch5-wall-uncertain", "rnn-ch5-corrected", 2.0),  # the interaction update of Sect. 5.4.4
+])
+def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, variant, seconds):
+    """The closed loop with the network in tracking mode and the chapter's estimator updating each tick."""
+    from problems.scenarios import get_scenario
+    from problems.simulation import loop_solver
+
+    scenario = get_scenario(scenario_name, duration=seconds)
+    trajectory = simulate(scenario, loop_solver(variant, scenario), PROFILES["mid"], reference=get_solver("daqp"))
+    assert trajectory.failures == 0 and all(np.isfinite(trajectory.u).ravel())
+    error = trajectory.measures["tracking_error"]
+    assert error[-1] < 0.1 * error[0]
+    if "K_p_hat" in trajectory.measures:
+        K_p_hat = trajectory.measures["K_p_hat"]
+        assert K_p_hat[-1] != K_p_hat[0] and abs(K_p_hat[-1] - scenario.K_p) < abs(K_p_hat[0] - scenario.K_p)
+    assert np.isfinite(trajectory.measures["gap"]).any()  # the per-tick gap to the exact optimum is logged
