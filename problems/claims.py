@@ -122,16 +122,6 @@ def _objective_difference_share(scenario: str, baseline: str, window: tuple[floa
     return measure
 
 
-def _torque_integral(scenario: str) -> Callable[[dict], float]:
-    """``J_tau = int ||tau||^2 dt`` (N^2 m^2 s) over the run."""
-
-    def measure(runs: dict) -> float:
-        trajectory, simulated = runs[scenario]
-        return float(np.sum(trajectory.measures["torque_norm_sq"]) * simulated.dt)
-
-    return measure
-
-
 def _steady_torque(scenario: str) -> Callable[[dict], float]:
     """``||tau||`` (N m) at the end of the run."""
 
@@ -217,15 +207,15 @@ CLAIMS: tuple[Claim, ...] = (
           _metric("ch5-wall-jmpi", "min_obstacle_distance"), lambda v: v < 0.01),
     Claim("ch6-line-jtau", "6.5.3 (2), Fig. 6.5d", "J_tau drops 16.2 % (142 -> 119) on the line",
           "J_tau reduction (fraction)", "0.162", ("ch6-line", "ch6-line-without-optimization"),
-          _reduction(_torque_integral("ch6-line"), _torque_integral("ch6-line-without-optimization")), _near(0.162)),
+          _reduction(_metric("ch6-line", "J_tau"), _metric("ch6-line-without-optimization", "J_tau")), _near(0.162)),
     Claim("ch6-line-jtau-values", "6.5.3 (2), Fig. 6.5d", "J_tau = 119 with the torque objective (142 without)",
-          "J_tau with optimization (N^2 m^2 s)", "119", ("ch6-line",), _torque_integral("ch6-line"), _near(119.0)),
+          "J_tau with optimization (N^2 m^2 s)", "119", ("ch6-line",), _metric("ch6-line", "J_tau"), _near(119.0)),
     Claim("ch6-line-jtau-baseline", "6.5.3 (2), Fig. 6.5d", "J_tau = 142 without the torque objective",
           "J_tau without optimization (N^2 m^2 s)", "142", ("ch6-line-without-optimization",),
-          _torque_integral("ch6-line-without-optimization"), _near(142.0)),
+          _metric("ch6-line-without-optimization", "J_tau"), _near(142.0)),
     Claim("ch6-arc-jtau", "6.5.3 (3), Fig. 6.6e", "J_tau drops 17.6 % (88.1 -> 72.6) on the arc",
           "J_tau reduction (fraction)", "0.176", ("ch6-arc", "ch6-arc-without-optimization"),
-          _reduction(_torque_integral("ch6-arc"), _torque_integral("ch6-arc-without-optimization")), _near(0.176)),
+          _reduction(_metric("ch6-arc", "J_tau"), _metric("ch6-arc-without-optimization", "J_tau")), _near(0.176)),
     Claim("ch6-fixed-point-torque", "6.5.3 (1), Fig. 6.4d", "steady ||tau|| 4.3 -> 3.7 at the fixed point",
           "steady ||tau|| with optimization (N m)", "3.7", ("ch6-fixed-point",),
           _steady_torque("ch6-fixed-point"), _near(3.7)),

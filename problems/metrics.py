@@ -11,10 +11,14 @@ STEADY_AFTER = 5.0
 
 
 def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEADY_AFTER) -> dict[str, float]:
-    """Steady and final tracking error (m), min obstacle distance (m), limit violations, failures.
+    """The book's numbers for a run: tracking and force error, distances, limits, torque, estimates.
 
-    Limit violations are how far joint angles (rad) and commanded velocities (rad/s) went
-    past the scenario's limits (0 when never).
+    Always: steady (t > ``steady_after``) and final tracking error (m), how far joint angles
+    (rad) and commanded velocities (rad/s) went past the scenario's limits (0 when never), peak
+    joint speed, failed ticks. Where the scenario measures them: steady and final force error
+    (N); the smallest distance to an obstacle overall and per key point (m); ``J_tau =
+    int ||tau||^2 dt`` (N^2 m^2 s), steady ``||tau||`` (N m) and the torque-limit violation (N m);
+    the final value of every estimate (``*_hat``); the gap to the per-tick optimum (rad/s).
     """
     t = trajectory.t
     error = trajectory.measures["tracking_error"]
@@ -31,9 +35,23 @@ def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEA
         "failed_ticks": trajectory.failures,
         "ticks": len(t),
     }
-    if "min_distance" in trajectory.measures:
-        metrics["min_obstacle_distance"] = float(trajectory.measures["min_distance"].min())
-    if "gap" in trajectory.measures:
+    measures = trajectory.measures
+    after = t > steady_after if np.any(t > steady_after) else t >= t[-1]
+    if "force_error" in measures:
+        metrics["steady_force_error_max"] = float(measures["force_error"][after].max())
+        metrics["final_force_error"] = float(measures["force_error"][-1])
+    if "min_distance" in measures:
+        metrics["min_obstacle_distance"] = float(measures["min_distance"].min())
+    for name in (key for key in measures if key.startswith("distance_")):
+        metrics[f"min_{name}"] = float(measures[name].min())
+    if "torque_norm_sq" in measures:
+        metrics["J_tau"] = float(np.sum(measures["torque_norm_sq"]) * scenario.dt)
+        metrics["steady_torque_norm"] = float(np.sqrt(measures["torque_norm_sq"][after]).mean())
+    if "torque_max_abs" in measures:
+        metrics["torque_limit_violation"] = float(max(np.max(measures["torque_max_abs"]) - scenario.tau_max, 0.0))
+    for name in (key for key in measures if key.endswith("_hat")):
+        metrics[f"final_{name}"] = float(measures[name][-1])
+    if "gap" in measures:
         gap = trajectory.measures["gap"]
         metrics["gap_to_optimum_median"] = float(np.nanmedian(gap))
         metrics["gap_to_optimum_max"] = float(np.nanmax(gap))

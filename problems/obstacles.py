@@ -62,6 +62,14 @@ def compute_distances(key_points: np.ndarray, obstacles: tuple[Obstacle, ...]) -
     return np.array([[o.separation(A)[0] for o in obstacles] for A in key_points]).reshape(len(key_points), -1)
 
 
+def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...]) -> dict[str, float]:
+    """Closed-loop measures: ``min_distance`` and ``distance_<key point>`` to the nearest obstacle (m)."""
+    key_points, _ = robot.compute_key_points(theta)
+    nearest = compute_distances(key_points, obstacles).min(axis=1)
+    return {"min_distance": float(nearest.min()),
+            **{f"distance_{name}": float(d) for name, d in zip(robot.key_point_names, nearest)}}
+
+
 def compute_obstacle_rows(
     key_points: np.ndarray,
     key_jacobians: np.ndarray,

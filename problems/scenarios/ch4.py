@@ -13,7 +13,7 @@ from qpbench.qp import QP
 from ..ch4_obstacle import Ch4Inputs, build_ch4_qp
 from ..class_k import ClassK
 from ..limits import JointLimits
-from ..obstacles import PointObstacle, compute_distances
+from ..obstacles import PointObstacle, measure_distances
 from ..paths import CirclePath
 from ..robots import Robot, planar4
 
@@ -69,14 +69,11 @@ class Ch4SingleObstacle:
         return {"theta": state["theta"] + dt * u}
 
     def measure(self, state: State, t: float) -> dict[str, float]:
-        """Tracking error (m) and the smallest key-point distance to an obstacle (m)."""
+        """Tracking error (m) and the key points' distances to the nearest obstacle (m), smallest first."""
         x_d, _ = self.path(t)
         x = self.robot.compute_position(state["theta"])
-        key_points, _ = self.robot.compute_key_points(state["theta"])
-        return {
-            "tracking_error": float(np.linalg.norm(x_d - x)),
-            "min_distance": float(compute_distances(key_points, self.obstacles).min()),
-        }
+        return {"tracking_error": float(np.linalg.norm(x_d - x)),
+                **measure_distances(self.robot, state["theta"], self.obstacles)}
 
 
 def _variant(name: str, section: str, **fields) -> Callable[..., Ch4SingleObstacle]:

@@ -24,7 +24,7 @@ from qpbench.qp import QP
 from ..ch5_compliance import Ch5Inputs, build_ch5_qp
 from ..class_k import ClassK
 from ..limits import JointLimits
-from ..obstacles import HalfPlaneObstacle, compute_distances
+from ..obstacles import HalfPlaneObstacle, measure_distances
 from ..robots import Robot, planar4
 
 State = dict[str, np.ndarray]
@@ -116,8 +116,7 @@ class Ch5Compliance:
             "K_d_hat": float(state["W"][1]),
         }
         if self.obstacles:
-            key_points, _ = self.robot.compute_key_points(state["theta"])
-            measures["min_distance"] = float(compute_distances(key_points, self.obstacles).min())
+            measures.update(measure_distances(self.robot, state["theta"], self.obstacles))
         return measures
 
 

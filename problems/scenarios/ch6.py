@@ -115,7 +115,7 @@ class Ch6MotionForce:
         return {"theta": theta, "F": compute_contact_force(self.surface, x, x_dot, self.k_f)}
 
     def measure(self, state: State, t: float) -> dict[str, float]:
-        """Tangential tracking error (m), force error (N), ``||tau||^2`` (N^2 m^2) and penetration (m)."""
+        """Tangential tracking error (m), force error (N), ``||tau||^2`` (N^2 m^2), ``max |tau_i|`` (N m), penetration (m)."""
         x_d, _ = self.path(t)
         F_d, _ = self.force(t)
         x = self.robot.compute_position(state["theta"])
@@ -125,6 +125,7 @@ class Ch6MotionForce:
             "tracking_error": float(abs(tangent @ (x - x_d))),
             "force_error": float(np.linalg.norm(state["F"] - F_d)),
             "torque_norm_sq": float(tau @ tau),
+            "torque_max_abs": float(np.max(np.abs(tau))),
             "depth": self.surface.depth(x),
         }
 
