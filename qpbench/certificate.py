@@ -172,7 +172,7 @@ def _dual(v: np.ndarray | None, name: str, size: int) -> np.ndarray | None:
 
 
 def _max(v: np.ndarray) -> float:
-    return float(np.max(v)) if v.size else 0.0
+    return float(v.max()) if v.size else 0.0  # the method: np.max's dispatch costs more than the work here
 
 
 def _box_complementarity(qp: QP, x: np.ndarray, z_box: np.ndarray | None) -> float:

@@ -19,10 +19,9 @@ GROWTH_LIMIT = 1e12
 
 
 @njit(cache=True)
-def _direction(K, c, lower, upper, W, has_W, xi, out):
-    """``out = W (P(K xi + c) - xi)``; returns the natural residual ``|P(K xi + c) - xi|_inf``."""
+def _direction(K, c, lower, upper, W, has_W, xi, out, step):
+    """``out = W (P(K xi + c) - xi)`` (``step`` is scratch); returns the natural residual ``|P(K xi + c) - xi|_inf``."""
     N = xi.shape[0]
-    step = np.empty(N)
     residual = 0.0
     for i in range(N):
         v = c[i]
@@ -51,10 +50,10 @@ def _direction(K, c, lower, upper, W, has_W, xi, out):
 def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
     """Advance ``xi`` in place; return ``(outcome, steps, natural residual)``."""
     N = xi.shape[0]
-    k1, k2, k3, k4, tmp = np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    k1, k2, k3, k4, tmp, scratch = np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     residual = np.inf
     for step in range(max_steps + 1):
-        residual = _direction(K, c, lower, upper, W, has_W, xi, k1)
+        residual = _direction(K, c, lower, upper, W, has_W, xi, k1, scratch)
         if not residual < np.inf:
             return DIVERGED, step, residual
         if residual <= tol:
@@ -64,13 +63,13 @@ def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
         if rk4:
             for i in range(N):
                 tmp[i] = xi[i] + 0.5 * tau * k1[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k2)
+            _direction(K, c, lower, upper, W, has_W, tmp, k2, scratch)
             for i in range(N):
                 tmp[i] = xi[i] + 0.5 * tau * k2[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k3)
+            _direction(K, c, lower, upper, W, has_W, tmp, k3, scratch)
             for i in range(N):
                 tmp[i] = xi[i] + tau * k3[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k4)
+            _direction(K, c, lower, upper, W, has_W, tmp, k4, scratch)
             for i in range(N):
                 xi[i] += tau * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
         else:
