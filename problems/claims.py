@@ -225,6 +225,29 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
+#: What qpbench found behind the claims it does not reproduce (reference solver in the loop);
+#: appended to the reason when a claim is not reproduced.
+NOTES: dict[str, str] = {
+    "ch1-error": "(1.26d) as printed makes the length estimates diverge; ch1-error-corrected keeps its filter term only",
+    "ch1-repeat": "(1.26b) damps the whole theta_dot and so cancels the null-space repeatability term; "
+                  "ch1-repeat-corrected damps theta_dot_j",
+    "ch2-settling": "the start is infeasible for 178 ticks and the (2.9) estimate with Gamma1 = 0.5 adapts slowly: "
+                    "the error stays at a few mm",
+    "ch3-force": "with the projected (3.11c) K_p_hat climbs slowly (4500 -> ~4800 in 10 s: its rate is "
+                 "Gamma1 eta_1^2 with eta_1 = penetration ~4 mm)",
+    "ch3-jmpi-speed": "our start is 0.79 m from P1 (the book says ~0.2 m), the book's P0 or P1 differs",
+    "ch3-jmpi-limit": "with our start theta_6 stays within 2 rad under JMPI; only the speed limits are broken",
+    "ch4-classk-distance": "a reference solver holds d exactly; the book's dip to 0.08 m is its network's lag",
+    "ch5-estimates": "the interaction update moves K_p_hat only to ~4100 in 10 s (little excitation)",
+    "ch6-line-jtau": "without the torque objective the QP's optimum is a set and the solver picks one, so the "
+                     "baseline (and the reduction) depends on the solver",
+    "ch6-line-jtau-values": "J_tau scales with the squared force and the duration; the text fixes neither "
+                            "(20 - 2 cos 0.5t N over 20 s gives ~7x the book's values)",
+    "ch6-line-jtau-baseline": "as ch6-line-jtau-values",
+    "ch6-arc-jtau": "the arc's path speed is ours (the book gives none); many ticks are infeasible on the arc",
+}
+
+
 def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS, runs: dict | None = None) -> list[dict]:
     """Run the scenarios the claims need (each once) with ``make_solver(scenario)`` in the loop.
 
@@ -253,6 +276,8 @@ def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS, r
             reasons.append("undefined: the baseline run is zero (no contact force ever built up)")
         elif np.isinf(value):
             reasons.append("never settles within the run")
+        if verdict == NOT_REPRODUCED and claim.key in NOTES:
+            reasons.append(NOTES[claim.key])
         reason = "; ".join(reasons)
         rows.append({**row, "measured": value, "verdict": verdict, "reason": reason})
     return rows

@@ -40,3 +40,9 @@ def test_every_scenario_runs_a_second_with_a_reference_solver():
         scenario = get_scenario(name, duration=0.2)
         trajectory = simulate(scenario, get_solver(loop_solver_name()), PROFILES["mid"])
         assert len(trajectory.t) == round(0.2 / scenario.dt) and "tracking_error" in trajectory.measures, name
+
+
+def test_notes_name_existing_claims():
+    from problems.claims import NOTES
+
+    assert set(NOTES) <= {claim.key for claim in CLAIMS}
