@@ -18,8 +18,9 @@ from .integrators import integrate
 from .network import stable_step
 from .variants import VARIANTS
 
-#: Natural-residual targets tried, as fractions of the profile's primal tolerance.
-TIGHTENING = (1.0, 1e-1, 1e-2, 1e-3)
+#: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
+#: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
+TIGHTENING = (1e-1, 1e-2, 1e-3)
 
 
 @dataclass(frozen=True)
