@@ -20,7 +20,7 @@ from .environment import describe_environment
 from .exceptions import ResultsError
 from .qp import QP
 from .runner import collect
-from .solvers import Solver
+from .solvers import Solver, get_solver
 from .tolerances import Profile
 
 #: Solver whose wall time the time ratios divide by (fast, exact on small QPs).
@@ -64,15 +64,13 @@ def run_checks(
     """Solve, then check the ``checked`` solvers (default all) and, with a baseline, the time ratios.
 
     ``solvers`` maps the names asked for to solver objects; with a baseline the anchor (DAQP)
-    is added to the run if missing.
+    is added to the run if missing, for the time ratios only.
     """
     solvers = dict(solvers)
-    if baseline is not None and baseline["anchor"] not in solvers:
-        from .solvers import get_solver
-
+    names = {solvers[name].name for name in (checked if checked is not None else solvers)}
+    if baseline is not None and baseline["anchor"] not in solvers:  # timed as the anchor, not checked
         solvers[baseline["anchor"]] = get_solver(baseline["anchor"])
     rows = collect_rows(problems, solvers, profile, repeats, progress)
-    names = {solvers[name].name for name in (checked if checked is not None else solvers)}
     against_reference = {solver.name for solver in solvers.values() if solver.checked_against_reference}
     findings = check_rows(rows[rows["solver"].isin(names)], profile, against_reference)
     if baseline is not None:

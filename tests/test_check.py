@@ -76,3 +76,12 @@ def test_user_solver_object_keeps_its_own_name():
     qp = suite_problems(chapters=(4,))[0]
     result = solver.solve(qp, PROFILES["mid"])
     assert solver.name == result.solver == "my-piqp" and result.problem is qp and np.all(np.isfinite(result.x))
+
+
+def test_the_anchor_added_for_a_baseline_is_timed_not_checked(tmp_path):
+    from qpbench.check import run_checks
+
+    problems = suite_problems(chapters=(6,))  # where DAQP itself fails certificates
+    baseline = {"anchor": "daqp", "solvers": {}}
+    _, findings = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
+    assert all(f.solver != "daqp" for f in findings)
