@@ -95,15 +95,16 @@ def _final(scenario: str, measure_name: str) -> Callable[[dict], float]:
     return lambda runs: float(runs[scenario][0].measures[measure_name][-1])
 
 
-def _settling_time(scenario: str, threshold: float) -> Callable[[dict], float]:
-    """First time after which the tracking error stays below ``threshold`` (s); inf if never."""
+def _settling_time(scenario: str, threshold: float, until: float = np.inf) -> Callable[[dict], float]:
+    """First time after which the tracking error stays below ``threshold`` (s) up to ``until``; inf if never."""
 
     def measure(runs: dict) -> float:
         trajectory: Trajectory = runs[scenario][0]
-        above = np.flatnonzero(trajectory.measures["tracking_error"] >= threshold)
+        window = trajectory.t < until
+        above = np.flatnonzero(trajectory.measures["tracking_error"][window] >= threshold)
         if above.size == 0:
             return 0.0
-        return float(trajectory.t[above[-1] + 1]) if above[-1] + 1 < len(trajectory.t) else np.inf
+        return float(trajectory.t[above[-1] + 1]) if above[-1] + 1 < window.sum() else np.inf
 
     return measure
 
@@ -169,6 +170,9 @@ CLAIMS: tuple[Claim, ...] = (
           "largest angle or velocity limit violation (rad, rad/s)", "0", ("ch3-fixed-points",),
           lambda runs: max(_metric("ch3-fixed-points", "theta_limit_violation")(runs),
                            _metric("ch3-fixed-points", "dtheta_limit_violation")(runs)), lambda v: v <= 1e-9),
+    Claim("ch3-settling", "3.4.3 (1), Fig. 3.5a", "the stabilization time is about 0.5 s (fixed point P1)",
+          "time until the tracking error stays < 1 mm, before the switch to P2 at 5 s (s)", "~0.5",
+          ("ch3-fixed-points",), _settling_time("ch3-fixed-points", 1e-3, until=5.0), lambda v: v <= 1.0),
     Claim("ch3-force", "3.4.3 (1), Fig. 3.5", "contact force converges to F_d = 20 N with adapting K_p, K_d",
           "force error at the end (N)", "0", ("ch3-fixed-points",), _final("ch3-fixed-points", "force_error"),
           lambda v: v <= CHECKS["claim_force_error"]),
@@ -233,6 +237,7 @@ NOTES: dict[str, str] = {
                   "ch1-repeat-corrected damps theta_dot_j",
     "ch2-settling": "the start is infeasible for 178 ticks and the (2.9) estimate with Gamma1 = 0.5 adapts slowly: "
                     "the error stays at a few mm",
+    "ch3-settling": "our start is 0.79 m from P1 (the book says ~0.2 m) and the first ticks are infeasible",
     "ch3-force": "with the projected (3.11c) K_p_hat climbs slowly (4500 -> ~4800 in 10 s: its rate is "
                  "Gamma1 eta_1^2 with eta_1 = penetration ~4 mm)",
     "ch3-jmpi-speed": "our start is 0.79 m from P1 (the book says ~0.2 m), the book's P0 or P1 differs",
