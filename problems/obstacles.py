@@ -23,13 +23,14 @@ class PointObstacle:
         """``dO_j``, zero for a static obstacle."""
         return np.zeros_like(self.position) if self.velocity is None else np.asarray(self.velocity)
 
-    def separation(self, A: np.ndarray) -> tuple[float, np.ndarray]:
-        """Distance ``|A O_j|`` (m) and the unit vector ``u = (A - O_j) / |A O_j|`` (4.7)."""
-        offset = A - self.position
-        distance = float(np.linalg.norm(offset))
-        if distance == 0.0:
+    def separations(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances ``|A_i O_j|`` (m), shape ``(a,)``, and unit vectors ``u_i = (A_i - O_j) / |A_i O_j|``
+        (4.7), shape ``(a, m)``, of the key points ``points`` (a, m)."""
+        offsets = points - self.position
+        distances = np.linalg.norm(offsets, axis=1)
+        if np.any(distances == 0.0):
             raise ModelError("a key point coincides with an obstacle point: direction undefined")
-        return distance, offset / distance
+        return distances, offsets / distances[:, None]
 
 
 @dataclass(frozen=True)
@@ -48,10 +49,10 @@ class HalfPlaneObstacle:
         """Velocity of the line (m/s), zero for a static wall."""
         return np.zeros_like(self.point) if self.velocity is None else np.asarray(self.velocity)
 
-    def separation(self, A: np.ndarray) -> tuple[float, np.ndarray]:
-        """Signed distance (m, negative behind the wall) and the unit normal."""
+    def separations(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances (m, negative behind the wall), shape ``(a,)``, and the unit normal per point."""
         n = self.normal / np.linalg.norm(self.normal)
-        return float(n @ (A - self.point)), n
+        return (points - self.point) @ n, np.tile(n, (len(points), 1))
 
 
 Obstacle = PointObstacle | HalfPlaneObstacle
@@ -59,7 +60,7 @@ Obstacle = PointObstacle | HalfPlaneObstacle
 
 def compute_distances(key_points: np.ndarray, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
     """Distance of every key point to every obstacle, shape ``(a, b)`` (m)."""
-    return np.array([[o.separation(A)[0] for o in obstacles] for A in key_points]).reshape(len(key_points), -1)
+    return np.array([o.separations(key_points)[0] for o in obstacles]).T.reshape(len(key_points), -1)
 
 
 def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...]) -> dict[str, float]:
@@ -100,14 +101,13 @@ def compute_obstacle_rows(
     ModelError
         If a key point coincides with an obstacle point (the unit vector is undefined).
     """
-    rows, bounds = [], []
-    for A, J_A in zip(key_points, key_jacobians):
-        for obstacle in obstacles:
-            distance, u = obstacle.separation(A)
-            rows.append(-u @ J_A)
-            bounds.append(float(g.signed(np.array(distance - d))) - u @ obstacle.velocity_or_zero())
-    n = key_jacobians.shape[2]
-    return np.array(rows).reshape(-1, n), np.array(bounds)
+    a, _, n = key_jacobians.shape
+    rows, bounds = np.empty((a, len(obstacles), n)), np.empty((a, len(obstacles)))
+    for j, obstacle in enumerate(obstacles):
+        distances, u = obstacle.separations(key_points)
+        rows[:, j] = -np.einsum("am,amn->an", u, key_jacobians)
+        bounds[:, j] = g.signed(distances - d) - u @ obstacle.velocity_or_zero()
+    return rows.reshape(-1, n), bounds.reshape(-1)
 
 
 def obstacle_constraint(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...], d: float, g: ClassK,
