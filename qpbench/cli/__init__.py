@@ -15,7 +15,11 @@ from . import book, regression, report, suite
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the ``qpbench`` command."""
-    parser = argparse.ArgumentParser(prog="qpbench", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="qpbench",
+        description="Build, solve, certify and time the velocity-level QPs of redundant-arm control "
+                    "(the book's six chapters), with reference solvers and the book's RNNs.",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     for module in (suite, regression, report, book):
         module.add_parsers(sub)

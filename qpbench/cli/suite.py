@@ -130,6 +130,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("export", help="write the suite as npz / mat files or a qpbenchmark Parquet test set")
     p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files")
-    p.add_argument("--format", choices=FORMATS, default="npz")
+    p.add_argument("--format", choices=FORMATS, default="npz",
+                   help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set); default npz")
     p.add_argument("--out", default="results/export", help="output directory")
     p.set_defaults(func=cmd_export)
