@@ -15,7 +15,9 @@ RESIDUALS = ("primal_residual", "dual_residual", "duality_gap")
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
     """One row per (solver, profile).
 
-    Columns: ``problems``; ``success_%`` (certified at the profile); ``solved_uncertified``
+    Columns: ``problems``; ``success_%`` (certified at the profile); ``unsupported`` (problems
+    outside the solver's class: quadprog on a PSD ``P``, a chapter's network on another chapter)
+    and ``applicable_success_%`` (certified among the others); ``solved_uncertified``
     (the solver said solved but the certificate fails: flagged); ``failed`` (no solution);
     ``sgm_time`` (shifted geometric mean of wall time, shift 10 s, time limit for uncertified
     answers, relative to the best solver of the profile, as qpbenchmark); ``median_time_us``
@@ -33,6 +35,9 @@ def summarize(frame: pd.DataFrame) -> pd.DataFrame:
             "profile": profile_name,
             "problems": len(group),
             "success_%": 100.0 * certified.mean(),
+            "unsupported": int((group["status"] == "unsupported").sum()),
+            "applicable_success_%": (100.0 * certified[group["status"] != "unsupported"].mean()
+                                     if (group["status"] != "unsupported").any() else np.nan),
             "solved_uncertified": int((solved & ~certified).sum()),
             "failed": int((~solved).sum()),
             "sgm_time": shgeom(np.asarray(times, dtype=float), SHIFT),

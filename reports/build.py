@@ -120,12 +120,16 @@ def _formulation(docstring: str) -> str:
 def success_section(frame: pd.DataFrame) -> Section:
     """Certified share per solver (rows) and profile (columns), and the answers flagged."""
     summary = summarize(frame)
-    table = summary.pivot(index="solver", columns="profile", values="success_%").rename_axis(columns=None).reset_index()
+    tables = [summary.pivot(index="solver", columns="profile", values=column).rename_axis(columns=None).reset_index()
+              for column in ("success_%", "applicable_success_%")]
     return Section("Success rate per solver and profile", [
         Text("Share (%) of answers that pass qpbench's certificate (primal and dual residual, dual "
              "feasibility, complementarity, duality gap) at the profile's tolerances "
              "(low 1e-3, mid 1e-6, high 1e-9, as qpbenchmark)."),
-        Table(table), Table(flagged(frame).head(40), "solved but not certified (first 40)"),
+        Table(tables[0], "over every problem of the suite"),
+        Table(tables[1], "over the problems each solver applies to (a chapter's network only takes its chapter's "
+                         "QPs, quadprog only positive definite P)"),
+        Table(flagged(frame).head(40), "solved but not certified (first 40)"),
     ])
 
 
