@@ -9,8 +9,10 @@ The velocity command (1.26a)-(1.26c), ``theta_dot = theta_dot_j + (I - J^+ J) K 
 
 whose optimum is ``J^+ v_ref + (I - J^+ J) K alpha`` (``J^+ = J^T (J J^T)^{-1}``). With
 ``v_ref = J_hat theta_dot_j`` it reproduces (1.26a) whenever ``theta_dot_j`` lies in the row
-space of ``J_hat``, which (1.26b) keeps when it starts from rest. Canonical form: ``P = I``,
-``q = -K alpha``, ``A = J_hat``, ``b = v_ref``; chapter 1 has no joint limits, so no box.
+space of ``J_hat``, which (1.26b) keeps when it starts from rest. The scenarios pass
+``x_nominal = theta_dot_j``: the objective is then ``1/2 ||x - (theta_dot_j + K alpha)||^2`` and the
+optimum is (1.26a) exactly, null-space part of ``theta_dot_j`` included. Canonical form: ``P = I``,
+``q = -(x_nominal + K alpha)``, ``A = J_hat``, ``b = v_ref``; chapter 1 has no joint limits, so no box.
 """
 
 from __future__ import annotations
