@@ -10,7 +10,7 @@ trajectory.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 #: Outcome codes of a loop.
 CONVERGED, BUDGET, DIVERGED = 0, 1, 2
@@ -81,9 +81,10 @@ def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
     return BUDGET, max_steps, residual
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def run_batch(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4, outcome, steps, residual):
-    """:func:`run_loop` over a batch of same-shape networks (first axis), each to its own end."""
-    for b in range(xi.shape[0]):
+    """:func:`run_loop` over a batch of same-shape networks (first axis), each to its own end,
+    spread over the machine's cores (numba ``prange``)."""
+    for b in prange(xi.shape[0]):
         o, s, r = run_loop(K[b], c[b], lower[b], upper[b], W[b], has_W, xi[b], tau[b], max_steps, tol, rk4)
         outcome[b], steps[b], residual[b] = o, s, r
