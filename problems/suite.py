@@ -10,12 +10,12 @@ as ``.npz`` files keyed by a hash of the code that builds it.
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
 
 import numpy as np
 
-from qpbench.exceptions import ProblemNotFound
+from qpbench.cache import cache_dir
+from qpbench.exceptions import ProblemFileError, ProblemNotFound
 from qpbench.io import load_qp, save_qp
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
@@ -251,11 +251,6 @@ def _code_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def cache_dir() -> Path:
-    """Where built suites are cached: ``$QPBENCH_CACHE`` or ``~/.cache/qpbench``."""
-    return Path(os.environ.get("QPBENCH_CACHE", Path.home() / ".cache" / "qpbench"))
-
-
 def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
     """Problems of suite ``name`` (a built-in suite, or a directory of ``.npz`` problem files).
 
@@ -271,7 +266,9 @@ def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
             raise ProblemNotFound(
                 f"unknown suite '{name}': expected one of {sorted(SUITES)} or a directory of .npz files"
             )
-        return [load_qp(path) for path in files]
+        problems = [load_qp(path) for path in files]
+        _check_unique_ids(problems, files)
+        return problems
     directory = cache_dir() / f"{name}-{_code_hash()}"
     index = directory / "index.txt"
     if use_cache and index.is_file():
@@ -283,6 +280,18 @@ def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
             save_qp(qp, directory / f"{qp.problem_id}.npz")
         index.write_text("\n".join(qp.problem_id for qp in problems))
     return problems
+
+
+def _check_unique_ids(problems: list[QP], files: list[Path]) -> None:
+    """Raise if two files hold the same problem id (results, references and diagnostics are keyed by it)."""
+    seen: dict[str, Path] = {}
+    for qp, path in zip(problems, files):
+        if qp.problem_id in seen:
+            raise ProblemFileError(
+                f"{path.parent}: problem id '{qp.problem_id}' is used by both {seen[qp.problem_id].name} and "
+                f"{path.name}; ids must be unique within a suite"
+            )
+        seen[qp.problem_id] = path
 
 
 def find_problem(problem_id: str, suite: str = "default") -> QP:

@@ -6,12 +6,27 @@ All residuals are max-norms in the units of the rows they measure. With duals
 - primal residual: ``max(|A x - b|, [G x - h]^+, [lb - x]^+, [x - ub]^+)``, overall and per block;
 - dual residual (stationarity): ``|P x + q + A^T y + G^T z + z_box|``;
 - dual infeasibility: ``max([-z]^+, z_box^- where lb = -inf, z_box^+ where ub = +inf)``;
-- complementarity: ``|z_i (h_i - G_i x)|`` per inequality block, and
-  ``|z_box^- (x - lb)|, |z_box^+ (ub - x)|`` for the box;
+- complementarity: ``|z_i| [h_i - G_i x]^+`` per inequality block, and
+  ``|z_box^-| [x - lb]^+, |z_box^+| [ub - x]^+`` for the box: a multiplier on a row or bound
+  that is not active (a violated one is the primal residual's);
 - duality gap: ``|x^T P x + q^T x + b^T y + h^T z + lb^T z_box^- + ub^T z_box^+|``
   (qpsolvers' :meth:`~qpsolvers.Solution.duality_gap`).
 
 Without duals the dual quantities are NaN and the certificate cannot pass.
+
+Each residual is judged against ``eps_abs + eps_rel * scale`` (OSQP, ProxQP, PIQP and SCS
+decide the same way), where ``scale`` is the largest term the residual is made of:
+
+- primal: the largest of ``|A x|, |b|``, ``|G x|, |min(G x, h)|`` and ``|x|, |clip(x, lb, ub)|``
+  (OSQP's ``max(||Ax||, ||z||)``; the per-block values are reported, ``scale.primal_residual.<block>``);
+- dual residual and dual infeasibility: ``max(|P x|, |q|, |A^T y|, |G^T z|, |z_box|)``;
+- complementarity: ``max_i |z_i| max(|G_i x|, |h_i|)`` over rows and finite bounds;
+- duality gap: the largest of its terms ``|x^T P x|, |q^T x|, |b^T y|, |h^T z|, ...``.
+
+``eps_abs`` and ``eps_rel`` come from the profile (:mod:`qpbench.tolerances`); a profile with
+``eps_rel = 0`` (``Profile.absolute()``, ``--absolute`` on the command line) is qpbenchmark's
+absolute convention. A certificate of a non-convex QP (``P`` indefinite) never passes: a KKT
+point of such a problem need not be optimal.
 """
 
 from __future__ import annotations
@@ -39,6 +54,12 @@ class Certificate:
         Complementarity of each inequality block and of the box.
     objective :
         ``1/2 x^T P x + q^T x``.
+    scales :
+        The largest term of each residual (module docstring), by field.
+    primal_scale_blocks :
+        The same for each named block's primal residual (reported, not used to decide).
+    convex :
+        Whether the QP is convex; if not, the certificate fails (field ``convexity``).
     primal_distance :
         ``|x - x_ref|_inf`` to the reference optimum, if one was given.
     objective_gap :
@@ -54,16 +75,34 @@ class Certificate:
     objective: float
     primal_residual_blocks: dict[str, float] = field(default_factory=dict)
     complementarity_blocks: dict[str, float] = field(default_factory=dict)
+    scales: dict[str, float] = field(default_factory=dict)
+    primal_scale_blocks: dict[str, float] = field(default_factory=dict)
+    convex: bool = True
     primal_distance: float | None = None
     objective_gap: float | None = None
 
+    def violations(self, profile: Profile) -> list[tuple[str, float, float]]:
+        """``(field, value, limit)`` of every check that fails at ``profile`` (NaN fails).
+
+        The limit is ``eps_abs + eps_rel * scale`` of that field; a non-convex QP gives
+        ``("convexity", nan, nan)``.
+        """
+        found = []
+        for name, eps_abs in profile.limits().items():
+            value, limit = getattr(self, name), eps_abs + profile.eps_rel * self.scales.get(name, 0.0)
+            if not value <= limit:
+                found.append((name, value, limit))
+        if not self.convex:
+            found.append(("convexity", np.nan, np.nan))
+        return found
+
     def failures(self, profile: Profile) -> list[str]:
-        """Names of the fields that exceed ``profile``'s tolerances (NaN fails)."""
-        return [name for name, tol in profile.limits().items() if not getattr(self, name) <= tol]
+        """Names of the fields that fail at ``profile``."""
+        return [name for name, _, _ in self.violations(profile)]
 
     def passes(self, profile: Profile) -> bool:
-        """Whether every KKT field meets ``profile``'s tolerances."""
-        return not self.failures(profile)
+        """Whether every KKT field meets ``profile``'s tolerances and the QP is convex."""
+        return not self.violations(profile)
 
     def as_dict(self) -> dict[str, float]:
         """Flat dictionary, block fields as ``primal_residual.<block>`` / ``complementarity.<block>``."""
@@ -79,7 +118,24 @@ class Certificate:
         }
         d.update({f"primal_residual.{k}": v for k, v in self.primal_residual_blocks.items()})
         d.update({f"complementarity.{k}": v for k, v in self.complementarity_blocks.items()})
+        d.update({f"scale.{k}": v for k, v in self.scales.items()})
+        d.update({f"scale.primal_residual.{k}": v for k, v in self.primal_scale_blocks.items()})
+        d.update({f"relative.{k}": relative(getattr(self, k), v) for k, v in self.scales.items()})
         return d
+
+
+def describe_violations(violations: list[tuple[str, float, float]], profile: Profile) -> str:
+    """One line naming each failed field, its value and its limit at ``profile`` (empty if none)."""
+    if not violations:
+        return ""
+    parts = ["the problem is not convex" if name == "convexity" else f"{name} = {value:.3g} > {limit:.3g}"
+             for name, value, limit in violations]
+    return f"certificate fails at {profile.name}: " + ", ".join(parts)
+
+
+def relative(value: float, scale: float) -> float:
+    """``value / scale`` (the relative residual; ``value`` itself where the scale is below 1)."""
+    return float(value / max(scale, 1.0)) if np.isfinite(scale) else np.nan
 
 
 def compute_certificate(
@@ -116,34 +172,51 @@ def compute_certificate(
     y = _dual(y, "y", qp.n_eq)
     z = _dual(z, "z", qp.n_ineq)
     z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
-    primal_blocks, complementarity_blocks = {}, {}
+    primal_blocks, primal_scales, complementarity_blocks = {}, {}, {}
 
-    eq_res = np.abs(qp.A @ x - qp.b) if qp.A is not None else np.zeros(0)
-    ineq_slack = qp.h - qp.G @ x if qp.G is not None else np.zeros(0)
+    Ax = qp.A @ x if qp.A is not None else np.zeros(0)
+    Gx = qp.G @ x if qp.G is not None else np.zeros(0)
+    eq_res = np.abs(Ax - qp.b) if qp.A is not None else np.zeros(0)
+    ineq_slack = qp.h - Gx if qp.G is not None else np.zeros(0)
     for block in qp.eq_blocks:
-        primal_blocks[block.name] = _max(eq_res[block.rows])
+        rows = block.rows
+        primal_blocks[block.name] = _max(eq_res[rows])
+        primal_scales[block.name] = max(_max(np.abs(Ax[rows])), _max(np.abs(qp.b[rows]))) if block.size else 0.0
     for block in qp.ineq_blocks:
-        primal_blocks[block.name] = _max(np.maximum(-ineq_slack[block.rows], 0.0))
+        rows = block.rows
+        primal_blocks[block.name] = _max(np.maximum(-ineq_slack[rows], 0.0))
+        primal_scales[block.name] = (max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], qp.h[rows]))))
+                                     if block.size else 0.0)
         complementarity_blocks[block.name] = (
-            _max(np.abs(z[block.rows] * ineq_slack[block.rows])) if z is not None else np.nan
+            _max(np.abs(z[rows]) * np.maximum(ineq_slack[rows], 0.0)) if z is not None else np.nan
         )
     if qp.lb is not None:
         primal_blocks[qp.box_name] = _max(np.maximum(np.maximum(qp.lb - x, x - qp.ub), 0.0))
+        primal_scales[qp.box_name] = max(_max(np.abs(x)), _max(np.abs(np.clip(x, qp.lb, qp.ub))))
         complementarity_blocks[qp.box_name] = _box_complementarity(qp, x, z_box)
 
     has_duals = all(v is not None for v in (y, z, z_box))
     dual_residual = dual_infeasibility = duality_gap = np.nan
+    scales = {"primal_residual": max(primal_scales.values(), default=0.0)}
     if has_duals:
-        stationarity = qp.P @ x + qp.q
+        terms = [qp.P @ x, qp.q]
         if qp.A is not None:
-            stationarity += qp.A.T @ y
+            terms.append(qp.A.T @ y)
         if qp.G is not None:
-            stationarity += qp.G.T @ z
+            terms.append(qp.G.T @ z)
         if qp.lb is not None:
-            stationarity += z_box
-        dual_residual = _max(np.abs(stationarity))
+            terms.append(z_box)
+        dual_residual = _max(np.abs(np.sum(terms, axis=0)))
+        dual_scale = max(_max(np.abs(term)) for term in terms)
         dual_infeasibility = _dual_infeasibility(qp, z, z_box)
-        duality_gap = _duality_gap(qp, x, y, z, z_box)
+        gap_terms = _duality_gap_terms(qp, x, y, z, z_box)
+        duality_gap = float(abs(sum(gap_terms)))
+        scales.update({
+            "dual_residual": dual_scale,
+            "dual_infeasibility": dual_scale,
+            "complementarity": _complementarity_scale(qp, x, Gx, z, z_box),
+            "duality_gap": max(abs(t) for t in gap_terms),
+        })
 
     objective = qp.objective(x)
     primal_distance = objective_gap = None
@@ -160,6 +233,9 @@ def compute_certificate(
         objective=objective,
         primal_residual_blocks=primal_blocks,
         complementarity_blocks=complementarity_blocks,
+        scales=scales,
+        primal_scale_blocks=primal_scales,
+        convex=qp.is_convex,
         primal_distance=primal_distance,
         objective_gap=objective_gap,
     )
@@ -181,8 +257,8 @@ def _box_complementarity(qp: QP, x: np.ndarray, z_box: np.ndarray | None) -> flo
     lower, upper = np.isfinite(qp.lb), np.isfinite(qp.ub)
     z_lower, z_upper = np.maximum(-z_box, 0.0), np.maximum(z_box, 0.0)
     return max(
-        _max(np.abs(z_lower[lower] * (x[lower] - qp.lb[lower]))),
-        _max(np.abs(z_upper[upper] * (qp.ub[upper] - x[upper]))),
+        _max(z_lower[lower] * np.maximum(x[lower] - qp.lb[lower], 0.0)),
+        _max(z_upper[upper] * np.maximum(qp.ub[upper] - x[upper], 0.0)),
     )
 
 
@@ -197,14 +273,25 @@ def _dual_infeasibility(qp: QP, z: np.ndarray, z_box: np.ndarray) -> float:
     return violation
 
 
-def _duality_gap(qp: QP, x, y, z, z_box) -> float:
-    gap = x @ qp.P @ x + qp.q @ x
+def _duality_gap_terms(qp: QP, x, y, z, z_box) -> list[float]:
+    """The terms whose sum is the duality gap: ``x^T P x, q^T x, b^T y, h^T z, lb^T z_box^-, ub^T z_box^+``."""
+    terms = [float(x @ qp.P @ x), float(qp.q @ x)]
     if qp.A is not None:
-        gap += qp.b @ y
+        terms.append(float(qp.b @ y))
     if qp.G is not None:
-        gap += qp.h @ z
+        terms.append(float(qp.h @ z))
     if qp.lb is not None:
         lower, upper = np.isfinite(qp.lb), np.isfinite(qp.ub)
-        gap += qp.lb[lower] @ np.minimum(z_box, 0.0)[lower]
-        gap += qp.ub[upper] @ np.maximum(z_box, 0.0)[upper]
-    return float(abs(gap))
+        terms.append(float(qp.lb[lower] @ np.minimum(z_box, 0.0)[lower]))
+        terms.append(float(qp.ub[upper] @ np.maximum(z_box, 0.0)[upper]))
+    return terms
+
+
+def _complementarity_scale(qp: QP, x, Gx, z, z_box) -> float:
+    """``max_i |z_i| max(|G_i x|, |h_i|)`` over rows, and the same with ``x_i`` and finite bounds."""
+    scale = _max(np.abs(z) * np.maximum(np.abs(Gx), np.abs(qp.h))) if qp.G is not None else 0.0
+    if qp.lb is not None:
+        for bound in (qp.lb, qp.ub):
+            finite = np.isfinite(bound)
+            scale = max(scale, _max(np.abs(z_box[finite]) * np.maximum(np.abs(x[finite]), np.abs(bound[finite]))))
+    return scale

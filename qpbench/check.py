@@ -81,25 +81,50 @@ def run_checks(
 def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]) -> list[Finding]:
     """Findings of one profile's rows.
 
-    A row fails when the solver claims a solution whose certificate breaks a tolerance, when
-    it finds none on a problem whose reference is certified (a feasible problem), or, for a
-    solver in ``against_reference``, when its answer lies farther than ``profile.distance``
-    from the reference optimum on a problem with a unique optimum.
+    A row fails when the solver claims a solution whose certificate breaks a limit (one finding
+    per field or block, with the limit ``eps_abs + eps_rel * scale``), when it returns no
+    solution, or an inaccurate one, on a problem whose reference is certified (a feasible
+    problem), or, for a solver in ``against_reference``, when its answer is not the optimum:
+    farther than ``profile.distance`` from a unique reference optimum, or, where solver
+    families disagree on the optimum (not unique or ill-conditioned), an objective above the
+    reference's by more than the profile's gap limit.
+
+    ``unsupported`` is never a failure (the problem is outside the solver's class: quadprog on a
+    PSD ``P``, a chapter's network on another chapter), nor is any answer to a non-convex QP
+    (nothing can be certified there).
     """
     findings = []
-    for row in rows.itertuples(index=False):
-        solver, problem = row.solver, row.problem
-        if row.status == "solved":
-            for field in row.failed_fields.split(",") if row.failed_fields else ():
-                findings.append(Finding(solver, problem, field, f"{getattr(row, field):.3g}",
-                                        f"{profile.limits()[field]:g}"))
-            distance = getattr(row, "primal_distance", np.nan)
-            if solver in against_reference and row.unique_optimum and row.reference_certified and not distance <= profile.distance:
-                findings.append(Finding(solver, problem, "primal_distance", f"{distance:.3g}", f"{profile.distance:g}"))
-        elif row.reference_certified:
-            findings.append(Finding(solver, problem, "status", f"{row.status} ({row.reason})",
+    for row in rows.to_dict("records"):
+        solver, problem = row["solver"], row["problem"]
+        if row["status"] == "unsupported" or not row.get("convex", True):
+            continue
+        if row["status"] == "solved":
+            for field, value, limit in json.loads(row.get("violations") or "[]"):
+                findings.append(Finding(solver, problem, field, _number(value), _number(limit)))
+            if solver in against_reference and row["reference_certified"]:
+                findings += _optimum_findings(row, profile)
+        elif row["reference_certified"]:
+            findings.append(Finding(solver, problem, "status", f"{row['status']} ({row['reason']})",
                                     "solved (the reference certifies an optimum)"))
     return findings
+
+
+def _optimum_findings(row: dict, profile: Profile) -> list[Finding]:
+    """Whether a solved answer is the optimum: by distance where it is unique, else by objective."""
+    solver, problem = row["solver"], row["problem"]
+    if row["unique_optimum"]:
+        distance = row.get("primal_distance", np.nan)
+        if not distance <= profile.distance:
+            return [Finding(solver, problem, "primal_distance", _number(distance), _number(profile.distance))]
+        return []
+    gap, limit = row.get("objective_gap", np.nan), profile.gap + profile.eps_rel * abs(row.get("objective", 0.0))
+    if not gap <= limit:
+        return [Finding(solver, problem, "objective_gap", _number(gap), _number(limit))]
+    return []
+
+
+def _number(value: float | None) -> str:
+    return "nan" if value is None or value != value else f"{value:.3g}"
 
 
 def compute_time_ratios(rows: pd.DataFrame, anchor: str = ANCHOR) -> dict[str, float]:
@@ -114,15 +139,44 @@ def compute_time_ratios(rows: pd.DataFrame, anchor: str = ANCHOR) -> dict[str, f
     return ratios
 
 
-def make_baseline(rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR) -> dict:
-    """Baseline document: per solver its time ratio to ``anchor`` and how many answers it certified."""
+def make_baseline(
+    rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR, chapters: Sequence[int] | None = None
+) -> dict:
+    """Baseline document: per solver its time ratio to ``anchor`` and how many answers it certified.
+
+    It records what the ratios were measured on (suite, profile, chapters: ``None`` for all),
+    so that :func:`check_baseline_matches` refuses a check of something else.
+    """
     ratios = compute_time_ratios(rows, anchor)
     solvers = {}
     for solver, group in rows.groupby("solver"):
         solvers[solver] = {"time_ratio": ratios.get(solver, np.nan), "certified": int(group["certified"].sum()),
                            "problems": int(len(group))}
     return {"qpbench_baseline": 1, "suite": suite, "profile": profile.name, "anchor": anchor,
-            "solvers": solvers, "environment": describe_environment()}
+            "chapters": sorted(chapters) if chapters else None, "solvers": solvers,
+            "environment": describe_environment()}
+
+
+def check_baseline_matches(baseline: dict, path: str | Path, suite: str, profile: Profile,
+                           chapters: Sequence[int] | None) -> None:
+    """Raise :class:`ResultsError` if ``baseline`` was saved for another suite, profile or chapter set.
+
+    Time ratios over other problems, or at another accuracy, are not comparable.
+    """
+    asked = {"suite": suite, "profile": profile.name, "chapters": sorted(chapters) if chapters else None}
+    for key, value in asked.items():
+        saved = baseline.get(key, value if key == "chapters" else None)
+        if saved != value:
+            raise ResultsError(
+                f"baseline {path} was saved for {_describe(key, saved)}, this check runs {_describe(key, value)}: "
+                f"save a new baseline with the same --suite/--profile/--chapter"
+            )
+
+
+def _describe(key: str, value: object) -> str:
+    if key == "chapters":
+        return "all chapters" if value is None else f"chapters {value}"
+    return f"{key} {value}"
 
 
 def save_baseline(path: str | Path, baseline: dict) -> None:

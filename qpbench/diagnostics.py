@@ -8,9 +8,10 @@ import numpy as np
 from scipy.optimize import linprog
 
 from .qp import QP
+from .tolerances import CHECKS
 
 #: Relative threshold on singular/eigen values below which they count as zero.
-RANK_RTOL = 1e-10
+RANK_RTOL = CHECKS["psd_relative"]
 
 
 @dataclass(frozen=True)
@@ -20,13 +21,14 @@ class Diagnostics:
     Attributes
     ----------
     P_symmetric :
-        Whether ``P == P^T`` up to rounding.
+        Whether the ``P`` given was symmetric up to rounding (the QP stores its symmetric part).
     P_asymmetry :
-        ``max |P - P^T|``.
+        ``max |P - P^T|`` of the ``P`` given.
     P_min_eigenvalue :
         Smallest eigenvalue of the symmetric part of ``P``.
     P_psd, P_pd :
-        Positive semidefinite / definite (up to :data:`RANK_RTOL` relative to ``||P||``).
+        Positive semidefinite (the QP is convex) / definite, up to :data:`RANK_RTOL` relative
+        to ``||P||`` (:attr:`qpbench.qp.QP.psd_tolerance`).
     P_condition :
         2-norm condition number of ``P`` (``inf`` when singular).
     A_rows, A_rank :
@@ -68,12 +70,10 @@ class Diagnostics:
 def compute_diagnostics(qp: QP) -> Diagnostics:
     """Compute the structural diagnostics of ``qp``."""
     P = qp.P
-    asymmetry = float(np.max(np.abs(P - P.T)))
+    asymmetry = qp.P_asymmetry
     scale = max(float(np.max(np.abs(P))), 1.0)
-    eigenvalues = np.linalg.eigvalsh(0.5 * (P + P.T))
-    min_eig = float(eigenvalues[0])
-    tol = RANK_RTOL * max(float(np.max(np.abs(eigenvalues))), 1.0)
-    psd, pd = min_eig >= -tol, min_eig > tol
+    min_eig = float(qp.P_eigenvalues[0])
+    psd, pd = qp.is_convex, qp.is_strictly_convex
     P_condition = float(np.linalg.cond(P)) if pd else np.inf
     A_rank, A_condition = 0, 1.0
     if qp.A is not None:
@@ -87,11 +87,13 @@ def compute_diagnostics(qp: QP) -> Diagnostics:
     if feasible is False:
         warnings.append("the constraints are infeasible (LP check): no x meets them all")
     if asymmetry > RANK_RTOL * scale:
-        warnings.append(f"P is not symmetric (max |P - P^T| = {asymmetry:.3g})")
+        warnings.append(f"P was not symmetric (max |P - P^T| = {asymmetry:.3g}): its symmetric part is the problem")
     if not psd:
-        warnings.append(f"P is indefinite (min eigenvalue {min_eig:.3g}): the QP is not convex")
+        warnings.append(f"P is indefinite (min eigenvalue {min_eig:.3g}): the QP is not convex, "
+                        "no answer is certified and there is no reference optimum")
     elif not pd:
-        warnings.append(f"P is only positive semidefinite (min eigenvalue {min_eig:.3g})")
+        within = f", zero within the tolerance {qp.psd_tolerance:.3g} = 1e-10 ||P||" if min_eig < 0 else ""
+        warnings.append(f"P is only positive semidefinite (min eigenvalue {min_eig:.3g}{within})")
     if qp.A is not None and A_rank < qp.n_eq:
         warnings.append(f"A has {qp.n_eq} rows but rank {A_rank}: dependent equalities")
     if qp.A is not None and A_rank > 0 and np.isfinite(A_condition) and A_condition > 1e8:

@@ -8,17 +8,25 @@
 ``x`` is the joint-velocity command (rad/s). Duals follow qpsolvers (SPEC Sect. 2):
 ``P x + q + A^T y + G^T z + z_box = 0``, ``z >= 0``, ``z_box < 0`` on an active lower bound and
 ``> 0`` on an active upper bound.
+
+One QP is one problem for every consumer: ``P`` is stored as its symmetric part (the objective
+``x^T P x`` only sees that part; the asymmetry given is kept in :attr:`QP.P_asymmetry` for the
+diagnostics), and every array is read-only, so no solver can change the problem that the
+certificate and the next solver see.
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal, Sequence
 
 import numpy as np
 import qpsolvers
 
 from .exceptions import ProblemError
+from .tolerances import CHECKS
 from .validation import as_matrix, as_vector, check_bounds, check_finite
 
 BlockKind = Literal["eq", "ineq"]
@@ -112,7 +120,8 @@ class QP:
     Parameters
     ----------
     P : (n, n)
-        Cost matrix (symmetric positive semidefinite expected; diagnosed, not enforced).
+        Cost matrix; its symmetric part ``(P + P^T) / 2`` is stored (positive semidefinite
+        expected: diagnosed, not enforced, see :attr:`is_convex`).
     q : (n,)
         Cost vector.
     G, h : (m_i, n), (m_i,)
@@ -136,6 +145,11 @@ class QP:
     ProblemError
         On a shape mismatch, NaN anywhere, inf outside ``lb``/``ub``, ``lb > ub`` or blocks
         that do not cover the rows.
+
+    Notes
+    -----
+    A QP is immutable: its arrays are read-only copies and its attributes cannot be rebound.
+    A solver that needs to write takes a copy (:meth:`to_qpsolvers` gives one).
     """
 
     def __init__(
@@ -155,23 +169,35 @@ class QP:
         box_equation: str = "",
         metadata: Metadata | None = None,
     ) -> None:
-        self.q = as_vector(q, "q")
-        n = self.q.shape[0]
+        q = as_vector(q, "q")
+        n = q.shape[0]
         if n == 0:
             raise ProblemError("q", "expected at least one variable, got shape (0,)")
-        self.P = as_matrix(P, "P", n, n)
-        self.G, self.h = _pair(G, h, "G", "h", n)
-        self.A, self.b = _pair(A, b, "A", "b", n)
-        for name in ("P", "q", "G", "h", "A", "b"):
-            value = getattr(self, name)
+        P = as_matrix(P, "P", n, n)
+        G, h = _pair(G, h, "G", "h", n)
+        A, b = _pair(A, b, "A", "b", n)
+        for name, value in (("P", P), ("q", q), ("G", G), ("h", h), ("A", A), ("b", b)):
             if value is not None:
                 check_finite(value, name)
-        self.lb, self.ub = _box(lb, ub, n)
-        self.eq_blocks = _blocks(eq_blocks, "eq", self.A)
-        self.ineq_blocks = _blocks(ineq_blocks, "ineq", self.G)
-        self.box_name = box_name
-        self.box_equation = box_equation
-        self.metadata = metadata if metadata is not None else Metadata()
+        lb, ub = _box(lb, ub, n)
+        fields = {
+            "P_asymmetry": float(np.max(np.abs(P - P.T))),
+            "P": 0.5 * (P + P.T),
+            "q": q, "G": G, "h": h, "A": A, "b": b, "lb": lb, "ub": ub,
+            "eq_blocks": _blocks(eq_blocks, "eq", A),
+            "ineq_blocks": _blocks(ineq_blocks, "ineq", G),
+            "box_name": box_name,
+            "box_equation": box_equation,
+            "metadata": metadata if metadata is not None else Metadata(),
+        }
+        for name, value in fields.items():
+            if isinstance(value, np.ndarray):
+                value = np.array(value, dtype=float)  # a copy the caller cannot reach
+                value.flags.writeable = False
+            object.__setattr__(self, name, value)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"QP is immutable: cannot set '{name}' (build a new QP instead)")
 
     @classmethod
     def from_blocks(
@@ -233,10 +259,56 @@ class QP:
         """Objective value ``1/2 x^T P x + q^T x``."""
         return float(0.5 * x @ self.P @ x + self.q @ x)
 
+    @cached_property
+    def P_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of ``P`` (symmetric), ascending."""
+        return np.linalg.eigvalsh(self.P)
+
+    @cached_property
+    def P_norm(self) -> float:
+        """``max(||P||_2, 1)``: the scale of the objective's curvature."""
+        return max(float(np.max(np.abs(self.P_eigenvalues))), 1.0)
+
+    @cached_property
+    def psd_tolerance(self) -> float:
+        """Eigenvalues of ``P`` within this of zero count as zero: ``CHECKS["psd_relative"] * max(||P||_2, 1)``.
+
+        Relative to ``||P||``, since eigenvalues carry rounding of that size: ``-2.7e-5`` on a
+        matrix of norm ``1e6`` is a zero eigenvalue (chapter 6's ``2 (AJ)^T AJ``), not a negative one.
+        """
+        return CHECKS["psd_relative"] * self.P_norm
+
+    @cached_property
+    def is_convex(self) -> bool:
+        """Whether ``P`` is positive semidefinite (up to :attr:`psd_tolerance`).
+
+        An answer to a non-convex QP is at best a KKT point: qpbench never certifies it as
+        optimal, and never takes it as a reference.
+        """
+        return bool(self.P_eigenvalues[0] >= -self.psd_tolerance)
+
+    @cached_property
+    def is_strictly_convex(self) -> bool:
+        """Whether ``P`` is positive definite (up to :attr:`psd_tolerance`): a unique optimum if feasible."""
+        return bool(self.P_eigenvalues[0] > self.psd_tolerance)
+
+    @cached_property
+    def content_hash(self) -> str:
+        """SHA-256 (hex, 16 digits) of the arrays and blocks: two QPs with one hash are one problem."""
+        digest = hashlib.sha256()
+        for name in ("P", "q", "G", "h", "A", "b", "lb", "ub"):
+            value = getattr(self, name)
+            digest.update(name.encode())
+            if value is not None:
+                digest.update(str(value.shape).encode())
+                digest.update(np.ascontiguousarray(value).tobytes())
+        digest.update(repr((self.eq_blocks, self.ineq_blocks, self.box_name)).encode())
+        return digest.hexdigest()[:16]
+
     def to_qpsolvers(self) -> qpsolvers.Problem:
-        """Return the same QP as a :class:`qpsolvers.Problem` (dense; ``P`` symmetrized)."""
-        P = 0.5 * (self.P + self.P.T)
-        return qpsolvers.Problem(P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
+        """Return the same QP as a :class:`qpsolvers.Problem` (dense, writable copies of the arrays)."""
+        copies = [None if v is None else v.copy() for v in (self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)]
+        return qpsolvers.Problem(*copies)
 
     def __repr__(self) -> str:
         blocks = ", ".join(f"{b.name}[{b.kind}:{b.size}]" for b in self.blocks)

@@ -14,6 +14,7 @@ class SolveStatus(str, Enum):
     """Classified outcome of a solve."""
 
     SOLVED = "solved"
+    INACCURATE = "inaccurate"  # an answer is returned (x set) but its certificate fails the profile
     PRIMAL_INFEASIBLE = "primal_infeasible"
     DUAL_INFEASIBLE = "dual_infeasible"
     UNSUPPORTED = "unsupported"  # problem class the solver does not take (e.g. quadprog, PSD P)

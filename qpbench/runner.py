@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import statistics
 import sys
 import time
@@ -15,7 +16,7 @@ from .certificate import compute_certificate
 from .diagnostics import Diagnostics, compute_diagnostics
 from .qp import QP
 from .reference import Reference, compute_reference
-from .result import SolveResult
+from .result import SolveResult, SolveStatus
 from .results import Journal
 from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
@@ -46,11 +47,12 @@ def time_solve(solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveRes
     A solve that finds no solution is timed once: repeating a failure measures nothing useful.
     A solver that reports no wall time (a user's) is timed around its :meth:`solve` call.
     """
-    solver.solve(qp, profile)
+    if solve_safely(solver, qp, profile).status is SolveStatus.SOLVER_ERROR:
+        repeats = 1  # a solver that raised is not timed again
     times, result = [], None
     for _ in range(max(repeats, 1)):
         start = time.perf_counter()
-        result = solver.solve(qp, profile)
+        result = solve_safely(solver, qp, profile)
         elapsed = time.perf_counter() - start
         if not result.wall_time >= 0:
             result.wall_time = elapsed
@@ -58,6 +60,18 @@ def time_solve(solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveRes
         if not result.found:
             break
     return result, times
+
+
+def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
+    """``solver.solve(qp, profile)``; an exception it raises becomes a ``solver_error`` result.
+
+    A solver that tries to write into the problem's arrays (read-only) raises here too.
+    """
+    try:
+        return solver.solve(qp, profile)
+    except Exception as error:  # noqa: BLE001 - a solver's bug costs one result, never the run
+        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
+                           reason=f"{type(error).__name__}: {error}")
 
 
 def result_row(
@@ -75,7 +89,9 @@ def result_row(
         "n_eq": qp.n_eq,
         "n_ineq": qp.n_ineq,
         "diagnostics": "; ".join(diagnostics.warnings),
-        "unique_optimum": bool(diagnostics.P_pd),
+        "convex": bool(qp.is_convex),
+        "unique_optimum": bool(reference.unique),
+        "primal_feasible": diagnostics.primal_feasible,
         "solver": result.solver,
         "solver_version": result.solver_version,
         "profile": profile.name,
@@ -90,16 +106,24 @@ def result_row(
         "repeats": len(times),
         "reference_solver": reference.solver,
         "reference_certified": reference.certified,
+        "reference_status": reference.status,
         "certified": False,
         "failed_fields": "",
+        "violations": "[]",
     }
-    if result.found:
+    if result.x is not None and result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE):
         cert = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=reference.x)
-        failures = cert.failures(profile)
+        violations = cert.violations(profile)
         row.update(cert.as_dict())
-        row["certified"] = not failures
-        row["failed_fields"] = ",".join(failures)
+        row["certified"] = result.found and not violations
+        row["failed_fields"] = ",".join(cert.failures(profile))
+        row["violations"] = json.dumps([[name, _finite(value), _finite(limit)] for name, value, limit in violations])
     return row
+
+
+def _finite(value: float) -> float | None:
+    """``value``, or ``None`` for NaN (JSON has no NaN)."""
+    return None if value != value else float(value)
 
 
 def collect(

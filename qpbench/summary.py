@@ -12,36 +12,64 @@ SHIFT = 10.0
 RESIDUALS = ("primal_residual", "dual_residual", "duality_gap")
 
 
+#: What each answer counts as in the summary, by :func:`classify_answers`.
+OUTCOMES = ("correct", "wrong", "no_answer", "unsupported")
+
+
+def classify_answers(frame: pd.DataFrame) -> pd.Series:
+    """``correct``, ``wrong``, ``no_answer`` or ``unsupported`` for each row of a run.
+
+    - correct: a certified answer, or ``primal_infeasible`` on a problem that qpbench's LP check
+      finds infeasible (the right answer there);
+    - wrong: ``solved`` with a certificate that fails, ``primal_infeasible`` on a problem the LP
+      check finds feasible, ``dual_infeasible`` where the reference certifies an optimum;
+    - unsupported: outside the solver's class (its ``unsupported`` status) or outside convex QP
+      (an indefinite ``P``: no answer can be certified);
+    - no_answer: the rest (iteration or time limit, errors, inaccurate answers, ...).
+    """
+    status = frame["status"]
+    certified = frame["certified"].astype(bool)
+    feasible = frame["primal_feasible"] if "primal_feasible" in frame else pd.Series(None, index=frame.index)
+    convex = frame["convex"].astype(bool) if "convex" in frame else pd.Series(True, index=frame.index)
+    reference = frame["reference_certified"].astype(bool)
+    outcome = pd.Series("no_answer", index=frame.index)
+    claims_infeasible = status == "primal_infeasible"
+    outcome[certified | (claims_infeasible & feasible.eq(False))] = "correct"  # None: the LP check did not conclude
+    wrong = ((status == "solved") & ~certified) | (claims_infeasible & feasible.eq(True)) | (
+        (status == "dual_infeasible") & reference)
+    outcome[wrong] = "wrong"
+    outcome[(status == "unsupported") | ~convex] = "unsupported"
+    return outcome
+
+
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
     """One row per (solver, profile).
 
-    Columns: ``problems``; ``success_%`` (certified at the profile); ``unsupported`` (problems
-    outside the solver's class: quadprog on a PSD ``P``, a chapter's network on another chapter)
-    and ``applicable_success_%`` (certified among the others); ``solved_uncertified``
-    (the solver said solved but the certificate fails: flagged); ``failed`` (no solution);
-    ``sgm_time`` (shifted geometric mean of wall time, shift 10 s, time limit for uncertified
-    answers, relative to the best solver of the profile, as qpbenchmark); ``median_time_us``
-    (median wall time of certified answers, microseconds); ``worst_*`` (largest residual
-    among the answers the solver called solved).
+    Columns: ``problems``; ``correct``, ``wrong``, ``no_answer``, ``unsupported``
+    (:func:`classify_answers`); ``success_%`` (correct among the problems the solver applies
+    to, that is all but the unsupported ones); ``sgm_time`` (shifted geometric mean of wall time
+    over the same problems, shift 10 s, the time limit for an answer that is not correct,
+    relative to the best solver of the profile, as qpbenchmark); ``median_time_us`` (median wall
+    time of correct answers, microseconds); ``worst_*`` (largest residual among the answers the
+    solver called solved).
     """
     rows = []
+    frame = frame.assign(outcome=classify_answers(frame))
     for (solver, profile_name), group in frame.groupby(["solver", "profile"], sort=True):
         profile = get_profile(profile_name)
-        certified = group["certified"].astype(bool)
+        counts = group["outcome"].value_counts()
+        applicable = group[group["outcome"] != "unsupported"]
+        correct = applicable["outcome"] == "correct"
+        times = np.where(correct, applicable["wall_time"], profile.time_limit)
         solved = group["status"] == "solved"
-        times = np.where(certified, group["wall_time"], profile.time_limit)
         row = {
             "solver": solver,
             "profile": profile_name,
             "problems": len(group),
-            "success_%": 100.0 * certified.mean(),
-            "unsupported": int((group["status"] == "unsupported").sum()),
-            "applicable_success_%": (100.0 * certified[group["status"] != "unsupported"].mean()
-                                     if (group["status"] != "unsupported").any() else np.nan),
-            "solved_uncertified": int((solved & ~certified).sum()),
-            "failed": int((~solved).sum()),
-            "sgm_time": shgeom(np.asarray(times, dtype=float), SHIFT),
-            "median_time_us": 1e6 * group.loc[certified, "wall_time"].median() if certified.any() else np.nan,
+            **{outcome: int(counts.get(outcome, 0)) for outcome in OUTCOMES},
+            "success_%": 100.0 * correct.mean() if len(applicable) else np.nan,
+            "sgm_time": shgeom(np.asarray(times, dtype=float), SHIFT) if len(applicable) else np.nan,
+            "median_time_us": 1e6 * applicable.loc[correct, "wall_time"].median() if correct.any() else np.nan,
         }
         for name in RESIDUALS:
             values = group.loc[solved, name] if name in group else pd.Series(dtype=float)
@@ -52,6 +80,22 @@ def summarize(frame: pd.DataFrame) -> pd.DataFrame:
         best = summary.groupby("profile")["sgm_time"].transform("min")
         summary["sgm_time"] = summary["sgm_time"] / best
     return summary
+
+
+#: How to read the summary table (the run summary and the report print it).
+SUMMARY_EXPLAINED = (
+    "correct: the answer passes qpbench's certificate at the profile (each residual at most eps_abs + "
+    "eps_rel * scale, its largest term; eps_rel = 0 for a profile named *-absolute), or the solver "
+    "reports primal infeasibility where qpbench's LP check finds the constraints infeasible. wrong: "
+    "solved but not certified, or infeasibility claimed on a feasible problem. unsupported: outside "
+    "the solver's class (quadprog on a PSD P, a chapter's network on another chapter) or a non-convex "
+    "QP; no_answer: the rest (limits, errors, inaccurate). success_% = correct over the problems the "
+    "solver applies to (all but unsupported). Times: one untimed warm-up solve, then the median of "
+    "--repeats timed solves (a failed solve is timed once); qpbenchmark instead times one cold call. "
+    "sgm_time is the shifted geometric mean of wall time over the same problems (shift 10 s, the time "
+    "limit for an answer that is not correct), relative to the best solver of the profile: with "
+    "millisecond solves it stays near 1 unless a solver fails; median_time_us gives the absolute scale."
+)
 
 
 def flagged(frame: pd.DataFrame) -> pd.DataFrame:
@@ -89,10 +133,7 @@ def render_markdown(frame: pd.DataFrame, environment: dict, wall_time: float | N
         "",
         "## Per solver and profile",
         "",
-        "success_% counts answers that pass the certificate at the profile's tolerances. "
-        "sgm_time is the shifted geometric mean of wall time (shift 10 s, time limit for answers "
-        "that are not certified), relative to the best solver: with millisecond solves it stays "
-        "near 1 unless a solver fails; median_time_us gives the absolute scale.",
+        SUMMARY_EXPLAINED,
         "",
         format_table(summarize(frame)),
         "",

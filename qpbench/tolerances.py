@@ -1,13 +1,16 @@
 """The one tolerance table of qpbench.
 
 Solver profiles follow qpbenchmark (low 1e-3, mid 1e-6, high 1e-9 on the primal residual,
-dual residual and duality gap). The checks that tests and simulations make against the book
+dual residual and duality gap) for what solvers are asked. Answers are judged as OSQP, ProxQP,
+PIQP and SCS judge their own: a residual passes when it is at most ``eps_abs + eps_rel * scale``
+(:mod:`qpbench.certificate`), with ``eps_rel`` equal to the profile's absolute tolerance;
+:meth:`Profile.absolute` (``--absolute``) drops the relative part, qpbenchmark's convention. The checks that tests and simulations make against the book
 or against oracles are named here too, so no tolerance is scattered through the code.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .exceptions import ProfileNotFound
 
@@ -31,7 +34,10 @@ class Profile:
     distance :
         Largest primal distance (max-norm) to the reference optimum that ``qpbench check``
         accepts from a solver checked against the reference (the RNNs), on problems with a
-        unique optimum (positive definite ``P``).
+        unique optimum (reference solvers of two families agree on it).
+    eps_rel :
+        Relative part of every limit: a residual passes at ``tolerance + eps_rel * scale``
+        (``scale``: the largest term the residual is made of). ``0`` is the absolute rule.
     """
 
     name: str
@@ -40,6 +46,7 @@ class Profile:
     gap: float
     time_limit: float
     distance: float
+    eps_rel: float = 0.0
 
     def limits(self) -> dict[str, float]:
         """Tolerance of each certificate field at this profile."""
@@ -56,26 +63,48 @@ class Profile:
         """Absolute tolerance requested from solvers (the primal tolerance)."""
         return self.primal
 
+    @property
+    def is_absolute(self) -> bool:
+        """Whether answers are judged by absolute residuals only (``eps_rel = 0``)."""
+        return self.eps_rel == 0.0
+
+    def absolute(self) -> "Profile":
+        """The same profile judged by absolute residuals only, named ``<name>-absolute``."""
+        if self.is_absolute:
+            return self
+        return replace(self, name=f"{self.name}{ABSOLUTE_SUFFIX}", eps_rel=0.0)
+
+
+#: Suffix of a profile judged by absolute residuals only (``mid-absolute``).
+ABSOLUTE_SUFFIX = "-absolute"
 
 PROFILES: dict[str, Profile] = {
-    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0, distance=1e-2),
-    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0, distance=1e-4),
-    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0, distance=1e-6),
+    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0, distance=1e-2, eps_rel=1e-3),
+    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0, distance=1e-4, eps_rel=1e-6),
+    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0, distance=1e-6, eps_rel=1e-9),
 }
 
 
-def get_profile(name: str) -> Profile:
-    """Return the profile called ``name`` or raise :class:`ProfileNotFound`."""
+def get_profile(name: str, absolute: bool = False) -> Profile:
+    """Return the profile called ``name`` (``mid``, or ``mid-absolute``) or raise :class:`ProfileNotFound`.
+
+    ``absolute=True`` returns its absolute-residual form (:meth:`Profile.absolute`).
+    """
+    base = name[: -len(ABSOLUTE_SUFFIX)] if name.endswith(ABSOLUTE_SUFFIX) else name
     try:
-        return PROFILES[name]
+        profile = PROFILES[base]
     except KeyError:
         raise ProfileNotFound(
-            f"unknown profile '{name}', expected one of {sorted(PROFILES)}"
+            f"unknown profile '{name}', expected one of {sorted(PROFILES)} (or NAME{ABSOLUTE_SUFFIX})"
         ) from None
+    return profile.absolute() if absolute or base != name else profile
 
 
 #: Oracle and book checks (absolute values, SI units).
 CHECKS: dict[str, float] = {
+    # Eigenvalues of P (and singular values of A) within this fraction of ||P|| (||A||) of
+    # zero count as zero: P is PSD, PD, A's rank. Rounding scales with the norm.
+    "psd_relative": 1e-10,
     # Pinocchio Jacobian vs central finite differences of the frame position (m/rad).
     "jacobian_fd": 1e-6,
     # Pinocchio kinematics vs hand-written oracles (book appendices), exact up to rounding.

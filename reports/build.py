@@ -25,7 +25,7 @@ from problems.simulation import loop_solver, simulate
 from problems.suite import load_suite
 from qpbench.reference import compute_reference
 from qpbench.results import load_results
-from qpbench.summary import RESIDUALS, SHIFT, flagged, summarize
+from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, flagged, summarize
 from qpbench.tolerances import PROFILES
 from rnn_solvers import RNNSolver
 from rnn_solvers.verification import verify
@@ -118,17 +118,14 @@ def _formulation(docstring: str) -> str:
 
 
 def success_section(frame: pd.DataFrame) -> Section:
-    """Certified share per solver (rows) and profile (columns), and the answers flagged."""
+    """Success per solver (rows) and profile (columns), what each answer counted as, and the answers flagged."""
     summary = summarize(frame)
-    tables = [summary.pivot(index="solver", columns="profile", values=column).rename_axis(columns=None).reset_index()
-              for column in ("success_%", "applicable_success_%")]
+    success = summary.pivot(index="solver", columns="profile", values="success_%").rename_axis(columns=None).reset_index()
+    outcomes = summary[["solver", "profile", "problems", *OUTCOMES]].sort_values(["profile", "solver"])
     return Section("Success rate per solver and profile", [
-        Text("Share (%) of answers that pass qpbench's certificate (primal and dual residual, dual "
-             "feasibility, complementarity, duality gap) at the profile's tolerances "
-             "(low 1e-3, mid 1e-6, high 1e-9, as qpbenchmark)."),
-        Table(tables[0], "over every problem of the suite"),
-        Table(tables[1], "over the problems each solver applies to (a chapter's network only takes its chapter's "
-                         "QPs, quadprog only positive definite P)"),
+        Text(SUMMARY_EXPLAINED),
+        Table(success, "success_%: correct answers over the problems each solver applies to"),
+        Table(outcomes, "correct / wrong / no answer / unsupported, per profile"),
         Table(flagged(frame).head(40), "solved but not certified (first 40)"),
     ])
 

@@ -10,7 +10,8 @@ with ``P`` the projection onto the box ``[lower, upper]`` (``x`` on the QP's box
 multipliers free, inequality multipliers on ``[0, inf)``). ``W = I`` gives the projection
 network of SPEC Sect. 5 and the book's (2.12), (4.15), (4.24); ``W = I + M^T`` the LVI-based
 primal-dual network. A linear map turns the state into qpsolvers' duals ``(y, z)``; ``z_box``
-follows from stationarity, so the certificate applies unchanged.
+is recovered in the normal cone of the box (see :meth:`AffineNetwork.split`), so the
+certificate applies unchanged.
 
 A network as printed may add a nonlinear term inside the projection,
 ``P(K xi + c + g(xi))`` (chapter 5's ``-theta_dot / ||theta_dot||^2``, (5.15a)); such a network
@@ -92,17 +93,30 @@ class AffineNetwork:
         return rate if self.W is None else self.W @ rate
 
     def split(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """qpsolvers' ``(x, y, z, z_box)`` of the state ``xi``."""
+        """qpsolvers' ``(x, y, z, z_box)`` of the state ``xi``.
+
+        With ``g = P x + q + A^T y + G^T z`` the box multipliers are those of the projected
+        gradient step of length ``1/L``, ``L = max(1, ||P||_2)``:
+        ``z_box = L ((x - g/L) - clip(x - g/L, lb, ub))``, which is ``-g`` on a bound that the
+        step presses against (the normal cone of the box at ``x``) and zero elsewhere. A
+        gradient left on a free coordinate then shows in the dual residual instead of being
+        absorbed by a multiplier on a bound far away; ``L`` keeps the test in the units of
+        ``x`` when ``P`` is large (chapter 6: ``||P|| ~ 1e11``).
+        """
         qp, n, m = self.qp, self.n, self.n_eq
         x = xi[:n]
         y = self.y_sign * xi[n : n + m]
         z = self.z_sign * xi[n + m :]
-        gradient = qp.P @ x + qp.q
-        if qp.A is not None:
-            gradient = gradient + qp.A.T @ y
-        if qp.G is not None:
-            gradient = gradient + qp.G.T @ z
-        z_box = -gradient if qp.lb is not None else None
+        z_box = None
+        if qp.lb is not None:
+            gradient = qp.P @ x + qp.q
+            if qp.A is not None:
+                gradient = gradient + qp.A.T @ y
+            if qp.G is not None:
+                gradient = gradient + qp.G.T @ z
+            L = qp.P_norm
+            step = x - gradient / L
+            z_box = L * (step - np.clip(step, qp.lb, qp.ub))
         return x, y, z, z_box
 
     def initial_state(self, x0: np.ndarray | None = None) -> np.ndarray:

@@ -1,4 +1,9 @@
-"""Static (cold-start) RNN solves: integrate from a given or zero state until certified or out of budget."""
+"""Static (cold-start) RNN solves: integrate from a given or zero state until certified or out of budget.
+
+A network's answer is ``solved`` only when it passes the profile's certificate; an equilibrium
+reached after the last tightening round that still fails it is ``inaccurate``, with the
+failing fields in the reason.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ from importlib import metadata
 
 import numpy as np
 
-from qpbench.certificate import compute_certificate
+from qpbench.certificate import compute_certificate, describe_violations
 from qpbench.qp import QP
 from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
@@ -108,8 +113,7 @@ class RNNSolver(Solver):
                     break
             if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
                 break
-            x, y, z, z_box = network.split(xi)
-            if compute_certificate(qp, x, y, z, z_box).passes(profile):
+            if compute_certificate(qp, *network.split(xi)).passes(profile):
                 break
         result.wall_time = time.perf_counter() - start
         result.iterations = steps
@@ -128,6 +132,8 @@ class RNNSolver(Solver):
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         else:
-            result.status = SolveStatus.SOLVED
             result.x, result.y, result.z, result.z_box = network.split(xi.copy())
+            violations = compute_certificate(qp, result.x, result.y, result.z, result.z_box).violations(profile)
+            result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
+            result.reason = describe_violations(violations, profile)
         return result

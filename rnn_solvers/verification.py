@@ -62,7 +62,7 @@ def judge(
         verdict = "not applicable"
     elif result.status is SolveStatus.DIVERGED:
         verdict = "undefined at the start" if (steps or 0) <= 1 else "diverges"
-    elif result.status is SolveStatus.SOLVED:
+    elif result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE):  # an equilibrium was reached
         distance = float(np.max(np.abs(result.x - x_ref)))
         cert = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=x_ref)
         certified = cert.passes(PROFILES["high"])

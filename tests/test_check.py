@@ -65,7 +65,7 @@ def test_pytest_helper_the_way_a_user_calls_it():
 
 def test_rnn_farther_than_the_profile_distance_from_a_unique_optimum_fails():
     row = {"solver": "rnn-x", "problem": "p", "status": "solved", "failed_fields": "", "unique_optimum": True,
-           "reference_certified": True, "primal_distance": 1e-3, "reason": ""}
+           "reference_certified": True, "primal_distance": 1e-3, "reason": "", "objective_gap": 0.0, "objective": 1.0}
     rows = pd.DataFrame([row, {**row, "problem": "q", "unique_optimum": False}, {**row, "solver": "osqp"}])
     findings = check_rows(rows, PROFILES["mid"], against_reference={"rnn-x"})
     assert findings == [Finding("rnn-x", "p", "primal_distance", "0.001", "0.0001")]
@@ -85,3 +85,27 @@ def test_the_anchor_added_for_a_baseline_is_timed_not_checked(tmp_path):
     baseline = {"anchor": "daqp", "solvers": {}}
     _, findings = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
     assert all(f.solver != "daqp" for f in findings)
+
+
+def test_a_baseline_saved_for_another_profile_or_chapter_set_is_refused(tmp_path, capsys):
+    path = tmp_path / "baseline.json"
+    assert main(["baseline", "save", str(path), "--solver", GOOD, *CHAPTER]) == 0
+    assert json.loads(path.read_text())["chapters"] == [2]
+    capsys.readouterr()
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), "--chapter", "4", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "was saved for chapters [2], this check runs chapters [4]" in err
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), "--profile", "low", *CHAPTER]) == 2
+    assert "was saved for profile mid, this check runs profile low" in capsys.readouterr().err
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), "--absolute", *CHAPTER]) == 2
+    assert "runs profile mid-absolute" in capsys.readouterr().err
+
+
+def test_unsupported_is_not_a_failure(default_suite):
+    from qpbench.check import run_checks
+
+    problems = [qp for qp in default_suite if qp.metadata.chapter == 2][:2]
+    problems += [qp for qp in default_suite if qp.metadata.chapter == 4][:2]
+    rows, findings = run_checks(problems, {"rnn-ch4-printed": get_solver("rnn-ch4-printed")}, PROFILES["mid"])
+    assert (rows["status"] == "unsupported").sum() == 2
+    assert findings == []

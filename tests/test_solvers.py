@@ -73,7 +73,8 @@ def test_profile_settings_reach_the_solver():
     osqp = QpsolversSolver("osqp")
     assert osqp.settings(PROFILES["high"])["eps_abs"] == 1e-9
     assert osqp.settings(PROFILES["low"])["eps_abs"] == 1e-3
-    assert osqp.settings(PROFILES["low"])["eps_rel"] == 0.0
+    assert osqp.settings(PROFILES["low"])["eps_rel"] == PROFILES["low"].eps_rel == 1e-3
+    assert osqp.settings(PROFILES["low"].absolute())["eps_rel"] == 0.0  # qpbenchmark's settings
 
 
 def test_list_solvers_includes_registered(monkeypatch):

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+#: Help of ``--absolute`` (run, check, baseline save).
+ABSOLUTE_HELP = ("judge residuals by absolute tolerances only (eps_rel = 0, qpbenchmark's convention; "
+                 "profile names get the suffix -absolute); default: eps_abs + eps_rel * scale")
+
 
 def positive_float(text: str) -> float:
     value = float(text)

@@ -7,12 +7,13 @@ import sys
 
 from problems.suite import load_suite
 
-from ..check import ANCHOR, MAX_SLOWDOWN, collect_rows, load_baseline, make_baseline, run_checks, save_baseline
+from ..check import (ANCHOR, MAX_SLOWDOWN, check_baseline_matches, collect_rows, load_baseline, make_baseline,
+                     run_checks, save_baseline)
 from ..exceptions import QPBenchError
 from ..runner import unique
 from ..solvers import default_solvers, get_solver
 from ..tolerances import PROFILES, get_profile
-from .common import positive_float, positive_int
+from .common import ABSOLUTE_HELP, positive_float, positive_int
 
 
 def _setup(args: argparse.Namespace) -> tuple[list, dict]:
@@ -27,9 +28,11 @@ def _setup(args: argparse.Namespace) -> tuple[list, dict]:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Exit 1 if an answer fails its certificate, an RNN misses the optimum, or a time ratio worsens."""
+    profile = get_profile(args.profile, absolute=args.absolute)
     baseline = load_baseline(args.baseline) if args.baseline else None
+    if baseline is not None:
+        check_baseline_matches(baseline, args.baseline, args.suite, profile, args.chapter)
     problems, solvers = _setup(args)
-    profile = get_profile(args.profile)
     _, findings = run_checks(problems, solvers, profile, args.repeats, baseline=baseline,
                              max_slowdown=args.max_slowdown, progress=not args.no_progress)
     for finding in findings:
@@ -45,11 +48,11 @@ def cmd_baseline_save(args: argparse.Namespace) -> int:
     problems, solvers = _setup(args)
     if ANCHOR not in solvers:
         solvers[ANCHOR] = get_solver(ANCHOR)
-    profile = get_profile(args.profile)
+    profile = get_profile(args.profile, absolute=args.absolute)
     rows = collect_rows(problems, solvers, profile, args.repeats, progress=not args.no_progress)
-    baseline = make_baseline(rows, profile, args.suite)
+    baseline = make_baseline(rows, profile, args.suite, chapters=args.chapter)
     save_baseline(args.file, baseline)
-    print(f"wrote {args.file}: {len(baseline['solvers'])} solvers, profile {args.profile}, anchor {ANCHOR}")
+    print(f"wrote {args.file}: {len(baseline['solvers'])} solvers, profile {profile.name}, anchor {ANCHOR}")
     return 0
 
 
@@ -60,6 +63,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--chapter", type=int, action="append", help="only this chapter's problems (repeat)")
     p.add_argument("--profile", choices=sorted(PROFILES), default="mid", help="accuracy profile (default mid)")
     p.add_argument("--repeats", type=positive_int, default=3, help="timed solves per problem (default 3)")
+    p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -7,6 +7,7 @@ import json
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 
 from problems.suite import find_problem, load_suite
@@ -14,12 +15,13 @@ from problems.suite import find_problem, load_suite
 from ..diagnostics import compute_diagnostics
 from ..export import FORMATS, export_suite
 from ..io import save_qp
+from ..reference import compute_reference
 from ..results import write_results
 from ..runner import RunConfig, run, unique
 from ..solvers import default_solvers, get_solver, list_solvers
 from ..summary import format_table, render_markdown, summarize
-from ..tolerances import PROFILES
-from .common import positive_int
+from ..tolerances import PROFILES, get_profile
+from .common import ABSOLUTE_HELP, positive_int
 
 
 def _problems_table(suite: str) -> pd.DataFrame:
@@ -63,6 +65,12 @@ def cmd_show(args: argparse.Namespace) -> int:
     print("\ndiagnostics:")
     for key, value in diagnostics.items():
         print(f"  {key}: {value}")
+    reference = compute_reference(qp)
+    print(f"\nreference optimum: {reference.provenance}")
+    if reference.x is not None:
+        print(f"  x* = {np.array2string(reference.x, precision=6, max_line_width=100)} (rad/s)")
+        print(f"  objective = {qp.objective(reference.x):.9g}, certified at high: {reference.certified}, "
+              f"unique: {reference.unique}")
     if args.save:
         print(f"\nsaved to {save_qp(qp, args.save)}")
     return 0
@@ -73,7 +81,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     solvers = unique(args.solver) if args.solver else tuple(default_solvers())
     for name in solvers:
         get_solver(name)  # unknown names fail here, before any work
-    config = RunConfig(solvers, unique(args.profile or sorted(PROFILES)), args.repeats)
+    profiles = [get_profile(name, absolute=args.absolute).name for name in unique(args.profile or sorted(PROFILES))]
+    config = RunConfig(solvers, tuple(profiles), args.repeats)
     start = time.perf_counter()
     problems = load_suite(args.suite)
     try:
@@ -125,6 +134,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--profile", action="append", choices=sorted(PROFILES), help="profile (repeat; default: all)")
     p.add_argument("--out", default="results/default", help="output directory (resumed if it has results)")
     p.add_argument("--repeats", type=positive_int, default=5, help="timed solves per result (default 5)")
+    p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 

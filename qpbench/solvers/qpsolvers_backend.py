@@ -24,6 +24,17 @@ DISTRIBUTIONS = {
     "qpswift": "qpSWIFT", "qtqp": "qtqp", "quadprog": "quadprog", "scs": "scs", "sip": "sip",
 }
 
+#: Algorithm family of each backend: the reference optimum needs two families to agree.
+FAMILIES = {
+    "daqp": "active-set", "quadprog": "active-set", "qpoases": "active-set", "highs": "active-set",
+    "pyqpmad": "active-set",
+    "clarabel": "interior-point", "piqp": "interior-point", "cvxopt": "interior-point", "ecos": "interior-point",
+    "kvxopt": "interior-point", "qpswift": "interior-point", "hpipm": "interior-point", "mosek": "interior-point",
+    "gurobi": "interior-point", "qpax": "interior-point", "sip": "interior-point",
+    "osqp": "admm-proximal", "proxqp": "admm-proximal", "scs": "admm-proximal", "qpalm": "admm-proximal",
+    "jaxopt_osqp": "admm-proximal", "qtqp": "admm-proximal",
+}
+
 #: Words in a solver's status text, in the order they are tried, and what they mean.
 STATUS_WORDS = (
     ("dual_infeas", SolveStatus.DUAL_INFEASIBLE),
@@ -37,10 +48,14 @@ STATUS_WORDS = (
 
 
 def profile_settings(profile: Profile) -> SolverSettings:
-    """qpbenchmark's solver settings for ``profile`` (absolute tolerance, no relative, time limit)."""
+    """qpbenchmark's solver settings for ``profile``: its absolute and relative tolerances, time limit.
+
+    Solvers are asked for what the certificate checks: ``eps_abs`` and ``eps_rel``; an
+    absolute profile (``eps_rel = 0``) gives exactly qpbenchmark's settings.
+    """
     settings = SolverSettings()
     settings.set_eps_abs(profile.eps_abs)
-    settings.set_eps_rel(0.0)
+    settings.set_eps_rel(profile.eps_rel)
     settings.set_param("piqp", "check_duality_gap", True)
     settings.set_param("proxqp", "check_duality_gap", True)
     settings.set_time_limit(profile.time_limit)
@@ -59,6 +74,7 @@ class QpsolversSolver(Solver):
 
     def __init__(self, backend: str) -> None:
         self.name = self.backend = backend
+        self.family = FAMILIES.get(backend, "")
         self.version = _version(backend)
         self.tuned = SolverSettings.is_implemented(backend)
 
