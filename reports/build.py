@@ -20,6 +20,7 @@ import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
 from problems.claims import evaluate_claims
+from problems.errata import ERRATA
 from problems.scenarios import get_scenario
 from problems.simulation import loop_solver, simulate
 from problems.suite import load_suite
@@ -74,8 +75,27 @@ def build_report(results: Sequence[str | Path], out_dir: str | Path, options: Re
                                                           "wall time of certified answers, mid profile")]),
         *rnn_sections(problems, options),
         *closed_loop_sections(options),
+        errata_section(options),
     ]
     return write_report("qpbench report", sections, out_dir)
+
+
+def errata_section(options: ReportOptions) -> Section:
+    """The errata ledger; a full report also runs each row's demonstration (short closed loops)."""
+    rows = []
+    for erratum in ERRATA:
+        row = {"equations": erratum.equations, "as printed": erratum.printed, "as used": erratum.used,
+               "why": erratum.why, "printed form": erratum.outcome}
+        if not options.quick:
+            demo = erratum.demonstrate(fast=True)
+            row.update({"printed, measured": demo.printed, "used, measured": demo.used,
+                        "printed form": demo.outcome})
+        rows.append(row)
+    note = ("Each row's demonstration runs the printed form beside the used one (`qpbench errata --demo KEY`; "
+            "here with the short closed loops of `--fast`)." if not options.quick else
+            "Demonstrations not run in a quick report: `qpbench errata --demo all`.")
+    return Section("Errata", [Text("The equations qpbench uses in another form than the book prints, and why. "
+                                   + note), Table(pd.DataFrame(rows))])
 
 
 def environment_section(environment: dict, frame: pd.DataFrame) -> Section:

@@ -73,7 +73,8 @@ def test_markdown_has_the_same_sections_and_its_figures_exist(report):
     sections = re.findall(r"<h2>(.*?)</h2>", html_text)
     assert sections == re.findall(r"^## (.*)$", markdown, flags=re.M)
     assert {"Environment", "Suite", "Success rate per solver and profile", "Shifted geometric means",
-            "Time distributions per chapter", "RNN convergence", "RNN verdicts", "Closed loops", "Claims"} <= set(sections)
+            "Time distributions per chapter", "RNN convergence", "RNN verdicts", "Closed loops", "Claims",
+            "Errata"} <= set(sections)
     for target in re.findall(r"!\[[^]]*\]\(([^)]+)\)", markdown):
         assert (report / target).is_file()
 

@@ -81,6 +81,9 @@ class Ch1Adaptive:
     repeatability: bool = False
     adaptation: str = "printed"
     damp_theta_dot_j: bool = False
+    #: ``K`` of the null-space term: ``None`` for the schedule (1.27); a number for a constant
+    #: gain (1.0: (1.25)-(1.26c) as printed, ``theta_ini - theta`` without ``K``).
+    K_constant: float | None = None
 
     @property
     def limits(self) -> JointLimits:
@@ -95,8 +98,10 @@ class Ch1Adaptive:
                 "a_hat": self.a_hat0.copy(), "xi": x0, "W": np.zeros((m, l))}
 
     def K(self, t: float) -> float:
-        """The null-space weight K(t) of (1.27) (0 without repeatability)."""
-        return compute_repeatability_weight(t, self.period, self.K_max) if self.repeatability else 0.0
+        """The null-space weight K(t) of (1.27) (0 without repeatability, ``K_constant`` if set)."""
+        if not self.repeatability:
+            return 0.0
+        return self.K_constant if self.K_constant is not None else compute_repeatability_weight(t, self.period, self.K_max)
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-1 QP whose optimum is (1.26a) at this tick."""

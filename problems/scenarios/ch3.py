@@ -98,6 +98,8 @@ class Ch3Admittance:
     W_bounds: tuple[tuple[float, float], tuple[float, float]] = ((1000.0, 5.0), (20000.0, 100.0))
     adapt: bool = True
     orientation: bool = True
+    #: Tangential position feedback gain (1/s); ``None``: (3.9) as printed, isotropic, ``K_p / K_d``.
+    k_position: float | None = 8.0
     controller: str | None = None
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(7, 2.0, 2.0))
 
@@ -117,7 +119,8 @@ class Ch3Admittance:
         x_d, xd_dot = self.path(t)
         return Ch3Inputs(self.robot, state["theta"], state["a_hat"], placement.translation, placement.rotation,
                          x_d, xd_dot, state["R_d"], NORMAL, self.desired_force(t), state["W"][0], state["W"][1],
-                         self.limits, self.alpha, orientation=self.orientation, t=t)
+                         self.limits, self.alpha, orientation=self.orientation, t=t,
+                         k_position=self.k_position if self.k_position is not None else state["W"][0] / state["W"][1])
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-3 QP (3.10) with the current estimates."""

@@ -70,6 +70,8 @@ class Ch5Compliance:
     d: float = 0.01
     g: ClassK = ClassK("linear", 200.0)
     controller: str | None = None
+    #: Force in the task velocity (5.11b): ``desired`` (F_d, as used) or ``measured`` (F, as printed).
+    task_force: str = "desired"
 
     def initial_state(self) -> State:
         """Joint angles, interaction estimates ``[K_p, K_d]``, no contact force."""
@@ -84,7 +86,8 @@ class Ch5Compliance:
         """The chapter-5 QP (5.11) with the current interaction estimates."""
         x_d, xd_dot = self.path(t)
         K_p, K_d = state["W"]
-        inputs = Ch5Inputs(self.robot, state["theta"], x_d, xd_dot, self.force * self.direction, K_p, K_d,
+        force = state["F"] if self.task_force == "measured" else self.force * self.direction
+        inputs = Ch5Inputs(self.robot, state["theta"], x_d, xd_dot, force, K_p, K_d,
                            self.limits, self.alpha, self.obstacles, self.d, self.g, t)
         return build_ch5_qp(inputs, problem_id=problem_id, scenario=self.name)
 

@@ -1,13 +1,15 @@
-"""``qpbench simulate | claims | verify-rnn | bench``: the book's closed loops, claims and networks."""
+"""``qpbench simulate | claims | errata | verify-rnn | bench``: the book's closed loops, claims, errata and networks."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
 import pandas as pd
+from tqdm import tqdm
 
 from problems.metrics import compute_metrics
 from problems.scenarios import SCENARIOS, get_scenario
@@ -95,8 +97,31 @@ def cmd_claims(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_errata(args: argparse.Namespace) -> int:
+    """Print the errata ledger; with ``--demo``, run the printed and the used form side by side."""
+    from problems.errata import ERRATA, get_erratum
+
+    keys = [e.key for e in ERRATA] if args.demo and "all" in args.demo else unique(args.demo or [])
+    chosen = [get_erratum(key) for key in keys]  # an unknown key fails here, before any work
+    if not chosen:
+        table = pd.DataFrame([{"equations": e.equations, "section": e.section, "as printed": e.printed,
+                               "as used": e.used, "why": e.why, "printed form": e.outcome, "command": e.command}
+                              for e in ERRATA])
+        print(f"Errata ledger: {len(ERRATA)} equations whose used form differs from the print\n")
+        print(format_table(table))
+        return 0
+    rows = []
+    for erratum in tqdm(chosen, desc="qpbench errata", unit="demo", disable=args.no_progress, file=sys.stderr):
+        demo = erratum.demonstrate(fast=args.fast)
+        rows.append({"key": erratum.key, "equations": erratum.equations, "as printed": demo.printed,
+                     "as used": demo.used, "printed form": demo.outcome,
+                     "as in the ledger": "yes" if demo.outcome == erratum.outcome else f"no ({erratum.outcome})"})
+    print(format_table(pd.DataFrame(rows)))
+    return 0
+
+
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    """Register ``simulate``, ``claims``, ``verify-rnn`` and ``bench``."""
+    """Register ``simulate``, ``claims``, ``errata``, ``verify-rnn`` and ``bench``."""
     p = sub.add_parser("simulate", help="run a book scenario closed loop with a solver in the loop")
     p.add_argument("scenario", choices=sorted(SCENARIOS))
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
@@ -110,6 +135,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
     p.add_argument("--out", help="directory for claims.csv")
     p.set_defaults(func=cmd_claims)
+
+    p = sub.add_parser("errata", help="the equations qpbench uses in another form than printed, and why")
+    p.add_argument("--demo", action="append", metavar="KEY",
+                   help="run row KEY's printed and used forms side by side (repeat; 'all' for every row)")
+    p.add_argument("--fast", action="store_true", help="shorter closed loops in the demonstrations")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_errata)
 
     p = sub.add_parser("verify-rnn", help="does each RNN reach the reference optimum? verdicts per chapter")
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
