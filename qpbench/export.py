@@ -63,16 +63,17 @@ def export_suite(problems: Sequence[QP], fmt: str, out_dir: str | Path, suite: s
     QPBenchError
         If ``fmt`` is not one of :data:`FORMATS`.
     """
+    if fmt not in FORMATS:
+        raise QPBenchError(f"unknown export format '{fmt}', expected one of {FORMATS}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if fmt == "npz":
-        return [save_qp(qp, out / qp.problem_id) for qp in problems]
+        return [save_qp(qp, inside(out, qp.problem_id)) for qp in problems]
     if fmt == "mat":
-        return [save_mat(qp, out / qp.problem_id) for qp in problems]
+        return [save_mat(qp, inside(out, qp.problem_id)) for qp in problems]
     if fmt == "parquet":
         parquet = write_parquet(problems, out / f"qpbench_{_identifier(suite)}.parquet")
         return [parquet, write_test_set(parquet, problems, suite)]
-    raise QPBenchError(f"unknown export format '{fmt}', expected one of {FORMATS}")
 
 
 def write_parquet(problems: Sequence[QP], path: Path) -> Path:
@@ -116,8 +117,8 @@ def write_test_set(parquet: Path, problems: Sequence[QP], suite: str) -> Path:
     name = parquet.stem
     path = parquet.with_suffix(".py")
     chapters = ", ".join(str(c) for c in sorted({qp.metadata.chapter for qp in problems if qp.metadata.chapter}))
-    path.write_text(TEST_SET_TEMPLATE.format(
-        suite=suite, file=path.name, parquet=parquet.name, class_name=name.title().replace("_", ""),
+    path.write_text(TEST_SET_TEMPLATE.format(  # every inserted text is a safe identifier or a number
+        suite=_identifier(suite), file=path.name, parquet=parquet.name, class_name=name.title().replace("_", ""),
         count=len(problems), chapters=chapters or "-",
     ))
     return path
@@ -125,6 +126,21 @@ def write_test_set(parquet: Path, problems: Sequence[QP], suite: str) -> Path:
 
 def _matrix(flat: np.ndarray | None, n: int) -> np.ndarray | None:
     return None if flat is None else np.asarray(flat, dtype=float).reshape(-1, n)
+
+
+def inside(out: Path, problem_id: str) -> Path:
+    """``out / <problem id>`` with the id reduced to ``[A-Za-z0-9._-]``, never a path outside ``out``.
+
+    Raises
+    ------
+    QPBenchError
+        If nothing of the id is left (``..``, ``/``).
+    """
+    stem = re.sub(r"[^A-Za-z0-9._-]", "_", problem_id).lstrip(".")
+    path = (out / stem).resolve()
+    if not stem or path.parent != out.resolve():
+        raise QPBenchError(f"problem id {problem_id!r} gives no file name inside {out}")
+    return out / stem
 
 
 def _identifier(suite: str) -> str:

@@ -7,20 +7,49 @@ it in ``environment.json``.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
+import os
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .cache import write_atomically
 from .environment import describe_environment
 from .exceptions import ResultsError
 
 JOURNAL = "results.jsonl"
+LOCK = ".qpbench.lock"
 PARQUET = "results.parquet"
 ENVIRONMENT = "environment.json"
+
+
+@contextmanager
+def locked(out_dir: str | Path) -> Iterator[Path]:
+    """Hold the exclusive lock of ``out_dir`` (created if missing) while the block runs.
+
+    Raises
+    ------
+    ResultsError
+        If another process holds it (a second ``qpbench run`` on the same directory).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / LOCK, "a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ResultsError(f"{out_dir}: another qpbench run is writing there; wait for it to end or "
+                               "choose another --out") from None
+        try:
+            yield out_dir
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 class Journal:
@@ -45,8 +74,10 @@ class Journal:
             except json.JSONDecodeError:
                 if number != len(lines):
                     raise ResultsError(f"{self.path}: line {number} is not valid JSON") from None
-                # A run killed mid-write leaves a partial last line: drop it, it is redone.
-                self.path.write_text("".join(json.dumps(row) + "\n" for row in rows))
+                # A run killed mid-write leaves a partial last line: drop it (it is redone), writing
+                # the repaired journal beside it and renaming it over: a kill now loses nothing.
+                text = "".join(json.dumps(row) + "\n" for row in rows)
+                write_atomically(self.path, lambda temporary: _write_synced(temporary, text))
         return rows
 
     def has(self, problem: str, solver: str, profile: str) -> bool:
@@ -66,16 +97,27 @@ class Journal:
         return pd.DataFrame(self.rows)
 
 
+def _write_synced(path: str, text: str) -> None:
+    with open(path, "w") as stream:
+        stream.write(text)
+        stream.flush()
+        os.fsync(stream.fileno())
+
+
 def write_results(frame: pd.DataFrame, out_dir: str | Path) -> Path:
-    """Write ``results.parquet`` (environment in its metadata) and ``environment.json``."""
+    """Write ``results.parquet`` (environment in its metadata) and ``environment.json``.
+
+    Each file is written beside its place and renamed over it: an interrupted write leaves the
+    previous file, never a truncated one.
+    """
     out_dir = Path(out_dir)
     environment = describe_environment()
-    (out_dir / ENVIRONMENT).write_text(json.dumps(environment, indent=2))
+    write_atomically(out_dir / ENVIRONMENT, lambda temporary: _write_synced(temporary, json.dumps(environment, indent=2)))
     table = pa.Table.from_pandas(frame, preserve_index=False)
     metadata = dict(table.schema.metadata or {})
     metadata[b"qpbench"] = json.dumps(environment).encode()
     path = out_dir / PARQUET
-    pq.write_table(table.replace_schema_metadata(metadata), path)
+    write_atomically(path, lambda temporary: pq.write_table(table.replace_schema_metadata(metadata), temporary))
     return path
 
 

@@ -17,7 +17,7 @@ from .diagnostics import Diagnostics, compute_diagnostics
 from .qp import QP
 from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
-from .results import Journal
+from .results import Journal, locked
 from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
 
@@ -152,21 +152,23 @@ def run(
     """Run every (problem, solver, profile) not already in ``out_dir``'s journal.
 
     Results are appended to the journal as they finish, so an interrupted run resumes where
-    it stopped when started again with the same ``out_dir``. ``solvers`` may pass solver
+    it stopped when started again with the same ``out_dir``; a second run on the same
+    ``out_dir`` at the same time is refused (:func:`~qpbench.results.locked`). ``solvers`` may pass solver
     objects by name (a user's); the others come from :func:`~qpbench.solvers.get_solver`.
     """
-    journal = Journal(out_dir)
     solvers = {name: (solvers or {}).get(name) or get_solver(name) for name in config.solvers}
     profiles = [get_profile(name) for name in config.profiles]
-    todo = [
-        (qp, name, profile)
-        for qp in problems
-        for name in config.solvers
-        for profile in profiles
-        if not journal.has(qp.problem_id, name, profile.name)
-    ]
-    for row in collect(todo, solvers, config.repeats, progress):
-        journal.append(row)
+    with locked(out_dir):
+        journal = Journal(out_dir)
+        todo = [
+            (qp, name, profile)
+            for qp in problems
+            for name in config.solvers
+            for profile in profiles
+            if not journal.has(qp.problem_id, name, profile.name)
+        ]
+        for row in collect(todo, solvers, config.repeats, progress):
+            journal.append(row)
     return journal
 
 

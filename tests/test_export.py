@@ -79,3 +79,29 @@ def test_reading_a_parquet_that_is_not_a_problem_list_fails_clearly(tmp_path):
     pd.DataFrame({"a": [1]}).to_parquet(path)
     with pytest.raises(ProblemFileError, match="missing ProblemList columns"):
         read_parquet(path)
+
+
+def test_hostile_problem_ids_and_suite_names_stay_inside_out(tmp_path, sample, monkeypatch):
+    from dataclasses import replace
+
+    from qpbench.export import export_suite
+    from qpbench.qp import QP
+
+    def renamed(qp, problem_id):
+        return QP(qp.P, qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, eq_blocks=qp.eq_blocks,
+                  ineq_blocks=qp.ineq_blocks, box_name=qp.box_name, metadata=replace(qp.metadata, problem_id=problem_id))
+
+    out = tmp_path / "out"
+    hostile = [renamed(sample[0], "../escaped"), renamed(sample[1], str(tmp_path / "absolute"))]
+    for fmt in ("npz", "mat"):
+        files = export_suite(hostile, fmt, out)
+        assert all(path.resolve().parent == out.resolve() for path in files)
+    assert not (tmp_path / "escaped.npz").exists() and not (tmp_path / "absolute.npz").exists()
+    suite = 'x"""\nimport os; os.system("touch PWNED")\n"""'
+    parquet, test_set = export_suite(sample[:2], "parquet", out, suite=suite)
+    source = test_set.read_text()
+    assert "import os" not in source and 'system("' not in source
+    monkeypatch.chdir(tmp_path)
+    exec(compile(source, str(test_set), "exec"), {"__file__": str(test_set)})  # as qpbenchmark imports it
+    assert not (tmp_path / "PWNED").exists()
+    assert parquet.parent == test_set.parent == out

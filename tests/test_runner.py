@@ -131,3 +131,35 @@ def test_time_is_averaged_over_the_problems_a_solver_applies_to():
     summary = summarize(frame).set_index("solver")
     assert summary.loc["chapter", "sgm_time"] == summary.loc["all", "sgm_time"] == 1.0
     assert summary.loc["chapter", "success_%"] == 100.0
+
+
+def test_a_second_run_on_the_same_directory_is_refused(tmp_path, default_suite, capsys):
+    from qpbench.cli import main
+    from qpbench.exceptions import ResultsError
+    from qpbench.results import locked
+
+    with locked(tmp_path):
+        with pytest.raises(ResultsError, match="another qpbench run is writing there"):
+            run(default_suite[:1], RunConfig(("daqp",), ("mid",), repeats=1), tmp_path, progress=False)
+        assert main(["run", "--solver", "daqp", "--profile", "mid", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert "another qpbench run" in capsys.readouterr().err
+    assert len(run(default_suite[:1], RunConfig(("daqp",), ("mid",), repeats=1), tmp_path, progress=False).rows) == 1
+
+
+def test_a_kill_during_journal_repair_leaves_the_journal_whole(tmp_path, monkeypatch):
+    import os
+
+    good = '{"problem": "a", "solver": "s", "profile": "mid"}\n{"problem": "b", "solver": "s", "profile": "mid"}\n'
+    (tmp_path / JOURNAL).write_text(good + '{"problem": "trunc')
+    before = (tmp_path / JOURNAL).read_bytes()
+
+    def killed(*args):
+        raise KeyboardInterrupt  # as if the process died before the repaired file took the journal's place
+
+    monkeypatch.setattr(os, "replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        Journal(tmp_path)
+    assert (tmp_path / JOURNAL).read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == [JOURNAL]  # no stray temporary file
+    monkeypatch.undo()
+    assert len(Journal(tmp_path).rows) == 2 and (tmp_path / JOURNAL).read_text() == good

@@ -6,12 +6,14 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from problems.suite import find_problem, load_suite
 
+from ..cache import write_atomically
 from ..diagnostics import compute_diagnostics
 from ..export import FORMATS, export_suite
 from ..io import save_qp
@@ -97,7 +99,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - start
     environment = json.loads((path.parent / "environment.json").read_text())
     markdown = render_markdown(frame, environment, elapsed)
-    (path.parent / "summary.md").write_text(markdown)
+    write_atomically(path.parent / "summary.md", lambda temporary: Path(temporary).write_text(markdown))
     print(format_table(summarize(frame)))
     print(f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
           f"wrote {path}, {path.parent / 'summary.md'}")
