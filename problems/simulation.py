@@ -8,11 +8,16 @@ import numpy as np
 import pandas as pd
 
 from qpbench.certificate import compute_certificate
+from qpbench.exceptions import ScenarioError
 from qpbench.qp import QP
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
 from qpbench.solvers import Solver, get_solver
 from qpbench.tolerances import Profile
+
+
+#: Most ticks one closed loop may run (an hour at 1 ms).
+MAX_TICKS = 3_600_000
 
 
 @dataclass
@@ -86,6 +91,9 @@ def simulate(
     the task velocity. If that fails too, the arm holds still (zero velocity).
     """
     steps = int(round(scenario.duration / scenario.dt))
+    if not 1 <= steps <= MAX_TICKS:
+        raise ScenarioError(f"{scenario.name}: duration {scenario.duration:g} s is {steps} control periods of "
+                            f"{scenario.dt:g} s; expected 1 to {MAX_TICKS}")
     state = scenario.initial_state()
     n = state["theta"].shape[0]
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []

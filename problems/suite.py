@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from qpbench.cache import cache_dir
-from qpbench.exceptions import ProblemFileError, ProblemNotFound
+from qpbench.exceptions import ProblemFileError, ProblemNotFound, QPBenchError
 from qpbench.io import load_qp, save_qp
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
@@ -251,13 +251,18 @@ def _code_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
+def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
     """Problems of suite ``name`` (a built-in suite, or a directory of ``.npz`` problem files).
+
+    With ``invalid`` (a list), a file of a directory that is not a valid problem is skipped and
+    ``(file name, reason)`` appended to it: a bad file costs that problem, not the suite.
 
     Raises
     ------
     ProblemNotFound
         If ``name`` is neither a built-in suite nor a directory holding ``.npz`` files.
+    QPBenchError
+        Without ``invalid``, if a file is not a valid problem; if two files share a problem id.
     """
     if name not in SUITES:
         directory = Path(name)
@@ -266,8 +271,18 @@ def load_suite(name: str = "default", use_cache: bool = True) -> list[QP]:
             raise ProblemNotFound(
                 f"unknown suite '{name}': expected one of {sorted(SUITES)} or a directory of .npz files"
             )
-        problems = [load_qp(path) for path in files]
-        _check_unique_ids(problems, files)
+        problems, kept = [], []
+        for path in files:
+            try:
+                problems.append(load_qp(path))
+                kept.append(path)
+            except QPBenchError as error:
+                if invalid is None:
+                    raise
+                invalid.append((path.name, str(error)))
+        _check_unique_ids(problems, kept)
+        if not problems:
+            raise ProblemNotFound(f"suite '{name}': none of its {len(files)} .npz files is a valid problem")
         return problems
     directory = cache_dir() / f"{name}-{_code_hash()}"
     index = directory / "index.txt"

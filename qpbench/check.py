@@ -44,11 +44,12 @@ class Finding:
 
 
 def collect_rows(
-    problems: Sequence[QP], solvers: Mapping[str, Solver], profile: Profile, repeats: int = 1, progress: bool = False
+    problems: Sequence[QP], solvers: Mapping[str, Solver], profile: Profile, repeats: int = 1, progress: bool = False,
+    in_process: bool = False,
 ) -> pd.DataFrame:
     """Time and certify every solver on every problem at ``profile`` (rows of :func:`~qpbench.runner.collect`)."""
     todo = [(qp, name, profile) for qp in problems for name in solvers]
-    return pd.DataFrame(collect(todo, solvers, repeats, progress=progress, label="qpbench check"))
+    return pd.DataFrame(collect(todo, solvers, repeats, progress=progress, label="qpbench check", in_process=in_process))
 
 
 def run_checks(
@@ -60,18 +61,20 @@ def run_checks(
     baseline: dict | None = None,
     max_slowdown: float = MAX_SLOWDOWN,
     progress: bool = False,
+    in_process: bool = False,
 ) -> tuple[pd.DataFrame, list[Finding]]:
     """Solve, then check the ``checked`` solvers (default all) and, with a baseline, the time ratios.
 
-    ``solvers`` maps the names asked for to solver objects; with a baseline the anchor (DAQP)
-    is added to the run if missing, for the time ratios only.
+    ``solvers`` maps the names asked for to solver objects (rows and findings carry those
+    names); with a baseline the anchor (DAQP) is added to the run if missing, for the time
+    ratios only.
     """
     solvers = dict(solvers)
-    names = {solvers[name].name for name in (checked if checked is not None else solvers)}
+    names = set(checked if checked is not None else solvers)
     if baseline is not None and baseline["anchor"] not in solvers:  # timed as the anchor, not checked
         solvers[baseline["anchor"]] = get_solver(baseline["anchor"])
-    rows = collect_rows(problems, solvers, profile, repeats, progress)
-    against_reference = {solver.name for solver in solvers.values() if solver.checked_against_reference}
+    rows = collect_rows(problems, solvers, profile, repeats, progress, in_process)
+    against_reference = {name for name, solver in solvers.items() if solver.checked_against_reference}
     findings = check_rows(rows[rows["solver"].isin(names)], profile, against_reference)
     if baseline is not None:
         findings += compare_to_baseline(rows, baseline, max_slowdown)
@@ -194,13 +197,23 @@ def load_baseline(path: str | Path) -> dict:
         If the file is missing, not JSON, or not a qpbench baseline.
     """
     try:
-        baseline = json.loads(Path(path).read_text())
+        baseline = json.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ResultsError(f"baseline {path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ResultsError(f"baseline {path}: not a readable text file ({type(error).__name__})") from None
     except json.JSONDecodeError as error:
         raise ResultsError(f"baseline {path}: not valid JSON ({error})") from None
     if not isinstance(baseline, dict) or "solvers" not in baseline or "anchor" not in baseline:
         raise ResultsError(f"baseline {path}: expected a qpbench baseline (keys 'solvers', 'anchor')")
+    if not isinstance(baseline["anchor"], str) or not isinstance(baseline["solvers"], dict):
+        raise ResultsError(f"baseline {path}: 'anchor' must be a solver name and 'solvers' an object")
+    for solver, entry in baseline["solvers"].items():
+        ratio = entry.get("time_ratio") if isinstance(entry, dict) else entry
+        if not isinstance(entry, dict) or not (ratio is None or (isinstance(ratio, (int, float))
+                                                                  and not isinstance(ratio, bool) and ratio > 0)):
+            raise ResultsError(f"baseline {path}: solvers.{solver}.time_ratio must be a positive number or null, "
+                               f"got {ratio!r}")
     return baseline
 
 

@@ -15,6 +15,8 @@ x = quadprog(s.P, s.q, s.G, s.h, s.A, s.b, s.lb, s.ub)`` solves the problem (qua
 from __future__ import annotations
 
 import json
+import math
+import os
 import zipfile
 from dataclasses import asdict
 from pathlib import Path
@@ -27,6 +29,18 @@ from .qp import QP, Block, Metadata
 
 KEYS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
 META_KEY = "qpbench"
+#: Environment variable: the most array elements a problem file may declare (default 10 million,
+#: 80 MB of floats), checked from the file's headers before anything is allocated.
+MAX_ELEMENTS_VARIABLE = "QPBENCH_MAX_ELEMENTS"
+
+
+def max_elements() -> int:
+    """The most elements one array of a problem file may declare (``$QPBENCH_MAX_ELEMENTS``, default 1e7)."""
+    try:
+        return int(os.environ.get(MAX_ELEMENTS_VARIABLE, 10_000_000))
+    except ValueError:
+        raise ProblemFileError(f"${MAX_ELEMENTS_VARIABLE} must be a whole number, "
+                               f"got {os.environ[MAX_ELEMENTS_VARIABLE]!r}") from None
 
 
 def qp_arrays(qp: QP) -> dict[str, np.ndarray]:
@@ -55,7 +69,7 @@ def qp_meta(qp: QP) -> str:
     })
 
 
-def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: dict, source: str) -> QP:
+def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: object, source: str) -> QP:
     """Rebuild a QP from stored arrays (``None`` or empty for absent parts) and its metadata.
 
     Raises
@@ -65,6 +79,7 @@ def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: dict, source: str
     ProblemError
         If the arrays do not form a valid QP.
     """
+    meta = _checked_meta(meta, source)
     arrays = {key: _present(key, arrays.get(key)) for key in KEYS}
     lb, ub = arrays["lb"], arrays["ub"]
     if lb is not None and ub is not None and np.all(np.isneginf(lb)) and np.all(np.isposinf(ub)):
@@ -82,10 +97,47 @@ def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: dict, source: str
             box_equation=meta.get("box_equation", ""),
             metadata=Metadata(**metadata),
         )
-    except TypeError as error:
+    except (TypeError, ValueError) as error:
         raise ProblemFileError(f"{source}: bad '{META_KEY}' metadata ({error})") from None
     except ProblemError as error:
         raise ProblemError(error.field, f"{error.detail} (in {source})") from None
+
+
+#: Types of the metadata fields a problem file may carry (JSON types).
+META_TYPES = {"problem_id": (str,), "chapter": (int, type(None)), "scenario": (str,), "theta": (list, type(None)),
+              "t": (int, float, type(None)), "equations": (list,), "description": (str,)}
+BLOCK_TYPES = {"name": (str,), "kind": (str,), "start": (int,), "stop": (int,), "equation": (str,)}
+
+
+def _checked_meta(meta: object, source: str) -> dict:
+    """``meta`` if it is a well-typed ``qpbench`` metadata object, else :class:`ProblemFileError` naming the field."""
+    def bad(field: str, what: str) -> ProblemFileError:
+        return ProblemFileError(f"{source}: bad '{META_KEY}' metadata: {field} {what}")
+
+    if not isinstance(meta, dict):
+        raise bad("(the whole)", f"is a JSON {type(meta).__name__}, expected an object")
+    metadata = meta.get("metadata", {})
+    if not isinstance(metadata, dict):
+        raise bad("metadata", f"is a JSON {type(metadata).__name__}, expected an object")
+    for field, value in metadata.items():
+        types = META_TYPES.get(field)
+        if types is None:
+            raise bad(f"metadata.{field}", "is not a metadata field")
+        if not isinstance(value, types) or isinstance(value, bool):
+            raise bad(f"metadata.{field}", f"is {value!r}, expected {' or '.join(t.__name__ for t in types)}")
+    for key in ("eq_blocks", "ineq_blocks"):
+        blocks = meta.get(key, [])
+        if not isinstance(blocks, list) or not all(isinstance(b, dict) for b in blocks):
+            raise bad(key, "must be a list of objects")
+        for block in blocks:
+            for field, value in block.items():
+                types = BLOCK_TYPES.get(field)
+                if types is None or not isinstance(value, types) or isinstance(value, bool):
+                    raise bad(f"{key}.{field}", f"is {value!r}")
+    for key in ("box_name", "box_equation"):
+        if not isinstance(meta.get(key, ""), str):
+            raise bad(key, f"is {meta[key]!r}, expected a string")
+    return meta
 
 
 def save_qp(qp: QP, path: str | Path) -> Path:
@@ -106,14 +158,41 @@ def load_qp(path: str | Path) -> QP:
         If the arrays do not form a valid QP.
     """
     path = _existing(path)
+    _check_npz_sizes(path)
     try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as error:
-        raise ProblemFileError(f"{path}: not a readable .npz file ({error})") from None
-    with data:
-        arrays = {key: _optional(data, key) for key in KEYS}
-        meta = json.loads(str(data[META_KEY])) if META_KEY in data.files else {}
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {key: _optional(data, key) for key in KEYS}
+            meta = json.loads(str(data[META_KEY])) if META_KEY in data.files else {}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as error:  # json errors are ValueErrors
+        raise ProblemFileError(f"{path}: not a readable .npz file ({type(error).__name__}: {error})") from None
     return qp_from_arrays(arrays, meta, str(path))
+
+
+def _check_npz_sizes(path: Path) -> None:
+    """Refuse, from the zip directory and the ``.npy`` headers alone, a file that declares too much.
+
+    Checked before any array is read: each member's uncompressed size and each array's declared
+    shape against :func:`max_elements` (a 482-byte file can declare a 1e6 x 1e6 ``P``; a 3 MB
+    zip can inflate to gigabytes). Object arrays are never unpickled: they read as absent
+    (qpsolvers saves ``None`` so).
+    """
+    limit = max_elements()
+    try:
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                if info.file_size > 8 * limit + 4096:
+                    raise ProblemFileError(f"{path}: member '{info.filename}' inflates to {info.file_size} bytes, "
+                                           f"more than {limit} floats (${MAX_ELEMENTS_VARIABLE})")
+                with archive.open(info) as stream:
+                    version = np.lib.format.read_magic(stream)
+                    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                                   else np.lib.format.read_array_header_2_0)
+                    shape, _, dtype = read_header(stream)
+                if not dtype.hasobject and math.prod(shape) > limit:  # object arrays are never read (no pickle)
+                    raise ProblemFileError(f"{path}: '{info.filename}' declares shape {shape}, more than {limit} "
+                                           f"elements (${MAX_ELEMENTS_VARIABLE})")
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise ProblemFileError(f"{path}: not a readable .npz file ({type(error).__name__}: {error})") from None
 
 
 def save_mat(qp: QP, path: str | Path) -> Path:
@@ -132,15 +211,20 @@ def load_mat(path: str | Path) -> QP:
         If the file is missing, not a ``.mat`` file, or lacks ``P``/``q``.
     """
     path = _existing(path)
+    limit = max_elements()
     try:
+        for name, shape, _ in scipy.io.whosmat(path):  # declared sizes, before anything is read
+            if math.prod(shape) > limit:
+                raise ProblemFileError(f"{path}: '{name}' declares shape {shape}, more than {limit} elements "
+                                       f"(${MAX_ELEMENTS_VARIABLE})")
         data = scipy.io.loadmat(path)
-    except (OSError, ValueError) as error:
-        raise ProblemFileError(f"{path}: not a readable .mat file ({error})") from None
-    arrays = {key: np.asarray(data[key], dtype=float) for key in KEYS if key in data}
+        arrays = {key: np.asarray(data[key], dtype=float) for key in KEYS if key in data}
+        meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
+    except (OSError, ValueError, TypeError, EOFError, IndexError, NotImplementedError) as error:
+        raise ProblemFileError(f"{path}: not a readable .mat file ({type(error).__name__}: {error})") from None
     for key in ("q", "h", "b", "lb", "ub"):  # MATLAB vectors are columns
         if key in arrays:
             arrays[key] = arrays[key].reshape(-1)
-    meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
     return qp_from_arrays(arrays, meta, str(path))
 
 
@@ -154,6 +238,10 @@ def _with_suffix(path: str | Path, suffix: str) -> Path:
 
 def _existing(path: str | Path) -> Path:
     path = Path(path)
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:
+        raise ProblemFileError(f"{str(path).encode('utf-8', 'surrogateescape')!r}: the file name is not valid UTF-8") from None
     if not path.is_file():
         raise ProblemFileError(f"{path}: no such file")
     return path

@@ -199,6 +199,13 @@ class QP:
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"QP is immutable: cannot set '{name}' (build a new QP instead)")
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickling (a worker process) keeps the arrays read-only."""
+        for value in state.values():
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+        self.__dict__.update(state)
+
     @classmethod
     def from_blocks(
         cls,

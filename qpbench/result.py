@@ -21,7 +21,8 @@ class SolveStatus(str, Enum):
     MAX_ITER = "max_iter"  # iteration or integration budget spent without convergence
     DIVERGED = "diverged"  # NaN, inf or unbounded growth (neural dynamics)
     TIMEOUT = "timeout"
-    SOLVER_ERROR = "solver_error"  # the solver raised
+    SOLVER_ERROR = "solver_error"  # the solver raised, or returned something that is not a result
+    CRASHED = "crashed"  # the solver ended its process (signal, exit); only an isolated run survives it
     NOT_SOLVED = "not_solved"  # the solver returned without a solution, for another reason
 
 

@@ -24,6 +24,9 @@ from .environment import describe_environment
 from .exceptions import ResultsError
 
 JOURNAL = "results.jsonl"
+#: What makes two results comparable: a journal row with the same first three and different
+#: others is not resumed but reported (:meth:`Journal.has`).
+KEY_FIELDS = ("problem", "solver", "profile", "problem_hash", "solver_version", "repeats_asked")
 LOCK = ".qpbench.lock"
 PARQUET = "results.parquet"
 ENVIRONMENT = "environment.json"
@@ -60,29 +63,56 @@ class Journal:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.path = self.out_dir / JOURNAL
         self.rows: list[dict] = self._read()
-        self._keys = {(r["problem"], r["solver"], r["profile"]) for r in self.rows}
+        self._keys = {_short_key(r): r for r in self.rows}
 
     def _read(self) -> list[dict]:
         if not self.path.exists():
             return []
-        rows, lines = [], self.path.read_text().splitlines()
+        try:
+            lines = self.path.read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError) as error:
+            raise ResultsError(f"{self.path}: not a readable journal ({error})") from None
+        rows = []
         for number, line in enumerate(lines, start=1):
             if not line.strip():
                 continue
             try:
-                rows.append(json.loads(line))
+                row = json.loads(line)
             except json.JSONDecodeError:
+                row = None
                 if number != len(lines):
                     raise ResultsError(f"{self.path}: line {number} is not valid JSON") from None
                 # A run killed mid-write leaves a partial last line: drop it (it is redone), writing
                 # the repaired journal beside it and renaming it over: a kill now loses nothing.
                 text = "".join(json.dumps(row) + "\n" for row in rows)
                 write_atomically(self.path, lambda temporary: _write_synced(temporary, text))
+                continue
+            if not isinstance(row, dict) or not all(isinstance(row.get(k), str) for k in KEY_FIELDS[:3]):
+                raise ResultsError(f"{self.path}: line {number} is not a qpbench result record")
+            rows.append(row)
         return rows
 
-    def has(self, problem: str, solver: str, profile: str) -> bool:
-        """Whether that result is already recorded."""
-        return (problem, solver, profile) in self._keys
+    def has(self, key: dict) -> bool:
+        """Whether the result of ``key`` (the :data:`KEY_FIELDS`) is already recorded.
+
+        Raises
+        ------
+        ResultsError
+            If a result of the same problem, solver and profile is recorded with another problem
+            content, solver version or number of repeats: resuming would mix incomparable results.
+        """
+        row = self._keys.get(_short_key(key))
+        if row is None:
+            return False
+        differing = [f"{field} {row.get(field)!r} (asked {key[field]!r})" for field in KEY_FIELDS[3:]
+                     if row.get(field) != key[field]]
+        if differing:
+            raise ResultsError(
+                f"{self.path}: the recorded result of {key['solver']} on {key['problem']} at {key['profile']} "
+                f"differs in {', '.join(differing)}; resume with the same suite, solver version and --repeats, "
+                "or choose another --out"
+            )
+        return True
 
     def append(self, row: dict) -> None:
         """Record one finished result (written and flushed at once)."""
@@ -90,11 +120,15 @@ class Journal:
         with self.path.open("a") as stream:
             stream.write(json.dumps(clean) + "\n")
         self.rows.append(clean)
-        self._keys.add((row["problem"], row["solver"], row["profile"]))
+        self._keys[_short_key(clean)] = clean
 
     def frame(self) -> pd.DataFrame:
         """All recorded results as a DataFrame."""
         return pd.DataFrame(self.rows)
+
+
+def _short_key(row: dict) -> tuple:
+    return row.get("problem"), row.get("solver"), row.get("profile")
 
 
 def _write_synced(path: str, text: str) -> None:
@@ -122,13 +156,26 @@ def write_results(frame: pd.DataFrame, out_dir: str | Path) -> Path:
 
 
 def load_results(path: str | Path) -> pd.DataFrame:
-    """Results of a run directory (or its parquet file); ``frame.attrs["environment"]`` holds the versions."""
+    """Results of a run directory (or its parquet file); ``frame.attrs["environment"]`` holds the versions.
+
+    A directory with a journal but no parquet file (a run that was interrupted) gives what the
+    journal holds.
+    """
     path = Path(path)
+    if path.is_dir() and not (path / PARQUET).is_file() and (path / JOURNAL).is_file():
+        frame = Journal(path).frame()  # an interrupted run: what its journal holds
+        if frame.empty:
+            raise ResultsError(f"{path}: the run's journal holds no result yet")
+        frame.attrs["environment"] = {}
+        return frame
     if path.is_dir():
         path = path / PARQUET
     if not path.is_file():
-        raise ResultsError(f"{path}: no results file")
-    table = pq.read_table(path)
+        raise ResultsError(f"{path}: no results file ({PARQUET} or {JOURNAL})")
+    try:
+        table = pq.read_table(path)
+    except (OSError, ValueError) as error:  # pyarrow's errors derive from these
+        raise ResultsError(f"{path}: not a readable results file ({type(error).__name__}: {error})") from None
     frame = table.to_pandas()
     raw = (table.schema.metadata or {}).get(b"qpbench")
     frame.attrs["environment"] = json.loads(raw) if raw else {}

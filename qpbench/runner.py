@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 import statistics
 import sys
-import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping, Sequence
 
@@ -14,6 +13,7 @@ from tqdm import tqdm
 
 from .certificate import compute_certificate
 from .diagnostics import Diagnostics, compute_diagnostics
+from .execution import make_executor
 from .qp import QP
 from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
@@ -29,59 +29,44 @@ class RunConfig:
     Attributes
     ----------
     solvers :
-        Solver names (see :func:`qpbench.solvers.list_solvers`).
+        Solver names (see :func:`qpbench.solvers.list_solvers`) or ``module:callable``.
     profiles :
-        Profile names (``low``, ``mid``, ``high``).
+        Profile names (``low``, ``mid``, ``high``, ``mid-absolute``, ...).
     repeats :
         Timed solves per (problem, solver, profile), after one untimed warm-up solve.
+    in_process :
+        Solve in this process instead of an isolated worker (:mod:`qpbench.execution`).
+    time_limit :
+        Time limit of one solve (s), instead of the profile's.
     """
 
     solvers: tuple[str, ...]
     profiles: tuple[str, ...]
     repeats: int = 5
+    in_process: bool = False
+    time_limit: float | None = None
 
-
-def time_solve(solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveResult, list[float]]:
-    """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
-
-    A solve that finds no solution is timed once: repeating a failure measures nothing useful.
-    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call.
-    """
-    if solve_safely(solver, qp, profile).status is SolveStatus.SOLVER_ERROR:
-        repeats = 1  # a solver that raised is not timed again
-    times, result = [], None
-    for _ in range(max(repeats, 1)):
-        start = time.perf_counter()
-        result = solve_safely(solver, qp, profile)
-        elapsed = time.perf_counter() - start
-        if not result.wall_time >= 0:
-            result.wall_time = elapsed
-        times.append(result.wall_time)
-        if not result.found:
-            break
-    return result, times
-
-
-def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
-    """``solver.solve(qp, profile)``; an exception it raises becomes a ``solver_error`` result.
-
-    A solver that tries to write into the problem's arrays (read-only) raises here too.
-    """
-    try:
-        return solver.solve(qp, profile)
-    except Exception as error:  # noqa: BLE001 - a solver's bug costs one result, never the run
-        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
-                           reason=f"{type(error).__name__}: {error}")
+    def profile(self, name: str) -> Profile:
+        """The profile ``name`` with this run's time limit."""
+        profile = get_profile(name)
+        return profile if self.time_limit is None else replace(profile, time_limit=self.time_limit)
 
 
 def result_row(
-    result: SolveResult, times: list[float], profile: Profile, reference: Reference, diagnostics: Diagnostics
+    result: SolveResult, times: list[float], profile: Profile, reference: Reference, diagnostics: Diagnostics,
+    name: str | None = None, repeats: int | None = None,
 ) -> dict:
-    """Flat record of one timed result: problem, solver, status, certificate fields, times."""
+    """Flat record of one timed result: problem, solver, status, certificate fields, times.
+
+    ``name`` is the solver's name as asked for (``module:callable`` for a user's), ``repeats``
+    the timed solves asked for; with the problem's content hash and the solver's version they
+    make the resume key (:data:`qpbench.results.KEY_FIELDS`).
+    """
     qp = result.problem
     meta = qp.metadata
     row = {
         "problem": qp.problem_id,
+        "problem_hash": qp.content_hash,
         "chapter": meta.chapter,
         "scenario": meta.scenario,
         "t": meta.t,
@@ -92,8 +77,10 @@ def result_row(
         "convex": bool(qp.is_convex),
         "unique_optimum": bool(reference.unique),
         "primal_feasible": diagnostics.primal_feasible,
-        "solver": result.solver,
+        "solver": name or result.solver,
+        "solver_label": result.solver,
         "solver_version": result.solver_version,
+        "repeats_asked": repeats if repeats is not None else len(times),
         "profile": profile.name,
         "status": result.status.value,
         "reason": result.reason,
@@ -132,14 +119,29 @@ def collect(
     repeats: int,
     progress: bool = True,
     label: str = "qpbench run",
+    in_process: bool = False,
 ) -> Iterator[dict]:
-    """Time and certify each ``(problem, solver name, profile)`` of ``todo``; yield its row."""
+    """Time and certify each ``(problem, solver name, profile)`` of ``todo``; yield its row.
+
+    Solves run in an isolated worker (:class:`~qpbench.execution.IsolatedExecutor`) unless
+    ``in_process``, one solver's items after another; certificates are computed here, on the
+    problem as stated.
+    """
     known: dict[str, tuple[Reference, Diagnostics]] = {}
-    for qp, name, profile in tqdm(todo, desc=label, unit="solve", disable=not progress, file=sys.stderr):
-        if qp.problem_id not in known:
-            known[qp.problem_id] = compute_reference(qp), compute_diagnostics(qp)
-        result, times = time_solve(solvers[name], qp, profile, repeats)
-        yield result_row(result, times, profile, *known[qp.problem_id])
+    executor = make_executor(in_process)
+    by_solver: dict[str, list[tuple[QP, Profile]]] = {}
+    for qp, name, profile in todo:
+        by_solver.setdefault(name, []).append((qp, profile))
+    try:
+        with tqdm(total=len(todo), desc=label, unit="solve", disable=not progress, file=sys.stderr) as bar:
+            for name, items in by_solver.items():
+                for (qp, profile), (result, times) in zip(items, executor.time_solves(solvers[name], items, repeats)):
+                    if qp.problem_id not in known:
+                        known[qp.problem_id] = compute_reference(qp), compute_diagnostics(qp)
+                    bar.update()
+                    yield result_row(result, times, profile, *known[qp.problem_id], name=name, repeats=repeats)
+    finally:
+        executor.close()
 
 
 def run(
@@ -157,17 +159,19 @@ def run(
     objects by name (a user's); the others come from :func:`~qpbench.solvers.get_solver`.
     """
     solvers = {name: (solvers or {}).get(name) or get_solver(name) for name in config.solvers}
-    profiles = [get_profile(name) for name in config.profiles]
+    profiles = [config.profile(name) for name in config.profiles]
     with locked(out_dir):
         journal = Journal(out_dir)
-        todo = [
-            (qp, name, profile)
-            for qp in problems
-            for name in config.solvers
-            for profile in profiles
-            if not journal.has(qp.problem_id, name, profile.name)
-        ]
-        for row in collect(todo, solvers, config.repeats, progress):
+        todo = []
+        for qp in problems:
+            for name in config.solvers:
+                for profile in profiles:
+                    key = {"problem": qp.problem_id, "solver": name, "profile": profile.name,
+                           "problem_hash": qp.content_hash, "solver_version": solvers[name].version,
+                           "repeats_asked": config.repeats}
+                    if not journal.has(key):
+                        todo.append((qp, name, profile))
+        for row in collect(todo, solvers, config.repeats, progress, in_process=config.in_process):
             journal.append(row)
     return journal
 

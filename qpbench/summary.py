@@ -118,8 +118,11 @@ def format_table(table: pd.DataFrame) -> str:
     return table.to_markdown(index=False, floatfmt=".3g")
 
 
-def render_markdown(frame: pd.DataFrame, environment: dict, wall_time: float | None = None) -> str:
-    """Markdown report of a run: environment, per-solver summary, flagged and failed answers."""
+def render_markdown(
+    frame: pd.DataFrame, environment: dict, wall_time: float | None = None, invalid: list | None = None
+) -> str:
+    """Markdown report of a run: environment, per-solver summary, flagged and failed answers,
+    and the files of the suite that were skipped as invalid (``(file, reason)`` pairs)."""
     packages = ", ".join(f"{k} {v}" for k, v in environment.get("packages", {}).items() if v)
     lines = [
         "# qpbench run summary",
@@ -146,4 +149,7 @@ def render_markdown(frame: pd.DataFrame, environment: dict, wall_time: float | N
         format_table(failures(frame)),
         "",
     ]
+    if invalid:
+        lines += ["## Invalid problem files (skipped)", "",
+                  format_table(pd.DataFrame(invalid, columns=["file", "reason"])), ""]
     return "\n".join(lines)

@@ -37,14 +37,27 @@ def as_matrix(value: object, field: str, rows: int | None, cols: int) -> np.ndar
     return M
 
 
+#: Largest magnitude of a finite entry: beyond it products such as ``x^T P x`` overflow doubles.
+MAX_MAGNITUDE = 1e150
+
+
+def check_magnitude(array: np.ndarray, field: str) -> None:
+    """Raise if a finite entry of ``array`` exceeds :data:`MAX_MAGNITUDE` in magnitude."""
+    finite = np.abs(array[np.isfinite(array)])
+    if finite.size and finite.max() > MAX_MAGNITUDE:
+        raise ProblemError(field, f"has an entry of magnitude {finite.max():.3g}, more than {MAX_MAGNITUDE:g}: "
+                                  "products of such values overflow double precision (rescale the problem)")
+
+
 def check_finite(array: np.ndarray, field: str) -> None:
-    """Raise if ``array`` holds a NaN or an infinity."""
+    """Raise if ``array`` holds a NaN, an infinity, or an entry beyond :data:`MAX_MAGNITUDE`."""
     if np.isnan(array).any():
         index = tuple(int(i) for i in np.argwhere(np.isnan(array))[0])
         raise ProblemError(field, f"contains NaN (first at index {index})")
     if np.isinf(array).any():
         index = tuple(int(i) for i in np.argwhere(np.isinf(array))[0])
         raise ProblemError(field, f"contains inf (first at index {index}); only lb/ub may be infinite")
+    check_magnitude(array, field)
 
 
 def check_bounds(lb: np.ndarray, ub: np.ndarray) -> None:
@@ -56,6 +69,8 @@ def check_bounds(lb: np.ndarray, ub: np.ndarray) -> None:
         raise ProblemError("lb", f"is +inf at indices {np.flatnonzero(np.isposinf(lb)).tolist()}")
     if np.isneginf(ub).any():
         raise ProblemError("ub", f"is -inf at indices {np.flatnonzero(np.isneginf(ub)).tolist()}")
+    check_magnitude(lb, "lb")
+    check_magnitude(ub, "ub")
     crossed = np.flatnonzero(lb > ub)
     if crossed.size:
         i = int(crossed[0])

@@ -23,7 +23,7 @@ def test_check_passes_a_good_user_solver_and_fails_a_broken_one_naming_problem_a
     assert "all passed" in capsys.readouterr().out
     assert main(["check", "--solver", SLOPPY, *CHAPTER]) == 1
     out = capsys.readouterr().out
-    assert "FAIL sloppy-piqp on ch2-" in out and "primal_residual" in out
+    assert f"FAIL {SLOPPY} on ch2-" in out and "primal_residual" in out  # rows carry the name asked for
 
 
 def test_a_user_solver_that_cannot_be_loaded_is_one_error_line(capsys):
@@ -37,9 +37,9 @@ def test_baseline_saved_then_checked_and_a_worse_time_ratio_fails(tmp_path, caps
     path = tmp_path / "baseline.json"
     assert main(["baseline", "save", str(path), "--solver", GOOD, *CHAPTER]) == 0
     baseline = json.loads(path.read_text())
-    assert baseline["anchor"] == "daqp" and baseline["solvers"]["my-piqp"]["time_ratio"] > 0
+    assert baseline["anchor"] == "daqp" and baseline["solvers"][GOOD]["time_ratio"] > 0
     assert main(["check", "--solver", GOOD, "--baseline", str(path), "--max-slowdown", "100", *CHAPTER]) == 0
-    baseline["solvers"]["my-piqp"]["time_ratio"] /= 1000.0  # as if the baseline had been 1000 x faster
+    baseline["solvers"][GOOD]["time_ratio"] /= 1000.0  # as if the baseline had been 1000 x faster
     path.write_text(json.dumps(baseline))
     capsys.readouterr()
     assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER]) == 1

@@ -43,7 +43,7 @@ def custom_solvers(monkeypatch):
 
 def test_run_records_certified_results_and_resumes(tmp_path, default_suite, custom_solvers):
     problems = default_suite[:3]
-    config = RunConfig(("daqp", "counting"), ("mid",), repeats=2)
+    config = RunConfig(("daqp", "counting"), ("mid",), repeats=2, in_process=True)  # counts calls here
     CountingSolver.calls = 0
     journal = run(problems, config, tmp_path, progress=False)
     assert CountingSolver.calls == 3 * (1 + 2)  # warm-up + 2 timed solves per problem

@@ -14,13 +14,13 @@ from tqdm import tqdm
 from problems.metrics import compute_metrics
 from problems.scenarios import SCENARIOS, get_scenario
 from problems.simulation import loop_solver, simulate
-from problems.suite import load_suite
 
+from ..exceptions import QPBenchError
 from ..runner import unique
 from ..solvers import get_solver
 from ..summary import format_table
 from ..tolerances import PROFILES
-from .common import positive_float, positive_int
+from .common import load_problems, positive_float, positive_int, writable_dir
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -52,7 +52,10 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
     from rnn_solvers.verification import verify
 
     variants = unique(args.variant) if args.variant else tuple(VARIANTS)
-    detail, summary = verify(load_suite(args.suite), list(variants), method=args.method)
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        raise QPBenchError(f"unknown network(s) {unknown}, expected some of {sorted(VARIANTS)}")
+    detail, summary = verify(load_problems(args.suite)[0], list(variants), method=args.method)
     print(format_table(summary))
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -71,7 +74,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """Benchmarks with ratios measured in this run (never timed assertions)."""
     from rnn_solvers.benchmark import bench_batch, bench_closed_loop, bench_cold
 
-    problems = load_suite(args.suite)
+    problems = load_problems(args.suite)[0]
     print("Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run):\n")
     print(format_table(bench_cold(problems, args.repeats)))
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
@@ -128,12 +131,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reference", help="solver run alongside for the per-tick gap to the optimum")
     p.add_argument("--profile", choices=sorted(PROFILES), default="high")
     p.add_argument("--duration", type=positive_float, help="simulated time (s), default the scenario's")
-    p.add_argument("--out", default="results/simulate", help="output directory")
+    p.add_argument("--out", type=writable_dir, default="results/simulate", help="output directory")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("claims", help="the book's numeric claims: book value, measured value, verdict")
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
-    p.add_argument("--out", help="directory for claims.csv")
+    p.add_argument("--out", type=writable_dir, help="directory for claims.csv")
     p.set_defaults(func=cmd_claims)
 
     p = sub.add_parser("errata", help="the equations qpbench uses in another form than printed, and why")
@@ -147,7 +150,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
     p.add_argument("--suite", default="default")
     p.add_argument("--method", choices=("euler", "rk4", "lsoda"), default="euler", help="integrator (default euler)")
-    p.add_argument("--out", help="directory for the per-problem verdicts (parquet)")
+    p.add_argument("--out", type=writable_dir, help="directory for the per-problem verdicts (parquet)")
     p.add_argument("--no-closed-loop", action="store_true", help="skip the ch. 4 closed-loop check")
     p.set_defaults(func=cmd_verify_rnn)
 

@@ -5,22 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 
-from problems.suite import load_suite
-
 from ..check import (ANCHOR, MAX_SLOWDOWN, check_baseline_matches, collect_rows, load_baseline, make_baseline,
                      run_checks, save_baseline)
 from ..exceptions import QPBenchError
 from ..runner import unique
 from ..solvers import default_solvers, get_solver
-from ..tolerances import PROFILES, get_profile
-from .common import ABSOLUTE_HELP, positive_float, positive_int
+from ..tolerances import PROFILES
+from .common import (ABSOLUTE_HELP, add_execution_options, load_problems, positive_float, positive_int,
+                     profile_from_args)
 
 
 def _setup(args: argparse.Namespace) -> tuple[list, dict]:
     """The suite's problems (chapters asked for) and the solvers by the names asked for."""
     names = unique(args.solver) if args.solver else tuple(default_solvers())
     solvers = {name: get_solver(name) for name in names}  # unknown names fail here, before any work
-    problems = [qp for qp in load_suite(args.suite) if not args.chapter or qp.metadata.chapter in args.chapter]
+    problems = [qp for qp in load_problems(args.suite)[0] if not args.chapter or qp.metadata.chapter in args.chapter]
     if not problems:
         raise QPBenchError(f"no problem of suite '{args.suite}' in chapter(s) {args.chapter}")
     return problems, solvers
@@ -28,13 +27,13 @@ def _setup(args: argparse.Namespace) -> tuple[list, dict]:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Exit 1 if an answer fails its certificate, an RNN misses the optimum, or a time ratio worsens."""
-    profile = get_profile(args.profile, absolute=args.absolute)
+    profile = profile_from_args(args, args.profile)
     baseline = load_baseline(args.baseline) if args.baseline else None
     if baseline is not None:
         check_baseline_matches(baseline, args.baseline, args.suite, profile, args.chapter)
     problems, solvers = _setup(args)
     _, findings = run_checks(problems, solvers, profile, args.repeats, baseline=baseline,
-                             max_slowdown=args.max_slowdown, progress=not args.no_progress)
+                             max_slowdown=args.max_slowdown, progress=not args.no_progress, in_process=args.in_process)
     for finding in findings:
         print(finding)
     verdict = f"{len(findings)} failure(s)" if findings else "all passed"
@@ -48,8 +47,9 @@ def cmd_baseline_save(args: argparse.Namespace) -> int:
     problems, solvers = _setup(args)
     if ANCHOR not in solvers:
         solvers[ANCHOR] = get_solver(ANCHOR)
-    profile = get_profile(args.profile, absolute=args.absolute)
-    rows = collect_rows(problems, solvers, profile, args.repeats, progress=not args.no_progress)
+    profile = profile_from_args(args, args.profile)
+    rows = collect_rows(problems, solvers, profile, args.repeats, progress=not args.no_progress,
+                        in_process=args.in_process)
     baseline = make_baseline(rows, profile, args.suite, chapters=args.chapter)
     save_baseline(args.file, baseline)
     print(f"wrote {args.file}: {len(baseline['solvers'])} solvers, profile {profile.name}, anchor {ANCHOR}")
@@ -64,6 +64,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", choices=sorted(PROFILES), default="mid", help="accuracy profile (default mid)")
     p.add_argument("--repeats", type=positive_int, default=3, help="timed solves per problem (default 3)")
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
+    add_execution_options(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from .common import writable_dir
+
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write ``index.html`` and ``report.md`` for the results of ``qpbench run``."""
@@ -22,7 +24,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="self-contained HTML and Markdown report of runs")
     p.add_argument("results", nargs="*", default=["results/default"],
                    help="run directories of `qpbench run` (default results/default)")
-    p.add_argument("--out", default="results/report", help="output directory (index.html, report.md, figures/)")
+    p.add_argument("--out", type=writable_dir, default="results/report", help="output directory (index.html, report.md, figures/)")
     p.add_argument("--suite", default="default", help="suite the RNN curves and verdicts use")
     p.add_argument("--loop-solver", default="daqp", help="solver in the closed loops (default daqp)")
     p.add_argument("--quick", action="store_true", help="1 s closed loops, verdicts on 3 problems/chapter, no claims")

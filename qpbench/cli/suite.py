@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from problems.suite import find_problem, load_suite
+from problems.suite import find_problem
 
 from ..cache import write_atomically
 from ..diagnostics import compute_diagnostics
@@ -23,12 +23,12 @@ from ..runner import RunConfig, run, unique
 from ..solvers import default_solvers, get_solver, list_solvers
 from ..summary import format_table, render_markdown, summarize
 from ..tolerances import PROFILES, get_profile
-from .common import ABSOLUTE_HELP, positive_int
+from .common import ABSOLUTE_HELP, add_execution_options, load_problems, positive_int, writable_dir
 
 
 def _problems_table(suite: str) -> pd.DataFrame:
     rows = []
-    for qp in load_suite(suite):
+    for qp in load_problems(suite)[0]:
         rows.append({
             "problem": qp.problem_id, "chapter": qp.metadata.chapter, "scenario": qp.metadata.scenario,
             "n": qp.n, "n_eq": qp.n_eq, "n_ineq": qp.n_ineq,
@@ -84,9 +84,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     for name in solvers:
         get_solver(name)  # unknown names fail here, before any work
     profiles = [get_profile(name, absolute=args.absolute).name for name in unique(args.profile or sorted(PROFILES))]
-    config = RunConfig(solvers, tuple(profiles), args.repeats)
+    config = RunConfig(solvers, tuple(profiles), args.repeats, in_process=args.in_process, time_limit=args.time_limit)
     start = time.perf_counter()
-    problems = load_suite(args.suite)
+    problems, invalid = load_problems(args.suite)
     try:
         journal = run(problems, config, args.out, progress=not args.no_progress)
     except KeyboardInterrupt:
@@ -98,7 +98,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     path = write_results(frame.reset_index(drop=True), args.out)
     elapsed = time.perf_counter() - start
     environment = json.loads((path.parent / "environment.json").read_text())
-    markdown = render_markdown(frame, environment, elapsed)
+    markdown = render_markdown(frame, environment, elapsed, invalid)
     write_atomically(path.parent / "summary.md", lambda temporary: Path(temporary).write_text(markdown))
     print(format_table(summarize(frame)))
     print(f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
@@ -108,7 +108,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Write the suite as .npz / .mat files or one qpbenchmark Parquet test set."""
-    problems = load_suite(args.suite)
+    problems, _ = load_problems(args.suite)
     files = export_suite(problems, args.format, args.out, args.suite)
     print(f"exported {len(problems)} problems of suite '{args.suite}' as {args.format}: "
           f"{len(files)} file(s) in {args.out}")
@@ -134,9 +134,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     p.add_argument("--solver", action="append", help="solver name (repeat; default: all installed)")
     p.add_argument("--profile", action="append", choices=sorted(PROFILES), help="profile (repeat; default: all)")
-    p.add_argument("--out", default="results/default", help="output directory (resumed if it has results)")
+    p.add_argument("--out", type=writable_dir, default="results/default", help="output directory (resumed if it has results)")
     p.add_argument("--repeats", type=positive_int, default=5, help="timed solves per result (default 5)")
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
+    add_execution_options(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
@@ -144,5 +145,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files")
     p.add_argument("--format", choices=FORMATS, default="npz",
                    help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set); default npz")
-    p.add_argument("--out", default="results/export", help="output directory")
+    p.add_argument("--out", type=writable_dir, default="results/export", help="output directory")
     p.set_defaults(func=cmd_export)

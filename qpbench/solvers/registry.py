@@ -78,18 +78,26 @@ def load_user_solver(spec: str) -> Solver:
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())  # as ``python -m`` does: modules of the working directory
     try:
-        factory = getattr(importlib.import_module(module_name), attribute)
-    except ImportError as error:
-        raise SolverNotFound(f"solver '{spec}': cannot import module '{module_name}' ({error})") from None
-    except AttributeError:
-        raise SolverNotFound(f"solver '{spec}': module '{module_name}' has no attribute '{attribute}'") from None
-    solver = factory()
+        module = importlib.import_module(module_name)
+    except Exception as error:  # noqa: BLE001 - a user's module may raise anything while it imports
+        raise SolverNotFound(f"solver '{spec}': cannot import module '{module_name}' "
+                             f"({type(error).__name__}: {error})") from None
+    factory = getattr(module, attribute, None)
+    if factory is None or not callable(factory):
+        raise SolverNotFound(f"solver '{spec}': module '{module_name}' has no attribute '{attribute}' to call")
+    try:
+        solver = factory()
+    except Exception as error:  # noqa: BLE001
+        raise SolverNotFound(f"solver '{spec}': {attribute}() raised {type(error).__name__}: {error}") from None
     if not isinstance(solver, Solver):
         raise SolverNotFound(
             f"solver '{spec}': expected a qpbench.solvers.Solver from {attribute}(), got {type(solver).__name__}"
         )
     if not solver.name:
         solver.name = spec
+    elif solver.name in list_solvers():
+        raise SolverNotFound(f"solver '{spec}' calls itself '{solver.name}', the name of a built-in solver: "
+                             "give it a name of its own (results would be mixed up)")
     return solver
 
 

@@ -1,0 +1,240 @@
+"""Where solves run: in this process, or isolated in a worker process with a hard time limit.
+
+A solver that qpbench times is someone else's code: it may raise, return garbage, hang, spin,
+abort, segfault or exit. :class:`IsolatedExecutor` runs each timed solve (warm-up and repeats,
+:func:`time_solve`) in a worker process of a `loky <https://loky.readthedocs.io>`_ executor, so
+
+- a hang or a busy loop past the hard limit (``(1 + repeats) * time_limit + GRACE`` seconds)
+  becomes a ``timeout`` result, the worker is killed and replaced;
+- a crash (signal, ``os._exit``, ``sys.exit``) becomes a ``crashed`` result with the signal or
+  exit code, and the next solve gets a fresh worker;
+- times are measured inside the worker, exactly as in this process.
+
+:class:`InProcessExecutor` runs the same code here (``--in-process``; the closed loops always
+do): identical results, no protection against hangs and hard crashes. Both check what a solver
+returns before it is certified (:func:`checked_result`).
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import replace
+from queue import Empty
+from typing import Iterator
+
+import numpy as np
+
+from .qp import QP
+from .result import SolveResult, SolveStatus
+from .solvers import Solver
+from .tolerances import Profile
+
+#: Seconds a worker gets beyond the time limits of its solves before it is killed.
+GRACE = 2.0
+
+
+def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> SolveResult:
+    """``value`` if it is a well-formed :class:`SolveResult` for ``qp``, else a ``solver_error`` result.
+
+    Checked: the type, the status, and that ``x, y, z, z_box`` are ``None`` or finite-or-NaN
+    float vectors of the problem's sizes (an answer with NaN is a result: the certificate fails
+    it). The error names the solver, the problem and the field.
+    """
+    def error(what: str) -> SolveResult:
+        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
+                           reason=f"solver '{solver.name}' on {qp.problem_id}: {what}")
+
+    if not isinstance(value, SolveResult):
+        return error(f"returned {type(value).__name__}, expected a SolveResult")
+    if not isinstance(value.status, SolveStatus):
+        return error(f"field 'status' is {value.status!r}, expected a SolveStatus")
+    sizes = {"x": qp.n, "y": qp.n_eq, "z": qp.n_ineq, "z_box": qp.n if qp.lb is not None else 0}
+    fields = {}
+    for name, size in sizes.items():
+        v = getattr(value, name)
+        if v is None:
+            continue
+        try:
+            array = np.array(v, dtype=float)
+        except (TypeError, ValueError):
+            return error(f"field '{name}' is {type(v).__name__}, expected a float array of shape ({size},)")
+        if array.shape != (size,):
+            return error(f"field '{name}' has shape {array.shape}, expected ({size},)")
+        fields[name] = array
+    if value.status is SolveStatus.SOLVED and "x" not in fields:
+        return error("status 'solved' without an answer x")
+    return replace(value, problem=qp, **fields)
+
+
+def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
+    """``solver.solve(qp, profile)``, checked; an exception it raises becomes a ``solver_error`` result.
+
+    A solver that tries to write into the problem's arrays (read-only) raises here too;
+    ``sys.exit`` is caught as well (in a worker, so are hard crashes: :class:`IsolatedExecutor`).
+    """
+    try:
+        value = solver.solve(qp, profile)
+    except SystemExit as error:  # the solver tried to end the process
+        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.CRASHED,
+                           reason=f"the solver called sys.exit({error.code!r})")
+    except Exception as error:  # noqa: BLE001 - a solver's bug costs one result, never the run
+        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
+                           reason=f"{type(error).__name__}: {error}")
+    return checked_result(value, qp, solver, profile)
+
+
+def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveResult, list[float]]:
+    """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
+
+    A solve that finds no solution is timed once: repeating a failure measures nothing useful.
+    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call.
+    """
+    if solve_safely(solver, qp, profile).status in (SolveStatus.SOLVER_ERROR, SolveStatus.CRASHED):
+        repeats = 1  # a solver that raised is not timed again
+    times, result = [], None
+    for _ in range(max(repeats, 1)):
+        start = time.perf_counter()
+        result = solve_safely(solver, qp, profile)
+        elapsed = time.perf_counter() - start
+        if not result.wall_time >= 0:
+            result.wall_time = elapsed
+        times.append(result.wall_time)
+        if not result.found:
+            break
+    return result, times
+
+
+Item = tuple[QP, Profile]
+
+
+class InProcessExecutor:
+    """Solves in this process (:func:`time_solve`)."""
+
+    isolated = False
+
+    def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
+        """:func:`time_solve` of each ``(problem, profile)`` of ``items``, in order."""
+        for qp, profile in items:
+            yield time_solve(solver, qp, profile, repeats)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+def _worker_batch(solver: Solver, items: list[Item], repeats: int, queue) -> None:
+    """In the worker: time each item and send its result's fields (not the problem) as soon as it is done."""
+    for index, (qp, profile) in enumerate(items):
+        result, times = time_solve(solver, qp, profile, repeats)
+        queue.put((index, {k: v for k, v in result.__dict__.items() if k != "problem"}, times))
+
+
+def _quiet_worker() -> None:
+    """Worker start-up: a crash is reported as a result, not as a traceback on the terminal."""
+    import faulthandler
+
+    faulthandler.disable()
+
+
+class IsolatedExecutor:
+    """Solves in a loky worker process with a hard wall-clock limit per item (module docstring).
+
+    The items of one solver go to the worker as one batch, and each result comes back through a
+    queue as soon as it is done; the parent waits at most the item's hard limit for it. A worker
+    that overruns is killed, one that dies is replaced, and the rest of the batch goes to the new
+    worker.
+    """
+
+    isolated = True
+
+    def __init__(self) -> None:
+        self._executor = None
+        self._manager = None
+
+    def _start(self):
+        from loky import ProcessPoolExecutor
+        from loky.backend.context import get_context
+
+        if self._manager is None:
+            self._manager = get_context("loky").Manager()
+        if self._executor is None:
+            self._executor = ProcessPoolExecutor(max_workers=1, initializer=_quiet_worker)
+        return self._executor, self._manager.Queue()
+
+    def _kill(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, kill_workers=True)
+            self._executor = None
+
+    def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
+        """:func:`time_solve` of each item in the worker; an item whose worker dies or overruns becomes a result."""
+        from loky.process_executor import BrokenProcessPool
+
+        done = 0
+        while done < len(items):
+            executor, queue = self._start()
+            future = executor.submit(_worker_batch, solver, items[done:], repeats, queue)
+            while done < len(items):
+                qp, profile = items[done]
+                limit = (1 + max(repeats, 1)) * profile.time_limit + GRACE
+                start = time.perf_counter()
+                outcome = _next_result(queue, future, limit)
+                elapsed = time.perf_counter() - start
+                if isinstance(outcome, tuple):
+                    _, fields, times = outcome
+                    yield SolveResult(problem=qp, **fields), times
+                    done += 1
+                    continue
+                if outcome is None:
+                    self._kill()
+                    status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker killed"
+                elif isinstance(outcome, BrokenProcessPool):
+                    self._kill()
+                    status, reason = SolveStatus.CRASHED, f"worker died: {_exit_codes(outcome)}"
+                else:  # raised in the worker outside the solve (unpickling the solver, ...)
+                    status, reason = SolveStatus.CRASHED, f"{type(outcome).__name__}: {outcome}"
+                yield SolveResult(qp, solver.name, solver.version, profile.name, status, reason=reason,
+                                  wall_time=elapsed), [elapsed]
+                done += 1
+                break  # the rest of the batch goes to a fresh worker
+
+    def close(self) -> None:
+        """Stop the worker and the queue's manager."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=True)
+            self._executor = None
+        if self._manager is not None:
+            self._manager.shutdown()
+            self._manager = None
+
+
+def _next_result(queue, future, limit: float):
+    """The next ``(index, fields, times)`` from the worker, the exception that ended it, or ``None`` (overdue)."""
+    deadline = time.perf_counter() + limit
+    while True:
+        try:
+            return queue.get(timeout=min(0.5, max(deadline - time.perf_counter(), 0.0)))
+        except Empty:
+            pass
+        if future.done():
+            error = future.exception()
+            if error is not None:
+                return error
+            try:  # the batch ended: its last result may have arrived just now
+                return queue.get(timeout=0.5)
+            except Empty:
+                return RuntimeError("the worker ended its batch without a result")
+        if time.perf_counter() >= deadline:
+            return None
+
+
+def _exit_codes(error: Exception) -> str:
+    """The signal or exit code loky reports for a dead worker (``SIGSEGV(-11)``, ``EXIT(3)``)."""
+    found = re.search(r"exit codes of the workers are \{([^}]*)\}", str(error))
+    return found.group(1) if found else str(error).splitlines()[0]
+
+
+def make_executor(in_process: bool = False) -> InProcessExecutor | IsolatedExecutor:
+    """The executor of a run: isolated by default, in this process with ``in_process``."""
+    return InProcessExecutor() if in_process else IsolatedExecutor()
+

@@ -1,0 +1,103 @@
+"""Misbehaving solvers, one per failure mode, for the fault-injection tests (``tests/test_faults.py``).
+
+Each wraps DAQP and misbehaves in one way; a module of its own so that worker processes can
+import the classes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+import time
+
+import numpy as np
+
+from qpbench.solvers import QpsolversSolver
+
+
+class Faulty(QpsolversSolver):
+    """DAQP, then :meth:`misbehave` (which may return the result to send)."""
+
+    def __init__(self) -> None:
+        super().__init__("daqp")
+        self.name = type(self).__name__.lower()
+
+    def solve(self, qp, profile):
+        return self.misbehave(qp, super().solve(qp, profile))
+
+    def misbehave(self, qp, result):  # pragma: no cover - overridden
+        return result
+
+
+class Raises(Faulty):
+    def misbehave(self, qp, result):
+        raise RuntimeError("solver bug")
+
+
+class RaisesOnThird(Faulty):
+    """Raises on the third problem of the fault suite only."""
+
+    def misbehave(self, qp, result):
+        if qp.problem_id.endswith("-2"):
+            raise RuntimeError("solver bug on the third problem")
+        return result
+
+
+class ReturnsNaN(Faulty):
+    def misbehave(self, qp, result):
+        result.x = np.full(qp.n, np.nan)
+        return result
+
+
+class WrongShape(Faulty):
+    def misbehave(self, qp, result):
+        result.x = np.zeros(qp.n + 1)
+        return result
+
+
+class ReturnsNone(Faulty):
+    def misbehave(self, qp, result):
+        return None
+
+
+class ReturnsDict(Faulty):
+    def misbehave(self, qp, result):
+        return {"x": result.x}
+
+
+class Mutates(Faulty):
+    def misbehave(self, qp, result):
+        qp.b[:] = 0.0
+        return result
+
+
+class SleepsForever(Faulty):
+    def misbehave(self, qp, result):
+        time.sleep(3600)
+
+
+class Spins(Faulty):
+    def misbehave(self, qp, result):
+        while True:
+            pass
+
+
+class Aborts(Faulty):
+    def misbehave(self, qp, result):
+        os.abort()
+
+
+class Segfaults(Faulty):
+    def misbehave(self, qp, result):
+        ctypes.string_at(0)
+
+
+class CallsSysExit(Faulty):
+    def misbehave(self, qp, result):
+        sys.exit(0)
+
+
+class CallsOsExit(Faulty):
+    def misbehave(self, qp, result):
+        os._exit(0)
