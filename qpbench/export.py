@@ -16,6 +16,7 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 from qpbenchmark.problem import Problem
 from qpbenchmark.problem_list import ProblemList
 
@@ -98,17 +99,25 @@ def read_parquet(path: str | Path) -> list[QP]:
     path = Path(path)
     if not path.is_file():
         raise ProblemFileError(f"{path}: no such file")
-    frame = pd.read_parquet(path, engine="pyarrow")
+    try:
+        frame = pd.read_parquet(path, engine="pyarrow")
+    except (OSError, ValueError, pa.ArrowException) as error:
+        raise ProblemFileError(f"{path}: not a readable Parquet file ({type(error).__name__}: {error})") from None
     missing = set(ProblemList.KEYS) - set(frame.columns)
     if missing:
         raise ProblemFileError(f"{path}: missing ProblemList columns {sorted(missing)}")
     problems = []
     for row in frame.itertuples(index=False):
-        n = row.q.size
-        arrays = {key: _matrix(getattr(row, key), n) if key in ("P", "G", "A") else getattr(row, key)
-                  for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
-        meta = json.loads(getattr(row, META_KEY)) if META_KEY in frame.columns else {"metadata": {"problem_id": row.name}}
-        problems.append(qp_from_arrays(arrays, meta, f"{path}:{row.name}"))
+        source = f"{path}:{row.name}"
+        try:
+            n = np.asarray(row.q).size
+            arrays = {key: _matrix(getattr(row, key), n) if key in ("P", "G", "A") else getattr(row, key)
+                      for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
+            meta = (json.loads(getattr(row, META_KEY)) if META_KEY in frame.columns
+                    else {"metadata": {"problem_id": str(row.name)}})
+        except (TypeError, ValueError) as error:  # json errors are ValueErrors
+            raise ProblemFileError(f"{source}: bad row ({type(error).__name__}: {error})") from None
+        problems.append(qp_from_arrays(arrays, meta, source))
     return problems
 
 

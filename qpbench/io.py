@@ -220,7 +220,7 @@ def load_mat(path: str | Path) -> QP:
         data = scipy.io.loadmat(path)
         arrays = {key: np.asarray(data[key], dtype=float) for key in KEYS if key in data}
         meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
-    except (OSError, ValueError, TypeError, EOFError, IndexError, NotImplementedError) as error:
+    except (OSError, ValueError, TypeError, EOFError, IndexError, NotImplementedError, scipy.io.matlab.MatReadError) as error:
         raise ProblemFileError(f"{path}: not a readable .mat file ({type(error).__name__}: {error})") from None
     for key in ("q", "h", "b", "lb", "ub"):  # MATLAB vectors are columns
         if key in arrays:

@@ -49,6 +49,8 @@ def locked(out_dir: str | Path) -> Iterator[Path]:
         except BlockingIOError:
             raise ResultsError(f"{out_dir}: another qpbench run is writing there; wait for it to end or "
                                "choose another --out") from None
+        for stale in out_dir.glob(".results.*"):  # left by a process killed while it rewrote a file
+            stale.unlink(missing_ok=True)
         try:
             yield out_dir
         finally:
