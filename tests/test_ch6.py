@@ -66,12 +66,15 @@ def test_with_torque_objective_the_optimum_is_unique_and_solvers_agree():
 def test_without_torque_objective_optima_form_a_set():
     """Sect. 6.5.2 drops H^T J^T F_d: the objective is then zero on the whole feasible set."""
     qp = build_ch6_qp(_inputs(torque_objective=False))
-    answers = []
+    answers, objectives = [], []
     for name in ("daqp", "osqp", "proxqp", "clarabel"):
         result = get_solver(name).solve(qp, PROFILES["high"])
         cert = compute_certificate(qp, result.x, result.y, result.z, result.z_box)
-        assert cert.primal_residual < 1e-6 and abs(cert.objective - qp.objective(result.x)) == 0.0
+        assert cert.primal_residual < 1e-6
         answers.append(result.x)
+        objectives.append(cert.objective)
+    # On the feasible set A J x = r_r the objective ||AJx||^2 - 2 r_r^T AJ x is the constant -||r_r||^2.
+    assert max(objectives) - min(objectives) <= 1e-6 * max(1.0, abs(objectives[0]))
     spread = max(np.max(np.abs(a - answers[0])) for a in answers)
     assert spread > 1e-2  # different solvers pick different optima
 

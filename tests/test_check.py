@@ -83,7 +83,8 @@ def test_the_anchor_added_for_a_baseline_is_timed_not_checked(tmp_path):
 
     problems = suite_problems(chapters=(6,))  # where DAQP itself fails certificates
     baseline = {"anchor": "daqp", "solvers": {}}
-    _, findings = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
+    rows, findings = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
+    assert (rows["solver"] == "daqp").sum() == len(problems)  # timed beside the checked solver
     assert all(f.solver != "daqp" for f in findings)
 
 

@@ -77,3 +77,16 @@ def test_malformed_problem_file_is_reported(tmp_path):
     np.savez(tmp_path / "bad.npz", P=np.eye(2), q=np.zeros(2), lb=np.ones(2), ub=np.zeros(2))
     process = _run_cli("show", str(tmp_path / "bad.npz"))
     assert process.returncode == 2 and "lb > ub" in process.stderr and "Traceback" not in process.stderr
+
+
+def test_simulate_keeps_one_file_per_solver_and_python_m_qpbench_runs(tmp_path, capsys):
+    import subprocess
+    import sys
+
+    for solver in ("daqp", "osqp"):
+        assert main(["simulate", "ch4-single-obstacle", "--duration", "0.01", "--solver", solver,
+                     "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.glob("*.parquet")} == {"ch4-single-obstacle-daqp.parquet",
+                                                            "ch4-single-obstacle-osqp.parquet"}
+    version = subprocess.run([sys.executable, "-m", "qpbench", "--version"], capture_output=True, text=True)
+    assert version.returncode == 0 and version.stdout.startswith("qpbench ")

@@ -69,7 +69,8 @@ def test_parquet_round_trips_and_runs_under_qpbenchmark(tmp_path, default_suite)
     results = Results(str(tmp_path / "results.csv"), test_set)
     run(test_set, results, only_problem=feasible, only_solver="daqp", only_settings="high_accuracy")
     frame = results.df
-    assert frame[(frame.problem == feasible) & (frame.solver == "daqp")].found.all()
+    selected = frame[(frame.problem == feasible) & (frame.solver == "daqp")]
+    assert len(selected) == 1 and selected.found.all()
 
 
 def test_reading_a_parquet_that_is_not_a_problem_list_fails_clearly(tmp_path):

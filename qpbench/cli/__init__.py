@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from importlib import metadata
 from typing import Sequence
 
 from ..exceptions import QPBenchError
@@ -20,6 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Build, solve, certify and time the velocity-level QPs of redundant-arm control "
                     "(the book's six chapters), with reference solvers and the book's RNNs.",
     )
+    parser.add_argument("--version", action="version", version=f"qpbench {metadata.version('qpbench')}")
     sub = parser.add_subparsers(dest="command", required=True)
     for module in (suite, regression, report, book):
         module.add_parsers(sub)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -36,13 +37,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     metrics["wall_time_s"] = elapsed
     metrics["real_time_factor"] = scenario.duration / elapsed
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    trajectory.to_frame().to_parquet(out / f"{scenario.name}.parquet", index=False)
-    (out / f"{scenario.name}-metrics.json").write_text(json.dumps({"solver": solver.name, **metrics}, indent=2))
+    stem = f"{scenario.name}-{re.sub(r'[^A-Za-z0-9._-]', '_', args.solver)}"  # one file per scenario and solver
+    trajectory.to_frame().to_parquet(out / f"{stem}.parquet", index=False)
+    (out / f"{stem}-metrics.json").write_text(json.dumps({"solver": solver.name, **metrics}, indent=2))
     print(f"{scenario.name} (book Sect. {scenario.section}) with {solver.name}, {scenario.duration} s simulated:")
     for key, value in metrics.items():
         print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
-    print(f"wrote {out / (scenario.name + '.parquet')}")
+    print(f"wrote {out / (stem + '.parquet')}")
     return 0
 
 

@@ -1,0 +1,7 @@
+"""``python -m qpbench``: the ``qpbench`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
