@@ -104,7 +104,7 @@ def result_row(
         row.update(cert.as_dict())
         row["certified"] = result.found and not violations
         row["failed_fields"] = ",".join(cert.failures(profile))
-        row["violations"] = json.dumps([[name, _finite(value), _finite(limit)] for name, value, limit in violations])
+        row["violations"] = json.dumps([[field, _finite(value), _finite(limit)] for field, value, limit in violations])
     return row
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from problems.suite import load_suite
 from qpbench.certificate import compute_certificate
-from qpbench.check import check_rows, run_checks
+from qpbench.check import run_checks
 from qpbench.cli import main
 from qpbench.diagnostics import compute_diagnostics
 from qpbench.exceptions import ProblemFileError
