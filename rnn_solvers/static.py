@@ -99,6 +99,7 @@ class RNNSolver(Solver):
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
         steps, time_eps, integration, history, states = 0, 0.0, None, [], []
+        violations = None  # of the last state certified
         for fraction in TIGHTENING:
             while True:  # one chunk, or many when a residual history is recorded
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
@@ -113,7 +114,8 @@ class RNNSolver(Solver):
                     break
             if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
                 break
-            if compute_certificate(qp, *network.split(xi)).passes(profile):
+            violations = compute_certificate(qp, *network.split(xi)).violations(profile)
+            if not violations:
                 break
         result.wall_time = time.perf_counter() - start
         result.iterations = steps
@@ -133,7 +135,8 @@ class RNNSolver(Solver):
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         else:
             result.x, result.y, result.z, result.z_box = network.split(xi.copy())
-            violations = compute_certificate(qp, result.x, result.y, result.z, result.z_box).violations(profile)
+            if violations is None:
+                violations = compute_certificate(qp, result.x, result.y, result.z, result.z_box).violations(profile)
             result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
             result.reason = describe_violations(violations, profile)
         return result

@@ -182,3 +182,10 @@ def test_resuming_with_other_repeats_is_refused_not_mixed(tmp_path, default_suit
     run(default_suite[:1], RunConfig(("daqp",), ("mid",), repeats=1, in_process=True), tmp_path, progress=False)
     with pytest.raises(ResultsError, match="differs in repeats_asked 1 \\(asked 2\\)"):
         run(default_suite[:1], RunConfig(("daqp",), ("mid",), repeats=2, in_process=True), tmp_path, progress=False)
+
+
+def test_a_bad_size_limit_variable_is_one_error(tmp_path, monkeypatch, capsys, small_qp):
+    path = save_qp(small_qp, tmp_path / "ok.npz")
+    monkeypatch.setenv("QPBENCH_MAX_ELEMENTS", "lots")
+    assert main(["show", str(path)]) == 2
+    assert "$QPBENCH_MAX_ELEMENTS must be a whole number" in capsys.readouterr().err
