@@ -28,6 +28,8 @@ from .limits import JointLimits, compute_escape_velocity_box
 from .scenarios import get_scenario
 from .simulation import simulate
 
+#: Verdicts of a network that does not reach the optimum (:mod:`rnn_solvers.verification`).
+NOT_AT_OPTIMUM = ("does not converge within budget", "converges elsewhere", "diverges")
 #: What the printed form does in its demonstration.
 OUTCOMES = ("diverges", "does not converge", "infeasible", "undefined", "wrong sign of the effect",
             "loses the effect", "no difference")
@@ -363,7 +365,7 @@ ERRATA: tuple[Erratum, ...] = (
             "without J omega the multiplier dynamics do not see the joint velocity: no equilibrium at the KKT point",
             "does not converge", lambda fast: _verdicts(
                 "rnn-ch3-printed", "rnn-ch3-corrected", 3,
-                ("does not converge within budget", "converges elsewhere", "diverges"), "does not converge")),
+                NOT_AT_OPTIMUM, "does not converge")),
     Erratum("3.9", "(3.9), (3.10b)", "3.3.2, Remark 3.1",
             "x_r' = K_d^-1 F_d - K_d^-1 K_p (x - x_d) + xd' with scalar K_p, K_d in every direction",
             "the admittance law along the normal, tangential feedback 8 (x_d - x) (1/s)",
@@ -390,7 +392,7 @@ ERRATA: tuple[Erratum, ...] = (
             "the printed F_3 has the sign of B flipped (and the optimum theta_dot* inside the map)",
             "does not converge", lambda fast: _verdicts(
                 "rnn-ch4-424-printed", "rnn-ch4-printed", 4,
-                ("does not converge within budget", "converges elsewhere", "diverges"), "does not converge")),
+                NOT_AT_OPTIMUM, "does not converge")),
     Erratum("5.8", "(5.5d), (5.6c), (5.8), (5.10)", "5.2",
             "||A_i B_j||^2 >= d, enforced as n^T J theta_dot >= k (||A_i B_j||^2 - d) + n^T B_j'",
             "-n^T J theta_dot <= k (|A_i B_j| - d) - n^T B_j' (chapter 4's (4.8), g(D) = k D)",

@@ -85,7 +85,7 @@ def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]
     """Findings of one profile's rows.
 
     A row fails when the solver claims a solution whose certificate breaks a limit (one finding
-    per field or block, with the limit ``eps_abs + eps_rel * scale``), when it returns no
+    per field, with the limit ``eps_abs + eps_rel * scale``), when it returns no
     solution, or an inaccurate one, on a problem whose reference is certified (a feasible
     problem), or, for a solver in ``against_reference``, when its answer is not the optimum:
     farther than ``profile.distance`` from a unique reference optimum, or, where solver

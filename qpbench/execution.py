@@ -111,8 +111,6 @@ Item = tuple[QP, Profile]
 class InProcessExecutor:
     """Solves in this process (:func:`time_solve`)."""
 
-    isolated = False
-
     def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
         """:func:`time_solve` of each ``(problem, profile)`` of ``items``, in order."""
         for qp, profile in items:
@@ -144,8 +142,6 @@ class IsolatedExecutor:
     that overruns is killed, one that dies is replaced, and the rest of the batch goes to the new
     worker.
     """
-
-    isolated = True
 
     def __init__(self) -> None:
         self._executor = None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import statistics
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping, Sequence
 
@@ -48,8 +48,7 @@ class RunConfig:
 
     def profile(self, name: str) -> Profile:
         """The profile ``name`` with this run's time limit."""
-        profile = get_profile(name)
-        return profile if self.time_limit is None else replace(profile, time_limit=self.time_limit)
+        return get_profile(name).with_time_limit(self.time_limit)
 
 
 def result_row(

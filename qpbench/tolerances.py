@@ -68,6 +68,10 @@ class Profile:
         """Whether answers are judged by absolute residuals only (``eps_rel = 0``)."""
         return self.eps_rel == 0.0
 
+    def with_time_limit(self, seconds: float | None) -> "Profile":
+        """The same profile with another time limit of one solve (``None``: unchanged)."""
+        return self if seconds is None else replace(self, time_limit=seconds)
+
     def absolute(self) -> "Profile":
         """The same profile judged by absolute residuals only, named ``<name>-absolute``."""
         if self.is_absolute:

@@ -13,6 +13,7 @@ from qpbench.diagnostics import compute_diagnostics
 from qpbench.exceptions import QPBenchError
 from qpbench.io import load_mat, load_qp, save_mat, save_qp
 from qpbench.qp import QP
+from qpbench.tolerances import PROFILES
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 #: Any float a hostile file can hold, the special values included.
@@ -75,7 +76,8 @@ def test_certificate_and_diagnostics_never_raise_untyped(qp, data):
         cert = compute_certificate(qp, **candidate)
     except QPBenchError:
         return
-    assert isinstance(cert.passes(__import__("qpbench.tolerances").tolerances.PROFILES["mid"]), bool)
+    violations = cert.violations(PROFILES["mid"])
+    assert cert.passes(PROFILES["mid"]) == (not violations)
 
 
 @SETTINGS

@@ -39,12 +39,9 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
 
 def profile_from_args(args: argparse.Namespace, name: str):
     """The profile ``name`` with ``--absolute`` and ``--time-limit`` applied."""
-    from dataclasses import replace
-
     from ..tolerances import get_profile
 
-    profile = get_profile(name, absolute=getattr(args, "absolute", False))
-    return profile if args.time_limit is None else replace(profile, time_limit=args.time_limit)
+    return get_profile(name, absolute=getattr(args, "absolute", False)).with_time_limit(args.time_limit)
 
 
 def load_problems(suite: str) -> tuple[list, list[tuple[str, str]]]:
