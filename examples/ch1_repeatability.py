@@ -13,10 +13,10 @@
 import numpy as np
 from _teaching import duration, save_figure, solve_and_certify
 
-from problems.scenarios import get_scenario
-from problems.simulation import loop_solver, simulate
+from qpbench.problems.scenarios import get_scenario
+from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.tolerances import PROFILES
-from reports.figures import plot_closed_loop
+from qpbench.reports.figures import plot_closed_loop
 
 scenario = get_scenario("ch1-circle-repeatability-corrected", duration=duration(3 * np.pi))
 state = scenario.initial_state()

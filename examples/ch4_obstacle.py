@@ -16,11 +16,11 @@
 import numpy as np
 from _teaching import duration, save_figure, solve_and_certify
 
-from problems.ch4_obstacle import Ch4Inputs, build_ch4_qp
-from problems.scenarios import get_scenario
-from problems.simulation import loop_solver, simulate
+from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_qp
+from qpbench.problems.scenarios import get_scenario
+from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.tolerances import PROFILES
-from reports.figures import plot_closed_loop
+from qpbench.reports.figures import plot_closed_loop
 
 scenario = get_scenario("ch4-single-obstacle", duration=duration(15.0))
 

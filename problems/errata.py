@@ -28,7 +28,7 @@ from .limits import JointLimits, compute_escape_velocity_box
 from .scenarios import get_scenario
 from .simulation import simulate
 
-#: Verdicts of a network that does not reach the optimum (:mod:`rnn_solvers.verification`).
+#: Verdicts of a network that does not reach the optimum (:mod:`~qpbench.rnn.verification`).
 NOT_AT_OPTIMUM = ("does not converge within budget", "converges elsewhere", "diverges")
 #: What the printed form does in its demonstration.
 OUTCOMES = ("diverges", "does not converge", "infeasible", "undefined", "wrong sign of the effect",
@@ -93,7 +93,7 @@ def _final(trajectory, measure: str) -> float:
 
 
 def _suite_problem(chapter: int) -> tuple[QP, np.ndarray]:
-    from .suite import load_suite
+    from qpbench.suites import load_suite
 
     for qp in load_suite("default"):
         reference = compute_reference(qp)
@@ -103,7 +103,7 @@ def _suite_problem(chapter: int) -> tuple[QP, np.ndarray]:
 
 
 def _verdicts(printed: str, used: str, chapter: int, expected_printed: tuple[str, ...], outcome: str) -> Demonstration:
-    from rnn_solvers.verification import VERDICTS, judge
+    from qpbench.rnn.verification import VERDICTS, judge
 
     qp, x_ref = _suite_problem(chapter)
     a, b = judge(printed, qp, x_ref), judge(used, qp, x_ref)
@@ -291,7 +291,7 @@ def _ch6_torque_rows(fast: bool) -> Demonstration:
 
 
 def _ch6_half_gradient(fast: bool) -> Demonstration:
-    from rnn_solvers.variants import build_ch6_corrected, build_generic
+    from qpbench.rnn.variants import build_ch6_corrected, build_generic
 
     qp, _ = _suite_problem(6)
     reference = compute_reference(qp)
@@ -306,7 +306,7 @@ def _ch6_half_gradient(fast: bool) -> Demonstration:
 
 
 def _ch6_multiplier_sign(fast: bool) -> Demonstration:
-    from rnn_solvers.variants import build_ch6_corrected, build_ch6_printed
+    from qpbench.rnn.variants import build_ch6_corrected, build_ch6_printed
 
     qp, _ = _suite_problem(6)
     growth = [float(np.max(np.linalg.eigvals(build(qp).linear_rate()).real)) for build in

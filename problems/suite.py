@@ -3,23 +3,19 @@
 Instances are harvested every ``harvest_every`` ticks of the ch. 4 single-obstacle run
 (Sect. 4.4.2) and the ch. 2 circle (Sect. 2.4.3), three times from the ch. 1, 3, 5 and 6
 closed loops, all driven by a reference solver, and completed with seeded random states of all
-six chapters. The suite is deterministic; it is cached
-as ``.npz`` files keyed by a hash of the code that builds it.
+six chapters. The suite is deterministic; importing this module registers it as ``default``
+(:func:`qpbench.suites.load_suite` builds and caches it).
 """
 
 from __future__ import annotations
 
-import hashlib
-from pathlib import Path
-
 import numpy as np
 
-from qpbench.cache import cache_dir
-from qpbench.exceptions import ProblemFileError, ProblemNotFound, QPBenchError
-from qpbench.io import load_qp, save_qp
+from qpbench.exceptions import ProblemNotFound
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver, reference_backends
+from qpbench.suites import register_suite
 from qpbench.tolerances import PROFILES
 
 from .ch1_repeatability import Ch1Inputs, build_ch1_qp
@@ -240,80 +236,4 @@ def build_default_suite() -> list[QP]:
     return problems
 
 
-SUITES = {"default": build_default_suite}
-
-
-def _code_hash() -> str:
-    digest = hashlib.sha256()
-    roots = [Path(__file__).parent, Path(__file__).parent.parent / "qpbench"]
-    for path in sorted(p for root in roots for p in root.rglob("*.py")):
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
-
-
-def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
-    """Problems of suite ``name`` (a built-in suite, or a directory of ``.npz`` problem files).
-
-    With ``invalid`` (a list), a file of a directory that is not a valid problem is skipped and
-    ``(file name, reason)`` appended to it: a bad file costs that problem, not the suite.
-
-    Raises
-    ------
-    ProblemNotFound
-        If ``name`` is neither a built-in suite nor a directory holding ``.npz`` files.
-    QPBenchError
-        Without ``invalid``, if a file is not a valid problem; if two files share a problem id.
-    """
-    if name not in SUITES:
-        directory = Path(name)
-        files = sorted(directory.glob("*.npz")) if directory.is_dir() else []
-        if not files:
-            raise ProblemNotFound(
-                f"unknown suite '{name}': expected one of {sorted(SUITES)} or a directory of .npz files"
-            )
-        problems, kept = [], []
-        for path in files:
-            try:
-                problems.append(load_qp(path))
-                kept.append(path)
-            except QPBenchError as error:
-                if invalid is None:
-                    raise
-                invalid.append((path.name, str(error)))
-        _check_unique_ids(problems, kept)
-        if not problems:
-            raise ProblemNotFound(f"suite '{name}': none of its {len(files)} .npz files is a valid problem")
-        return problems
-    directory = cache_dir() / f"{name}-{_code_hash()}"
-    index = directory / "index.txt"
-    if use_cache and index.is_file():
-        return [load_qp(directory / f"{pid}.npz") for pid in index.read_text().split()]
-    problems = SUITES[name]()
-    if use_cache:
-        directory.mkdir(parents=True, exist_ok=True)
-        for qp in problems:
-            save_qp(qp, directory / f"{qp.problem_id}.npz")
-        index.write_text("\n".join(qp.problem_id for qp in problems))
-    return problems
-
-
-def _check_unique_ids(problems: list[QP], files: list[Path]) -> None:
-    """Raise if two files hold the same problem id (results, references and diagnostics are keyed by it)."""
-    seen: dict[str, Path] = {}
-    for qp, path in zip(problems, files):
-        if qp.problem_id in seen:
-            raise ProblemFileError(
-                f"{path.parent}: problem id '{qp.problem_id}' is used by both {seen[qp.problem_id].name} and "
-                f"{path.name}; ids must be unique within a suite"
-            )
-        seen[qp.problem_id] = path
-
-
-def find_problem(problem_id: str, suite: str = "default") -> QP:
-    """The problem ``problem_id`` of ``suite``, or the QP in the ``.npz`` file of that path."""
-    if problem_id.endswith(".npz") or Path(problem_id).is_file():
-        return load_qp(problem_id)
-    for qp in load_suite(suite):
-        if qp.problem_id == problem_id:
-            return qp
-    raise ProblemNotFound(f"no problem '{problem_id}' in suite '{suite}' (see `qpbench list`)")
+register_suite("default", build_default_suite)

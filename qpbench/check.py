@@ -17,16 +17,13 @@ import numpy as np
 import pandas as pd
 
 from .environment import describe_environment
+from .defaults import ANCHOR, MAX_SLOWDOWN
 from .exceptions import ResultsError
 from .qp import QP
 from .runner import collect
 from .solvers import Solver, get_solver
 from .tolerances import Profile
 
-#: Solver whose wall time the time ratios divide by (fast, exact on small QPs).
-ANCHOR = "daqp"
-#: Default largest accepted growth of a time ratio against the baseline (1.5: 50 % slower).
-MAX_SLOWDOWN = 1.5
 
 
 @dataclass(frozen=True)

@@ -50,3 +50,7 @@ class ScenarioError(QPBenchError):
 
 class ResultsError(QPBenchError):
     """A results directory cannot be read or resumed."""
+
+
+class SuiteError(QPBenchError):
+    """A registered suite's builder fails or returns something other than a list of QPs."""

@@ -20,11 +20,12 @@ import pyarrow as pa
 from qpbenchmark.problem import Problem
 from qpbenchmark.problem_list import ProblemList
 
+from .defaults import EXPORT_FORMATS
 from .exceptions import ProblemFileError, QPBenchError
 from .io import META_KEY, qp_from_arrays, qp_meta, save_mat, save_qp
 from .qp import QP
 
-FORMATS = ("npz", "mat", "parquet")
+FORMATS = EXPORT_FORMATS
 
 TEST_SET_TEMPLATE = '''"""qpbench suite '{suite}' as a qpbenchmark test set: ``qpbenchmark {file} run``.
 

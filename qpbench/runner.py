@@ -12,6 +12,7 @@ from typing import Iterable, Iterator, Mapping, Sequence
 from tqdm import tqdm
 
 from .certificate import compute_certificate
+from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
 from .execution import make_executor
 from .qp import QP
@@ -42,7 +43,7 @@ class RunConfig:
 
     solvers: tuple[str, ...]
     profiles: tuple[str, ...]
-    repeats: int = 5
+    repeats: int = DEFAULT_REPEATS
     in_process: bool = False
     time_limit: float | None = None
 

@@ -3,7 +3,7 @@
 .. code-block:: python
 
     import pytest
-    from qpbench.testing import assert_certified, suite_problems
+    from .testing import assert_certified, suite_problems
 
     def test_my_solver_on_chapter_4():
         assert_certified(MySolver(), chapters=(4,), profile="mid")
@@ -20,15 +20,15 @@ from __future__ import annotations
 from typing import Sequence
 
 from .check import Finding, run_checks
+from .defaults import DEFAULT_PROFILE
 from .qp import QP
 from .solvers import Solver, get_solver
+from .suites import load_suite
 from .tolerances import get_profile
 
 
 def suite_problems(suite: str = "default", chapters: Sequence[int] | None = None) -> list[QP]:
     """The problems of ``suite`` (name or directory of .npz files), optionally only some chapters."""
-    from problems.suite import load_suite
-
     return [qp for qp in load_suite(suite) if chapters is None or qp.metadata.chapter in chapters]
 
 
@@ -37,7 +37,7 @@ def check_solver(
     problems: Sequence[QP] | None = None,
     suite: str = "default",
     chapters: Sequence[int] | None = None,
-    profile: str = "mid",
+    profile: str = DEFAULT_PROFILE,
 ) -> list[Finding]:
     """Everything ``solver`` (an object, a registered name or ``module:callable``) fails on the problems."""
     solver = get_solver(solver) if isinstance(solver, str) else solver
@@ -51,7 +51,7 @@ def assert_certified(
     problems: Sequence[QP] | None = None,
     suite: str = "default",
     chapters: Sequence[int] | None = None,
-    profile: str = "mid",
+    profile: str = DEFAULT_PROFILE,
 ) -> None:
     """Raise ``AssertionError`` listing every failed check of ``solver`` (see :func:`check_solver`)."""
     findings = check_solver(solver, problems, suite, chapters, profile)

@@ -19,17 +19,17 @@ import numpy as np
 import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
-from problems.claims import evaluate_claims
-from problems.errata import ERRATA
-from problems.scenarios import get_scenario
-from problems.simulation import loop_solver, simulate
-from problems.suite import load_suite
+from qpbench.problems.claims import evaluate_claims
+from qpbench.problems.errata import ERRATA
+from qpbench.problems.scenarios import get_scenario
+from qpbench.problems.simulation import loop_solver, simulate
+from qpbench.suites import load_suite
 from qpbench.reference import compute_reference
 from qpbench.results import load_results
 from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, flagged, summarize
 from qpbench.tolerances import PROFILES
-from rnn_solvers import RNNSolver
-from rnn_solvers.verification import verify
+from qpbench.rnn import RNNSolver
+from qpbench.rnn.verification import verify
 
 from .document import Code, Figure, Section, Table, Text, write_report
 from .figures import plot_closed_loop, plot_convergence, plot_time_distributions
@@ -38,8 +38,8 @@ from .figures import plot_closed_loop, plot_convergence, plot_time_distributions
 LOOPS = ("ch1-circle-repeatability-corrected", "ch2-circle", "ch3-fixed-points", "ch4-single-obstacle", "ch5-wall",
          "ch6-fixed-point")
 #: Chapter QP builders, whose docstrings give the formulation.
-BUILDERS = {1: "problems.ch1_repeatability", 2: "problems.ch2_mvn", 3: "problems.ch3_admittance",
-            4: "problems.ch4_obstacle", 5: "problems.ch5_compliance", 6: "problems.ch6_motion_force"}
+BUILDERS = {1: "qpbench.problems.ch1_repeatability", 2: "qpbench.problems.ch2_mvn", 3: "qpbench.problems.ch3_admittance",
+            4: "qpbench.problems.ch4_obstacle", 5: "qpbench.problems.ch5_compliance", 6: "qpbench.problems.ch6_motion_force"}
 #: Networks drawn in the convergence curves, per chapter.
 CURVES = {1: ("rnn-generic", "rnn-lvi"), 2: ("rnn-ch2-printed", "rnn-generic", "rnn-lvi-equilibrated"),
           3: ("rnn-ch3-corrected", "rnn-ch3-printed", "rnn-lvi"), 4: ("rnn-ch4-printed", "rnn-ch4-424-printed", "rnn-lvi"),

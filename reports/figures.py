@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402 - the backend is chosen first
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from problems.obstacles import HalfPlaneObstacle, PointObstacle  # noqa: E402
+from qpbench.problems.obstacles import HalfPlaneObstacle, PointObstacle  # noqa: E402
 
 DPI = 90
 

@@ -1,6 +1,6 @@
 """The book's projection recurrent neural networks as qpbench solvers.
 
-Importing this package registers, for every network of :data:`~rnn_solvers.variants.VARIANTS`,
+Importing this package registers, for every network of :data:`~qpbench.rnn.variants.VARIANTS`,
 a compiled explicit-Euler cold-start solver under the variant's name (``rnn-generic``,
 ``rnn-ch4-printed``, ...), plus reference integrations of the generic network, left out of the
 default ``qpbench run`` (name them with ``--solver``): ``rnn-generic-rk4``, ``rnn-generic-lsoda``

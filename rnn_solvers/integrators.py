@@ -1,7 +1,7 @@
 """Integrating a network: fixed-step Euler and RK4 (compiled or pure NumPy), SciPy's LSODA.
 
 ``integrate(network, xi, tau, max_steps, tol, method, backend)`` advances the state by
-``tau = h / eps`` per step (see :func:`rnn_solvers.network.stable_step` for the step rule)
+``tau = h / eps`` per step (see :func:`~qpbench.rnn.network.stable_step` for the step rule)
 and returns an :class:`Integration` saying how it ended.
 """
 

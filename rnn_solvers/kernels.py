@@ -3,7 +3,7 @@
 Each loop advances ``eps xi' = W (P(K xi + c) - xi)`` by ``tau = h / eps`` per step and stops
 when the natural residual ``|P(K xi + c) - xi|_inf`` reaches ``tol``, when the state stops
 being finite or grows past :data:`GROWTH_LIMIT`, or after ``max_steps``. The pure-NumPy loop in
-:mod:`rnn_solvers.integrators` is the readable reference; tests show both give the same
+:mod:`~qpbench.rnn.integrators` is the readable reference; tests show both give the same
 trajectory.
 """
 

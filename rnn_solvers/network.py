@@ -46,7 +46,7 @@ class AffineNetwork:
         Sizes of the blocks of ``xi = [x; l; mu]``.
     y_sign, z_sign :
         qpsolvers duals are ``y = y_sign * l`` and ``z = z_sign * mu`` (per row for an
-        equilibrated network, see :mod:`rnn_solvers.equilibration`).
+        equilibrated network, see :mod:`~qpbench.rnn.equilibration`).
     qp :
         The QP the network solves.
     nonlinear :

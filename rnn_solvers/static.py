@@ -45,7 +45,7 @@ class RNNSolver(Solver):
     Parameters
     ----------
     variant :
-        Key of :data:`~rnn_solvers.variants.VARIANTS` (``rnn-generic``, ``rnn-ch4-printed``, ...).
+        Key of :data:`~qpbench.rnn.variants.VARIANTS` (``rnn-generic``, ``rnn-ch4-printed``, ...).
     method :
         ``euler`` (what the book's simulations amount to), ``rk4`` or ``lsoda`` (SciPy reference).
     backend :
@@ -53,7 +53,7 @@ class RNNSolver(Solver):
     budget :
         Steps and RNN-time budget.
     tau :
-        Step in units of eps; ``None`` for :func:`~rnn_solvers.network.stable_step`.
+        Step in units of eps; ``None`` for :func:`~qpbench.rnn.network.stable_step`.
     history_every :
         If set, record ``(time in eps, natural residual, primal residual)`` every that many
         steps in ``result.extras["history"]`` and the primal state then in

@@ -31,7 +31,7 @@ class TrackingRNN(Solver):
     Parameters
     ----------
     variant :
-        Key of :data:`~rnn_solvers.variants.VARIANTS`.
+        Key of :data:`~qpbench.rnn.variants.VARIANTS`.
     eps :
         The network's time constant (s), e.g. 0.001 in Sect. 4.4.
     method :

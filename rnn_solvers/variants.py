@@ -1,6 +1,6 @@
 """The networks: generic projection RNN, LVI primal-dual RNN, and the chapters' forms as printed.
 
-Every builder maps a QP to an :class:`~rnn_solvers.network.AffineNetwork`. A chapter form
+Every builder maps a QP to an :class:`~qpbench.rnn.network.AffineNetwork`. A chapter form
 needs the chapter's structure (``P = I``, ``q = 0``, its named blocks) and raises
 :class:`~qpbench.exceptions.ProblemError` on another QP.
 """
@@ -214,7 +214,7 @@ def build_ch6_corrected(qp: QP) -> AffineNetwork:
 class Variant:
     """A registered network: its solver name, equations, builder and what the text says of it.
 
-    ``equilibrated`` variants build the network on :func:`~rnn_solvers.equilibration.equilibrate`'s
+    ``equilibrated`` variants build the network on :func:`~qpbench.rnn.equilibration.equilibrate`'s
     copy of the QP and map its state back to the original problem's duals.
     """
 

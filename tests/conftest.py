@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.scenarios import Ch4SingleObstacle
-from problems.simulation import simulate
-from problems.suite import load_suite, loop_solver_name
+from qpbench.problems.scenarios import Ch4SingleObstacle
+from qpbench.problems.simulation import simulate
+from qpbench.problems.suite import loop_solver_name
+from qpbench.suites import load_suite
 from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES

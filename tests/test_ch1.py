@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.ch1_repeatability import (
+from qpbench.problems.ch1_repeatability import (
     Ch1Inputs,
     build_ch1_qp,
     compute_pseudo_inverse_command,
     compute_repeatability_weight,
 )
-from problems.robots import planar4
-from problems.robots.planar4 import NOMINAL_LINK_LENGTHS
+from qpbench.problems.robots import planar4
+from qpbench.problems.robots.planar4 import NOMINAL_LINK_LENGTHS
 from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 from qpbench.tolerances import CHECKS

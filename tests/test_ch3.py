@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.ch3_admittance import Ch3Inputs, build_ch3_qp
-from problems.limits import JointLimits
-from problems.robots import iiwa
-from problems.robots.iiwa import NOMINAL_PARAMETERS
+from qpbench.problems.ch3_admittance import Ch3Inputs, build_ch3_qp
+from qpbench.problems.limits import JointLimits
+from qpbench.problems.robots import iiwa
+from qpbench.problems.robots.iiwa import NOMINAL_PARAMETERS
 from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 
@@ -62,8 +62,8 @@ def test_position_only_task_has_three_rows_and_jmpi_is_the_pseudo_inverse():
 
 def test_adaptation_moves_the_estimates_toward_the_true_interaction():
     """(3.11c) with eta along the inward normal: F = W^T eta, so K_p_hat climbs from 4500 toward 5000."""
-    from problems.scenarios import get_scenario
-    from problems.simulation import simulate
+    from qpbench.problems.scenarios import get_scenario
+    from qpbench.problems.simulation import simulate
     from qpbench.solvers import get_solver
     from qpbench.tolerances import PROFILES
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.ch5_compliance import Ch5Inputs, build_ch5_qp
-from problems.class_k import ClassK
-from problems.limits import JointLimits
-from problems.obstacles import HalfPlaneObstacle, compute_distances
-from problems.robots import planar4
+from qpbench.problems.ch5_compliance import Ch5Inputs, build_ch5_qp
+from qpbench.problems.class_k import ClassK
+from qpbench.problems.limits import JointLimits
+from qpbench.problems.obstacles import HalfPlaneObstacle, compute_distances
+from qpbench.problems.robots import planar4
 from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 

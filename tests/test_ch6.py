@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.ch6_motion_force import Ch6Inputs, build_ch6_qp, compute_task_matrix, compute_torque_gradient
-from problems.limits import JointLimits
-from problems.robots import planar4
-from problems.surfaces import ArcSurface, PlaneSurface, compute_contact_force
+from qpbench.problems.ch6_motion_force import Ch6Inputs, build_ch6_qp, compute_task_matrix, compute_torque_gradient
+from qpbench.problems.limits import JointLimits
+from qpbench.problems.robots import planar4
+from qpbench.problems.surfaces import ArcSurface, PlaneSurface, compute_contact_force
 from qpbench.certificate import compute_certificate
 from qpbench.diagnostics import compute_diagnostics
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.solvers import get_solver
 from qpbench.tolerances import CHECKS, PROFILES
-from rnn_solvers import Budget, RNNSolver
+from qpbench.rnn import Budget, RNNSolver
 
 #: Sect. 6.5.3 (4): the end effector starts on the fixed point x_d = [0.3, 0] (nudged off it).
 THETA = np.array([1.8850, -1.8850, -1.2566, 0.0]) + 0.01

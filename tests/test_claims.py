@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
-from problems.suite import loop_solver_name
+from qpbench.problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
+from qpbench.problems.suite import loop_solver_name
 from qpbench.solvers import get_solver
 
 
@@ -32,8 +32,8 @@ def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver
 
 def test_every_scenario_runs_a_second_with_a_reference_solver():
     """Every experiment of SCENARIOS builds its QPs and completes (short runs)."""
-    from problems.scenarios import SCENARIOS, get_scenario
-    from problems.simulation import simulate
+    from qpbench.problems.scenarios import SCENARIOS, get_scenario
+    from qpbench.problems.simulation import simulate
     from qpbench.tolerances import PROFILES
 
     for name in SCENARIOS:
@@ -43,6 +43,6 @@ def test_every_scenario_runs_a_second_with_a_reference_solver():
 
 
 def test_notes_name_existing_claims():
-    from problems.claims import NOTES
+    from qpbench.problems.claims import NOTES
 
     assert set(NOTES) <= {claim.key for claim in CLAIMS}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from problems.errata import ERRATA, OUTCOMES
+from qpbench.problems.errata import ERRATA, OUTCOMES
 from qpbench.cli import main
 
 

@@ -5,19 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.scenarios import Ch4SingleObstacle
-from problems.simulation import simulate
+from qpbench.problems.scenarios import Ch4SingleObstacle
+from qpbench.problems.simulation import simulate
 from qpbench.qp import QP, Constraint
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.solvers import get_solver, list_solvers
 from qpbench.tolerances import CHECKS, PROFILES
-from rnn_solvers import RNNSolver, TrackingRNN
-from rnn_solvers.batch import solve_batch
-from rnn_solvers.integrators import integrate
-from rnn_solvers.network import stable_step
-from rnn_solvers.variants import VARIANTS, build_generic
-from rnn_solvers.verification import VERDICTS, judge
+from qpbench.rnn import RNNSolver, TrackingRNN
+from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.integrators import integrate
+from qpbench.rnn.network import stable_step
+from qpbench.rnn.variants import VARIANTS, build_generic
+from qpbench.rnn.verification import VERDICTS, judge
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_ch5_network_as_printed_is_undefined_at_its_own_start(feasible):
 
 def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
     from qpbench.certificate import compute_certificate
-    from rnn_solvers.equilibration import equilibrate
+    from qpbench.rnn.equilibration import equilibrate
 
     qp, x_ref = feasible[6][0]
     scaled, scales = equilibrate(qp)
@@ -85,7 +85,7 @@ def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
 
 def test_lvi_needs_fewer_steps_than_the_projection_network_on_equilibrated_ch6(default_suite):
     """Merely PSD P (chapter 6): LVI-PDNN's (I + M^T) factor reaches the same verdicts in far fewer steps."""
-    from rnn_solvers.verification import verify
+    from qpbench.rnn.verification import verify
 
     ch6 = [qp for qp in default_suite if qp.problem_id.startswith("ch6-random")]
     detail, _ = verify(ch6, ["rnn-generic-equilibrated", "rnn-lvi-equilibrated"])
@@ -220,8 +220,8 @@ def test_residual_history_for_convergence_plots(feasible):
 ])
 def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, variant, seconds):
     """The closed loop with the network in tracking mode and the chapter's estimator updating each tick."""
-    from problems.scenarios import get_scenario
-    from problems.simulation import loop_solver
+    from qpbench.problems.scenarios import get_scenario
+    from qpbench.problems.simulation import loop_solver
 
     scenario = get_scenario(scenario_name, duration=seconds)
     trajectory = simulate(scenario, loop_solver(variant, scenario), PROFILES["mid"], reference=get_solver("daqp"))

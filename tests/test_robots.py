@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.robots import iiwa, jaco2, planar4
-from problems.robots.jaco2 import NOMINAL_PARAMETERS
-from problems.robots.planar4 import planar4_jacobian_oracle
+from qpbench.problems.robots import iiwa, jaco2, planar4
+from qpbench.problems.robots.jaco2 import NOMINAL_PARAMETERS
+from qpbench.problems.robots.planar4 import planar4_jacobian_oracle
 from qpbench.exceptions import ModelError
 from qpbench.tolerances import CHECKS
 

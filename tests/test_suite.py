@@ -6,7 +6,8 @@ from collections import Counter
 
 import numpy as np
 
-from problems.suite import HARVESTED, classify_active_set, load_suite
+from qpbench.problems.suite import HARVESTED, classify_active_set
+from qpbench.suites import load_suite
 from qpbench.tolerances import CHECKS
 
 

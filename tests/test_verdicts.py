@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from problems.suite import load_suite
+from qpbench.suites import load_suite
 from qpbench.certificate import compute_certificate
 from qpbench.check import run_checks
 from qpbench.cli import main
@@ -18,7 +18,7 @@ from qpbench.result import SolveStatus
 from qpbench.runner import RunConfig, run
 from qpbench.solvers import QpsolversSolver, get_solver, registry
 from qpbench.tolerances import PROFILES
-from rnn_solvers.variants import build_generic
+from qpbench.rnn.variants import build_generic
 
 MID = PROFILES["mid"]
 

@@ -3,7 +3,7 @@
 The acceleration-level controller (1.26): ``theta_dot_j`` integrates (1.26b) with the estimated
 Jacobian, the null-space term (1.26c) pulls towards ``theta_ini`` with the weight ``K(t)`` of
 (1.27), the lengths adapt by (1.26d) with the filtered signals (1.4)-(1.6). Each tick the QP of
-:mod:`problems.ch1_repeatability` gives ``theta_dot = theta_dot_j + (I - J^+ J) K alpha``.
+:mod:`qpbench.problems.ch1_repeatability` gives ``theta_dot = theta_dot_j + (I - J^+ J) K alpha``.
 Book parameters (Sect. 1.4.1): theta_ini = [pi/2, -pi/2, 0, 0], a_hat(0) = [0.25, 0.25, 0.12,
 0.18] m, k1 = k2 = k3 = 50, Gamma = 10, K_max = 10, lambda = 40; circle (1.4.2-1.4.3),
 cardioid (1.4.4), period T = pi s. Control period (ours): 1 ms.

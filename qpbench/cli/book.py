@@ -12,9 +12,9 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
-from problems.metrics import compute_metrics
-from problems.scenarios import SCENARIOS, get_scenario
-from problems.simulation import loop_solver, simulate
+from ..problems.metrics import compute_metrics
+from ..problems.scenarios import SCENARIOS, get_scenario
+from ..problems.simulation import loop_solver, simulate
 
 from ..exceptions import QPBenchError
 from ..runner import unique
@@ -49,8 +49,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_verify_rnn(args: argparse.Namespace) -> int:
     """Verdict of each network per chapter suite, and the ch. 4 closed loop with the RNN tracking."""
-    from rnn_solvers import VARIANTS
-    from rnn_solvers.verification import verify
+    from ..rnn import VARIANTS
+    from ..rnn.verification import verify
 
     variants = unique(args.variant) if args.variant else tuple(VARIANTS)
     unknown = [v for v in variants if v not in VARIANTS]
@@ -73,7 +73,7 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Benchmarks with ratios measured in this run (never timed assertions)."""
-    from rnn_solvers.benchmark import bench_batch, bench_closed_loop, bench_cold
+    from ..problems.benchmark import bench_batch, bench_closed_loop, bench_cold
 
     problems = load_problems(args.suite)[0]
     print("Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run):\n")
@@ -88,7 +88,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_claims(args: argparse.Namespace) -> int:
     """Run the scenarios behind the book's claims and print claim, book value, measurement, verdict."""
-    from problems.claims import evaluate_claims
+    from ..problems.claims import evaluate_claims
 
     get_solver(args.solver)  # an unknown name fails here
     rows = evaluate_claims(lambda scenario: loop_solver(args.solver, scenario))
@@ -103,7 +103,7 @@ def cmd_claims(args: argparse.Namespace) -> int:
 
 def cmd_errata(args: argparse.Namespace) -> int:
     """Print the errata ledger; with ``--demo``, run the printed and the used form side by side."""
-    from problems.errata import ERRATA, get_erratum
+    from ..problems.errata import ERRATA, get_erratum
 
     keys = [e.key for e in ERRATA] if args.demo and "all" in args.demo else unique(args.demo or [])
     chosen = [get_erratum(key) for key in keys]  # an unknown key fails here, before any work

@@ -49,7 +49,7 @@ def load_problems(suite: str) -> tuple[list, list[tuple[str, str]]]:
     with one warning line on stderr (it is returned among the ``(file, reason)`` pairs)."""
     import sys
 
-    from problems.suite import load_suite
+    from ..suites import load_suite
 
     invalid: list[tuple[str, str]] = []
     problems = load_suite(suite, invalid=invalid)

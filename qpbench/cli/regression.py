@@ -32,11 +32,16 @@ def cmd_check(args: argparse.Namespace) -> int:
     if baseline is not None:
         check_baseline_matches(baseline, args.baseline, args.suite, profile, args.chapter)
     problems, solvers = _setup(args)
-    _, findings = run_checks(problems, solvers, profile, args.repeats, baseline=baseline,
-                             max_slowdown=args.max_slowdown, progress=not args.no_progress, in_process=args.in_process)
+    rows, findings = run_checks(problems, solvers, profile, args.repeats, baseline=baseline,
+                                max_slowdown=args.max_slowdown, progress=not args.no_progress,
+                                in_process=args.in_process)
     for finding in findings:
         print(finding)
     verdict = f"{len(findings)} failure(s)" if findings else "all passed"
+    answers = rows[rows["solver"].isin(solvers)]
+    skipped = int(((answers["status"] == "unsupported") | ~answers["convex"].astype(bool)).sum())
+    if skipped:
+        verdict += f" ({skipped} of {len(answers)} answers not checked: unsupported or non-convex)"
     print(f"qpbench check: {len(solvers)} solver(s) x {len(problems)} problems at profile {profile.name}: {verdict}",
           file=sys.stderr if findings else sys.stdout)
     return 1 if findings else 0

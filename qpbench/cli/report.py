@@ -10,7 +10,7 @@ from .common import writable_dir
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write ``index.html`` and ``report.md`` for the results of ``qpbench run``."""
-    from reports import ReportOptions, build_report
+    from ..reports import ReportOptions, build_report
 
     start = time.perf_counter()
     index, markdown = build_report(args.results, args.out, ReportOptions(args.quick, args.loop_solver, args.suite))

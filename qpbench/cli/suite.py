@@ -11,8 +11,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from problems.suite import find_problem
-
 from ..cache import write_atomically
 from ..diagnostics import compute_diagnostics
 from ..export import FORMATS, export_suite
@@ -20,7 +18,9 @@ from ..io import save_qp
 from ..reference import compute_reference
 from ..results import write_results
 from ..runner import RunConfig, run, unique
+from ..plugins import plugin_errors
 from ..solvers import default_solvers, get_solver, list_solvers
+from ..suites import find_problem, list_suites
 from ..summary import format_table, render_markdown, summarize
 from ..tolerances import PROFILES, get_profile
 from .common import ABSOLUTE_HELP, add_execution_options, load_problems, positive_int, writable_dir
@@ -47,6 +47,10 @@ def cmd_list(args: argparse.Namespace) -> int:
         solvers = [get_solver(name) for name in list_solvers()]
         print(f"\nSolvers ({len(solvers)}):\n")
         print(format_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]})))
+    if args.what in ("suites", "all"):
+        print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz files")
+    for plugin, reason in plugin_errors().items():
+        print(f"\nplug-in {plugin} failed to load: {reason}")
     return 0
 
 
@@ -120,7 +124,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``list``, ``show``, ``run`` and ``export``."""
     p = sub.add_parser("list", help="list the suite's problems and the available solvers")
-    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers"), default="all")
+    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers", "suites"), default="all")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     p.set_defaults(func=cmd_list)
 

@@ -1,7 +1,8 @@
 """Solver registry: qpsolvers backends discovered at run time, plus registered solvers.
 
-Registered solvers come from plugin packages imported on first use (this project's
-``rnn_solvers``) and from :func:`register_solver` calls. A name ``module:callable`` loads a
+Registered solvers come from :func:`register_solver` calls, made by the plug-ins of the
+``qpbench.solvers`` entry-point group when they are first needed (this project's networks,
+``qpbench.rnn``, register that way; see :mod:`qpbench.plugins`). A name ``module:callable`` loads a
 user's solver without registering it: ``callable`` is a :class:`Solver` subclass or a
 zero-argument factory returning a :class:`Solver` (``qpbench run --solver mypkg.qp:MySolver``),
 imported from the Python path or the working directory.
@@ -17,24 +18,13 @@ from typing import Callable
 import qpsolvers
 
 from ..exceptions import SolverNotFound
+from ..plugins import load_plugins
 from .base import Solver
 from .jmpi import JmpiSolver
 from .qpsolvers_backend import QpsolversSolver
 
-#: Packages whose import registers solvers.
-PLUGINS = ("rnn_solvers",)
-
 _REGISTERED: dict[str, Callable[[], Solver]] = {}
 _NOT_DEFAULT: set[str] = set()
-_loaded = False
-
-
-def _load_plugins() -> None:
-    global _loaded
-    if not _loaded:
-        _loaded = True
-        for name in PLUGINS:
-            importlib.import_module(name)
 
 
 def register_solver(name: str, factory: Callable[[], Solver], default: bool = True) -> None:
@@ -54,7 +44,7 @@ def reference_backends() -> list[str]:
 
 def list_solvers() -> list[str]:
     """Names of every solver qpbench can run: installed backends, then registered ones."""
-    _load_plugins()
+    load_plugins("solvers")
     return reference_backends() + sorted(set(_REGISTERED) - set(reference_backends()))
 
 
@@ -76,7 +66,7 @@ def load_user_solver(spec: str) -> Solver:
     """
     module_name, _, attribute = spec.partition(":")
     if os.getcwd() not in sys.path:
-        sys.path.insert(0, os.getcwd())  # as ``python -m`` does: modules of the working directory
+        sys.path.append(os.getcwd())  # modules of the working directory, after the installed ones
     try:
         module = importlib.import_module(module_name)
     except Exception as error:  # noqa: BLE001 - a user's module may raise anything while it imports
@@ -111,7 +101,7 @@ def get_solver(name: str) -> Solver:
     """
     if ":" in name:
         return load_user_solver(name)
-    _load_plugins()
+    load_plugins("solvers")
     if name in _REGISTERED:
         solver = _REGISTERED[name]()
         solver.name = name  # results carry the name the solver was asked for by

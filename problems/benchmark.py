@@ -10,8 +10,8 @@ import time
 
 import pandas as pd
 
-from problems.scenarios import SCENARIOS
-from problems.simulation import simulate
+from qpbench.problems.scenarios import SCENARIOS
+from qpbench.problems.simulation import simulate
 from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference

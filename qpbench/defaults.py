@@ -1,0 +1,20 @@
+"""Defaults shared by the library and every command, defined once (and light to import).
+
+The tolerances themselves are in :mod:`qpbench.tolerances`; this module holds the choices a
+command makes when it is not told: which profile, how many timed solves, the solver that time
+ratios divide by, the slowdown that ``qpbench check`` accepts and the export formats.
+"""
+
+from __future__ import annotations
+
+#: Profile of the commands that solve at one accuracy (check, baseline, simulate, bench, ...).
+#: ``qpbench run`` solves at every profile unless told otherwise.
+DEFAULT_PROFILE = "mid"
+#: Timed solves per result, after one warm-up solve (their median is reported).
+DEFAULT_REPEATS = 5
+#: Solver whose wall time the time ratios divide by (fast, exact on small QPs).
+ANCHOR = "daqp"
+#: Default largest accepted growth of a time ratio against the baseline (1.5: 50 % slower).
+MAX_SLOWDOWN = 1.5
+#: Formats of ``qpbench export``.
+EXPORT_FORMATS = ("npz", "mat", "parquet")

@@ -1,0 +1,129 @@
+"""Suites: named sets of problems, built by registered builders and cached, or directories of files.
+
+Builders are registered with :func:`register_suite`, by the plug-ins of the ``qpbench.suites``
+entry-point group (this project's book suites, ``qpbench.problems``, register ``default`` that
+way; see :mod:`qpbench.plugins`). A built suite is cached as ``.npz`` files under
+``$QPBENCH_CACHE/suites/``, keyed by a hash of the code of qpbench and of the builder's package.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+from pathlib import Path
+from typing import Callable
+
+from .cache import cache_dir
+from .exceptions import ProblemFileError, ProblemNotFound, QPBenchError, SuiteError
+from .io import load_qp, save_qp
+from .plugins import load_plugins
+from .qp import QP
+
+SuiteBuilder = Callable[[], list[QP]]
+
+_SUITES: dict[str, SuiteBuilder] = {}
+
+
+def register_suite(name: str, builder: SuiteBuilder) -> None:
+    """Make ``builder()`` (a deterministic list of QPs with unique ids) the suite called ``name``."""
+    _SUITES[name] = builder
+
+
+def list_suites() -> list[str]:
+    """Names of the registered suites, sorted."""
+    load_plugins("suites")
+    return sorted(_SUITES)
+
+
+def code_hash(*modules: str) -> str:
+    """Hash of the ``.py`` files of qpbench and of the top-level packages of ``modules``."""
+    packages = {"qpbench"} | {module.partition(".")[0] for module in modules}
+    digest = hashlib.sha256()
+    for package in sorted(packages):
+        root = Path(sys.modules[package].__file__ or "").parent
+        for directory, _, files in sorted(os.walk(root, followlinks=True)):
+            for name in sorted(f for f in files if f.endswith(".py")):
+                digest.update((Path(directory) / name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
+    """Problems of suite ``name`` (a registered suite, or a directory of ``.npz`` problem files).
+
+    With ``invalid`` (a list), a file of a directory that is not a valid problem is skipped and
+    ``(file name, reason)`` appended to it: a bad file costs that problem, not the suite.
+
+    Raises
+    ------
+    ProblemNotFound
+        If ``name`` is neither a registered suite nor a directory holding ``.npz`` files.
+    QPBenchError
+        Without ``invalid``, if a file is not a valid problem; if two files share a problem id.
+    """
+    if name in list_suites():
+        return _built_suite(name, use_cache)
+    directory = Path(name)
+    files = sorted(directory.glob("*.npz")) if directory.is_dir() else []
+    if not files:
+        raise ProblemNotFound(f"unknown suite '{name}': expected one of {list_suites()} or a directory of .npz files")
+    problems, kept = [], []
+    for path in files:
+        try:
+            problems.append(load_qp(path))
+            kept.append(path)
+        except QPBenchError as error:
+            if invalid is None:
+                raise
+            invalid.append((path.name, str(error)))
+    _check_unique_ids(problems, [path.name for path in kept], str(directory))
+    if not problems:
+        raise ProblemNotFound(f"suite '{name}': none of its {len(files)} .npz files is a valid problem")
+    return problems
+
+
+def _built_suite(name: str, use_cache: bool) -> list[QP]:
+    """The registered suite ``name``, from the cache when its code has not changed."""
+    builder = _SUITES[name]
+    directory = cache_dir() / "suites" / f"{name}-{code_hash(builder.__module__)}"
+    index = directory / "index.txt"
+    if use_cache and index.is_file():
+        return [load_qp(directory / f"{pid}.npz") for pid in index.read_text().split()]
+    try:
+        problems = list(builder())
+    except Exception as error:  # noqa: BLE001 - a plug-in's builder may raise anything
+        raise SuiteError(f"suite '{name}': its builder {builder.__module__}.{builder.__qualname__} raised "
+                         f"{type(error).__name__}: {error}") from error
+    wrong = [type(qp).__name__ for qp in problems if not isinstance(qp, QP)]
+    if wrong or not problems:
+        raise SuiteError(f"suite '{name}': its builder must return a non-empty list of QP objects, got "
+                         f"{len(problems)} items" + (f" including {wrong[0]}" if wrong else ""))
+    _check_unique_ids(problems, [f"problem {i}" for i in range(len(problems))], f"suite '{name}'")
+    if use_cache:
+        directory.mkdir(parents=True, exist_ok=True)
+        for qp in problems:
+            save_qp(qp, directory / f"{qp.problem_id}.npz")
+        index.write_text("\n".join(qp.problem_id for qp in problems))
+    return problems
+
+
+def _check_unique_ids(problems: list[QP], sources: list[str], where: str) -> None:
+    """Raise if two problems share an id (results, references and diagnostics are keyed by it)."""
+    seen: dict[str, str] = {}
+    for qp, source in zip(problems, sources):
+        if qp.problem_id in seen:
+            raise ProblemFileError(
+                f"{where}: problem id '{qp.problem_id}' is used by both {seen[qp.problem_id]} and {source}; "
+                "ids must be unique within a suite"
+            )
+        seen[qp.problem_id] = source
+
+
+def find_problem(problem_id: str, suite: str = "default") -> QP:
+    """The problem ``problem_id`` of ``suite``, or the QP in the ``.npz`` file of that path."""
+    if problem_id.endswith(".npz") or Path(problem_id).is_file():
+        return load_qp(problem_id)
+    for qp in load_suite(suite):
+        if qp.problem_id == problem_id:
+            return qp
+    raise ProblemNotFound(f"no problem '{problem_id}' in suite '{suite}' (see `qpbench list`)")

@@ -1,0 +1,27 @@
+"""The architecture as a contract: the layers in pyproject.toml's [tool.importlinter] hold."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_layers_import_only_downwards():
+    # In a process of its own: import-linter reconfigures logging (it would silence qpbench's loggers).
+    linted = subprocess.run([str(Path(sys.executable).parent / "lint-imports"), "--config", str(ROOT / "pyproject.toml"),
+                             "--no-cache"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert linted.returncode == 0, linted.stdout + linted.stderr  # the report names each import that breaks a layer
+
+
+def test_the_wheel_installs_one_package_with_the_linked_folders(tmp_path):
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
+                    "--wheel-dir", str(tmp_path), str(ROOT)], check=True, capture_output=True, timeout=300)
+    (wheel,) = tmp_path.glob("qpbench-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")} == {"qpbench"}
+    for module in ("qpbench/problems/suite.py", "qpbench/rnn/network.py", "qpbench/reports/build.py"):
+        assert module in names  # the folders problems/, rnn_solvers/, reports/ travel inside qpbench
