@@ -20,7 +20,7 @@ run: $(BIN)/.installed
 	$(BIN)/qpbench report $(OUT) --out $(REPORT)
 
 test: $(BIN)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from qpbench.progress import progress_bar
 from qpbench.tolerances import CHECKS, PROFILES
 
 from .metrics import STEADY_AFTER, compute_metrics
@@ -262,7 +263,7 @@ def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS, r
     """
     runs = {} if runs is None else runs
     rows = []
-    for claim in claims:
+    for claim in progress_bar(claims, desc="qpbench claims", unit="claim"):
         row = {"claim": claim.key, "section": claim.section, "text": claim.text, "quantity": claim.quantity,
                "book": claim.book_value, "measured": np.nan}
         if claim.missing:

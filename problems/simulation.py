@@ -9,6 +9,7 @@ import pandas as pd
 
 from qpbench.certificate import compute_certificate
 from qpbench.exceptions import ScenarioError
+from qpbench.progress import progress_bar
 from qpbench.qp import QP
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
@@ -79,6 +80,7 @@ def simulate(
     profile: Profile,
     harvest_every: int | None = None,
     reference: Solver | None = None,
+    progress: bool = False,
 ) -> Trajectory:
     """Run ``scenario`` closed loop with ``solver`` in the loop (``reference`` solved alongside).
 
@@ -88,7 +90,8 @@ def simulate(
     On a tick where the solver finds no solution, the tick's status records the failure and
     the command falls back to the least-violation command (:func:`relax_equalities`, solved by
     the same solver): the joint velocity inside the inequalities and box that comes closest to
-    the task velocity. If that fails too, the arm holds still (zero velocity).
+    the task velocity. If that fails too, the arm holds still (zero velocity). ``progress``
+    draws a bar over the ticks (on a terminal).
     """
     steps = int(round(scenario.duration / scenario.dt))
     if not 1 <= steps <= MAX_TICKS:
@@ -100,7 +103,7 @@ def simulate(
     measures: dict[str, list[float]] = {}
     harvested = []
     solver.start_episode(scenario.dt)
-    for tick, t in enumerate(times):
+    for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
         problem_id = f"{scenario.name}-t{t:06.3f}"
         qp = scenario.build_qp(state, t, problem_id)
         result = solver.solve(qp, profile)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from qpbench.exceptions import ProblemNotFound
+from qpbench.progress import progress_bar
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver, reference_backends
@@ -218,22 +219,29 @@ HARVESTED = ("ch1-circle-estimation-filter-only", "ch3-fixed-points", "ch5-wall"
 
 
 def build_default_suite() -> list[QP]:
-    """Build the default suite from scratch (about 35 s)."""
-    rng = np.random.default_rng(SEED)
-    problems = (
-        harvest(Ch4SingleObstacle(), every=600)
-        + random_ch4(12, rng)
-        + harvest(Ch2Circle(), every=500)
-        + random_ch2(8, rng)
-        + random_ch6(8, rng)
-        + random_ch1(4, rng)
-        + random_ch3(6, rng)
-        + random_ch5(8, rng)
-    )
-    for name in HARVESTED:
-        scenario = get_scenario(name)
-        problems += harvest(scenario, every=int(round(scenario.duration / scenario.dt / 3)))
+    """Build the default suite from scratch (about 35 s, with a progress bar on a terminal)."""
+    rng = np.random.default_rng(SEED)  # one stream, drawn from in this order
+    parts = [
+        lambda: harvest(Ch4SingleObstacle(), every=600),
+        lambda: random_ch4(12, rng),
+        lambda: harvest(Ch2Circle(), every=500),
+        lambda: random_ch2(8, rng),
+        lambda: random_ch6(8, rng),
+        lambda: random_ch1(4, rng),
+        lambda: random_ch3(6, rng),
+        lambda: random_ch5(8, rng),
+        *[lambda name=name: _harvest_three_times(name) for name in HARVESTED],
+    ]
+    problems: list[QP] = []
+    for part in progress_bar(parts, desc="building suite 'default'", unit="part"):
+        problems += part()
     return problems
+
+
+def _harvest_three_times(name: str) -> list[QP]:
+    """The closed loop of scenario ``name`` harvested at its start, T/3 and 2T/3."""
+    scenario = get_scenario(name)
+    return harvest(scenario, every=int(round(scenario.duration / scenario.dt / 3)))
 
 
 register_suite("default", build_default_suite)

@@ -140,12 +140,13 @@ def compute_time_ratios(rows: pd.DataFrame, anchor: str = ANCHOR) -> dict[str, f
 
 
 def make_baseline(
-    rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR, chapters: Sequence[int] | None = None
+    rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR, chapters: Sequence[int] | None = None,
+    problem_ids: Sequence[str] | None = None,
 ) -> dict:
     """Baseline document: per solver its time ratio to ``anchor`` and how many answers it certified.
 
-    It records what the ratios were measured on (suite, profile, chapters: ``None`` for all),
-    so that :func:`check_baseline_matches` refuses a check of something else.
+    It records what the ratios were measured on (suite, profile, chapters and problem ids:
+    ``None`` for all), so that :func:`check_baseline_matches` refuses a check of something else.
     """
     ratios = compute_time_ratios(rows, anchor)
     solvers = {}
@@ -153,29 +154,35 @@ def make_baseline(
         solvers[solver] = {"time_ratio": ratios.get(solver, np.nan), "certified": int(group["certified"].sum()),
                            "problems": int(len(group))}
     return {"qpbench_baseline": 1, "suite": suite, "profile": profile.name, "anchor": anchor,
-            "chapters": sorted(chapters) if chapters else None, "solvers": solvers,
+            **_selection(chapters, problem_ids), "solvers": solvers,
             "environment": describe_environment()}
 
 
 def check_baseline_matches(baseline: dict, path: str | Path, suite: str, profile: Profile,
-                           chapters: Sequence[int] | None) -> None:
-    """Raise :class:`ResultsError` if ``baseline`` was saved for another suite, profile or chapter set.
+                           chapters: Sequence[int] | None, problem_ids: Sequence[str] | None = None) -> None:
+    """Raise :class:`ResultsError` if ``baseline`` was saved for another suite, profile or selection.
 
     Time ratios over other problems, or at another accuracy, are not comparable.
     """
-    asked = {"suite": suite, "profile": profile.name, "chapters": sorted(chapters) if chapters else None}
+    asked = {"suite": suite, "profile": profile.name, **_selection(chapters, problem_ids)}
     for key, value in asked.items():
-        saved = baseline.get(key, value if key == "chapters" else None)
+        saved = baseline.get(key, value if key in ("chapters", "problems") else None)
         if saved != value:
             raise ResultsError(
                 f"baseline {path} was saved for {_describe(key, saved)}, this check runs {_describe(key, value)}: "
-                f"save a new baseline with the same --suite/--profile/--chapter"
+                f"save a new baseline with the same --suite/--profile/--chapter/--problem"
             )
 
 
+def _selection(chapters: Sequence[int] | None, problem_ids: Sequence[str] | None) -> dict:
+    """The chapters and problem ids a run selected, ``None`` for all."""
+    return {"chapters": sorted(set(chapters)) if chapters else None,
+            "problems": sorted(set(problem_ids)) if problem_ids else None}
+
+
 def _describe(key: str, value: object) -> str:
-    if key == "chapters":
-        return "all chapters" if value is None else f"chapters {value}"
+    if key in ("chapters", "problems"):
+        return f"all {key}" if value is None else f"{key} {value}"
     return f"{key} {value}"
 
 

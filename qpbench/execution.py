@@ -25,6 +25,7 @@ from typing import Iterator
 
 import numpy as np
 
+from .capture import captured_output
 from .qp import QP
 from .result import SolveResult, SolveStatus
 from .solvers import Solver
@@ -32,6 +33,8 @@ from .tolerances import Profile
 
 #: Seconds a worker gets beyond the time limits of its solves before it is killed.
 GRACE = 2.0
+#: Key of :attr:`SolveResult.extras` that holds what the solver printed (banners, logs).
+OUTPUT_KEY = "solver_output"
 
 
 def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> SolveResult:
@@ -88,20 +91,24 @@ def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[
     """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
 
     A solve that finds no solution is timed once: repeating a failure measures nothing useful.
-    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call.
+    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call. What
+    the solver printed meanwhile is kept in ``result.extras[OUTPUT_KEY]``, not on the terminal.
     """
-    if solve_safely(solver, qp, profile).status in (SolveStatus.SOLVER_ERROR, SolveStatus.CRASHED):
-        repeats = 1  # a solver that raised is not timed again
-    times, result = [], None
-    for _ in range(max(repeats, 1)):
-        start = time.perf_counter()
-        result = solve_safely(solver, qp, profile)
-        elapsed = time.perf_counter() - start
-        if not result.wall_time >= 0:
-            result.wall_time = elapsed
-        times.append(result.wall_time)
-        if not result.found:
-            break
+    with captured_output() as output:
+        if solve_safely(solver, qp, profile).status in (SolveStatus.SOLVER_ERROR, SolveStatus.CRASHED):
+            repeats = 1  # a solver that raised is not timed again
+        times, result = [], None
+        for _ in range(max(repeats, 1)):
+            start = time.perf_counter()
+            result = solve_safely(solver, qp, profile)
+            elapsed = time.perf_counter() - start
+            if not result.wall_time >= 0:
+                result.wall_time = elapsed
+            times.append(result.wall_time)
+            if not result.found:
+                break
+    if output[0].strip():
+        result.extras = {**result.extras, OUTPUT_KEY: output[0]}
     return result, times
 
 

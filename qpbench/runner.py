@@ -3,25 +3,27 @@
 from __future__ import annotations
 
 import json
+import logging
 import statistics
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping, Sequence
 
-from tqdm import tqdm
 
 from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
-from .execution import make_executor
+from .execution import OUTPUT_KEY, make_executor
 from .qp import QP
+from .progress import progress_bar
 from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
 from .results import Journal, locked
 from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
 
+
+log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -133,12 +135,14 @@ def collect(
     for qp, name, profile in todo:
         by_solver.setdefault(name, []).append((qp, profile))
     try:
-        with tqdm(total=len(todo), desc=label, unit="solve", disable=not progress, file=sys.stderr) as bar:
+        with progress_bar(total=len(todo), desc=label, unit="solve", enabled=progress) as bar:
             for name, items in by_solver.items():
                 for (qp, profile), (result, times) in zip(items, executor.time_solves(solvers[name], items, repeats)):
                     if qp.problem_id not in known:
                         known[qp.problem_id] = compute_reference(qp), compute_diagnostics(qp)
                     bar.update()
+                    if result.extras.get(OUTPUT_KEY):
+                        log.debug("%s on %s printed:\n%s", name, qp.problem_id, result.extras[OUTPUT_KEY].rstrip())
                     yield result_row(result, times, profile, *known[qp.problem_id], name=name, repeats=repeats)
     finally:
         executor.close()

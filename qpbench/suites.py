@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 from typing import Callable
 
@@ -100,11 +102,32 @@ def _built_suite(name: str, use_cache: bool) -> list[QP]:
                          f"{len(problems)} items" + (f" including {wrong[0]}" if wrong else ""))
     _check_unique_ids(problems, [f"problem {i}" for i in range(len(problems))], f"suite '{name}'")
     if use_cache:
-        directory.mkdir(parents=True, exist_ok=True)
-        for qp in problems:
-            save_qp(qp, directory / f"{qp.problem_id}.npz")
-        index.write_text("\n".join(qp.problem_id for qp in problems))
+        _cache(problems, directory)
     return problems
+
+
+def _cache(problems: list[QP], directory: Path) -> None:
+    """Write the problems and their index into a fresh folder, then rename it to ``directory``.
+
+    Readers see a whole suite or none; of two processes that build the same suite at once
+    (parallel test workers), the first rename wins and the other's copy is dropped.
+    """
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=directory.parent, prefix=f".{directory.name}."))
+    try:
+        for qp in problems:
+            save_qp(qp, staging / f"{qp.problem_id}.npz")
+        (staging / "index.txt").write_text("\n".join(qp.problem_id for qp in problems))
+        if (directory / "index.txt").is_file():
+            return  # another process cached it meanwhile
+        if directory.exists():
+            shutil.rmtree(directory)  # a damaged copy without its index
+        os.rename(staging, directory)
+    except OSError:
+        if not (directory / "index.txt").is_file():
+            raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _check_unique_ids(problems: list[QP], sources: list[str], where: str) -> None:

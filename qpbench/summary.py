@@ -112,10 +112,53 @@ def failures(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def format_table(table: pd.DataFrame) -> str:
-    """Markdown table with compact floats."""
+    """Markdown table with compact floats (the full table, for files)."""
     if table.empty:
         return "(none)"
     return table.to_markdown(index=False, floatfmt=".3g")
+
+
+#: Columns a table printed on the terminal fits in.
+TERMINAL_WIDTH = 100
+#: Characters a text cell keeps at least when a terminal table is cut to fit.
+MIN_CELL = 16
+
+
+def terminal_table(table: pd.DataFrame, full: str = "", width: int = TERMINAL_WIDTH) -> str:
+    """:func:`format_table` cut to ``width`` columns: long text cells first (never the first
+    column's), then the last columns.
+
+    A line under a cut table says what was cut and where the full table is (``full``).
+    """
+    text = format_table(table)
+    table = table.copy()
+    cut = False
+    while _width(text) > width:  # cut the longest text cells to one common length, just enough
+        excess = _width(text) - width
+        cuttable = table.columns[1:]  # the first column names the row: never cut
+        lengths = [max((len(v) for v in table[c] if isinstance(v, str)), default=0) for c in cuttable] or [0]
+        limit = max(lengths)
+        while limit > MIN_CELL and sum(max(0, n - limit) for n in lengths) < excess:
+            limit -= 1
+        if limit == max(lengths):
+            break
+        for column in cuttable:
+            table[column] = [v[: limit - 1] + "~" if isinstance(v, str) and len(v) > limit else v
+                             for v in table[column]]
+        text, cut = format_table(table), True
+    dropped = []
+    while _width(text) > width and table.shape[1] > 2:
+        dropped.insert(0, str(table.columns[-1]))
+        table = table.iloc[:, :-1]
+        text = format_table(table)
+    if cut or dropped:
+        what = ["cells cut (~)"] * cut + ([f"columns {', '.join(dropped)} left out"] if dropped else [])
+        text += f"\n({'; '.join(what)} to fit {width} columns; full table: {full or 'write it with --out'})"
+    return text
+
+
+def _width(text: str) -> int:
+    return max(len(line) for line in text.splitlines())
 
 
 def render_markdown(

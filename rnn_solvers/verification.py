@@ -10,6 +10,7 @@ import pandas as pd
 
 from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
+from qpbench.progress import progress_bar
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.tolerances import CHECKS, PROFILES
@@ -86,7 +87,7 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
     copy's reference optimum (same minimizer set; certified with the copy's scaling).
     """
     rows = []
-    for original in problems:
+    for original in progress_bar(problems, desc="qpbench verify-rnn", unit="problem"):
         copies = {False: original, True: equilibrate(original)[0]}
         references = {}
         for variant in variants:

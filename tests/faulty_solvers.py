@@ -101,3 +101,13 @@ class CallsSysExit(Faulty):
 class CallsOsExit(Faulty):
     def misbehave(self, qp, result):
         os._exit(0)
+
+
+class Chatty(Faulty):
+    """Prints a banner through Python and straight to descriptors 1 and 2, as compiled solvers do."""
+
+    def misbehave(self, qp, result):
+        print("chatty banner via print")
+        os.write(1, b"chatty banner on fd 1\n")
+        os.write(2, b"chatty banner on fd 2\n")
+        return result

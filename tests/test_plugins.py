@@ -3,6 +3,7 @@ broken plug-ins and broken suite builders cost themselves, not the run."""
 
 from __future__ import annotations
 
+import logging
 import os
 import subprocess
 import sys
@@ -77,6 +78,7 @@ def test_broken_plugin_is_reported_and_costs_only_itself(monkeypatch, caplog):
     real = metadata.entry_points
     monkeypatch.setattr(plugins, "_loaded", set())
     monkeypatch.setattr(plugins, "_errors", {})
+    monkeypatch.setattr(logging.getLogger("qpbench"), "propagate", True)  # the CLI, run earlier, may own it
     monkeypatch.setattr(plugins.metadata, "entry_points",
                         lambda group: [_BrokenEntryPoint(), *real(group=group)])
     solvers = list_solvers()

@@ -1,17 +1,28 @@
-"""Command line: ``qpbench list | show | run | check | baseline | report | export | simulate | claims | verify-rnn | bench``.
+"""Command line: ``qpbench list | show | run | export | check | baseline | report | simulate | claims |
+errata | verify-rnn | bench``.
 
-One module per group of commands; each registers its sub-commands with ``add_parsers``.
+One module per group of commands; each declares its commands with
+:func:`~qpbench.cli.common.add_command` in ``add_parsers`` and imports what a command needs
+only when it runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from importlib import metadata
 from typing import Sequence
 
 from ..exceptions import QPBenchError
 from . import book, regression, report, suite
+from .common import HelpFormatter, add_output_options, configure_output
+
+EXAMPLES = """examples:
+  qpbench run --suite default --out results/default      # every solver, every profile
+  qpbench report results/default --out results/report    # HTML and Markdown report
+  qpbench check --solver daqp --chapter 4                 # exit 1 on an uncertified answer
+  qpbench COMMAND --help                                  # options, defaults and an example"""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -20,19 +31,26 @@ def build_parser() -> argparse.ArgumentParser:
         prog="qpbench",
         description="Build, solve, certify and time the velocity-level QPs of redundant-arm control "
                     "(the book's six chapters), with reference solvers and the book's RNNs.",
+        epilog=EXAMPLES, formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"qpbench {metadata.version('qpbench')}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in (suite, regression, report, book):
         module.add_parsers(sub)
+    for command in sub.choices.values():
+        add_output_options(command)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``qpbench`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    configure_output(args)
     try:
         return args.func(args)
     except QPBenchError as error:
         print(f"qpbench: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`qpbench list | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

@@ -1,9 +1,128 @@
-"""Helpers shared by the command modules."""
+"""Helpers shared by the command modules: one way to declare a command, its options and types.
+
+Nothing heavy is imported here or at the top of a command module (the commands import what
+they need when they run), so that ``qpbench --help`` answers in a fraction of a second.
+"""
 
 from __future__ import annotations
 
 import argparse
+import logging
 import math
+import sys
+from typing import Callable
+
+from ..defaults import DEFAULT_PROFILE, DEFAULT_REPEATS
+from ..tolerances import PROFILES
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help with each option's default where it has one, and the example epilog kept as written."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS, []) and "%(default)" not in text \
+                and action.option_strings:
+            text += " (default: %(default)s)"
+        return text
+
+
+def say(text: str, indent: int = 2) -> None:
+    """Print ``text`` wrapped to the terminal width, continuation lines indented."""
+    import textwrap
+
+    from ..summary import TERMINAL_WIDTH
+
+    print(textwrap.fill(text, width=TERMINAL_WIDTH, subsequent_indent=" " * indent, break_on_hyphens=False))
+
+
+def add_command(sub: argparse._SubParsersAction, name: str, summary: str, example: str,
+                func: Callable[[argparse.Namespace], int]) -> argparse.ArgumentParser:
+    """Declare the command ``name``: its one-line ``summary``, an ``example`` line and its function."""
+    parser = sub.add_parser(name, help=summary, description=summary, epilog=f"example:\n  {example}",
+                            formatter_class=HelpFormatter)
+    parser.set_defaults(func=func)
+    return parser
+
+
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    """``-v``, ``-q`` and ``--no-progress``, which every command takes."""
+    group = parser.add_argument_group("output")
+    group.add_argument("-v", "--verbose", action="count", default=0,
+                       help="more messages on stderr (-v: info, -vv: debug, solver output included)")
+    group.add_argument("-q", "--quiet", action="store_true", help="no progress bars; warnings and errors only")
+    group.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+class _StderrHandler(logging.StreamHandler):
+    """A log handler that writes to ``sys.stderr`` as it is at each message (tests replace it)."""
+
+    @property  # type: ignore[override]
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
+def configure_output(args: argparse.Namespace) -> None:
+    """Log level and progress bars of this process, from ``-v`` / ``-q`` / ``--no-progress``."""
+    from ..progress import set_progress
+
+    level = logging.ERROR if args.quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)]
+    logger = logging.getLogger("qpbench")
+    logger.setLevel(level)
+    logger.propagate = False  # qpbench's messages once, here (qpbenchmark gives the root logger a handler)
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("qpbench: %(levelname)s: %(message)s"))
+        logger.addHandler(handler)
+    args.no_progress = args.no_progress or args.quiet
+    set_progress(not args.no_progress)
+
+
+def add_profile_option(p: argparse.ArgumentParser, help: str = "accuracy profile") -> None:
+    """``--profile`` with the one default profile."""
+    p.add_argument("--profile", choices=list(PROFILES), default=DEFAULT_PROFILE, help=help)
+
+
+def add_repeats_option(p: argparse.ArgumentParser) -> None:
+    """``--repeats`` with the one default number of timed solves."""
+    p.add_argument("--repeats", type=positive_int, default=DEFAULT_REPEATS,
+                   help="timed solves per result, after one warm-up solve (their median is reported)")
+
+
+def add_selection_options(p: argparse.ArgumentParser) -> None:
+    """``--suite``, ``--chapter`` and ``--problem``: which problems a command takes (both filters apply)."""
+    p.add_argument("--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz files")
+    p.add_argument("--chapter", type=int, action="append", metavar="N", help="only chapter N's problems (repeat)")
+    p.add_argument("--problem", action="append", metavar="ID", help="only the problem ID (repeat)")
+
+
+def selected_problems(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
+    """The problems that ``--suite``, ``--chapter`` and ``--problem`` select, and the invalid files.
+
+    Raises
+    ------
+    QPBenchError
+        If the selection is empty, or names a problem the suite does not have.
+    """
+    from ..exceptions import ProblemNotFound
+
+    problems, invalid = load_problems(args.suite)
+    chapters, ids = getattr(args, "chapter", None), getattr(args, "problem", None)
+    if ids:
+        missing = sorted(set(ids) - {qp.problem_id for qp in problems})
+        if missing:
+            raise ProblemNotFound(f"no problem {', '.join(missing)} in suite '{args.suite}' (see `qpbench list`)")
+    chosen = [qp for qp in problems
+              if (not chapters or qp.metadata.chapter in chapters) and (not ids or qp.problem_id in ids)]
+    if not chosen:
+        asked = (f"chapter(s) {chapters}" if chapters else "") + (" and " if chapters and ids else "") + \
+            (f"problem(s) {ids}" if ids else "")
+        raise ProblemNotFound(f"no problem of suite '{args.suite}' is in {asked}")
+    return chosen, invalid
 
 #: Help of ``--absolute`` (run, check, baseline save).
 ABSOLUTE_HELP = ("judge residuals by absolute tolerances only (eps_rel = 0, qpbenchmark's convention; "
@@ -22,7 +141,11 @@ def positive_float(text: str) -> float:
 
 
 def positive_int(text: str) -> int:
-    value = int(text)
+    """An integer >= 1 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
     return value
@@ -47,8 +170,6 @@ def profile_from_args(args: argparse.Namespace, name: str):
 def load_problems(suite: str) -> tuple[list, list[tuple[str, str]]]:
     """The problems of ``suite``; a file of a suite directory that is not a valid problem is skipped
     with one warning line on stderr (it is returned among the ``(file, reason)`` pairs)."""
-    import sys
-
     from ..suites import load_suite
 
     invalid: list[tuple[str, str]] = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from .common import writable_dir
+from .common import add_command, writable_dir
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -21,11 +21,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``report``."""
-    p = sub.add_parser("report", help="self-contained HTML and Markdown report of runs")
+    p = add_command(sub, "report", "self-contained HTML and Markdown report of runs",
+                    "qpbench report results/default --out results/report", cmd_report)
     p.add_argument("results", nargs="*", default=["results/default"],
-                   help="run directories of `qpbench run` (default results/default)")
+                   help="run directories of `qpbench run` (default: results/default)")
     p.add_argument("--out", type=writable_dir, default="results/report", help="output directory (index.html, report.md, figures/)")
     p.add_argument("--suite", default="default", help="suite the RNN curves and verdicts use")
-    p.add_argument("--loop-solver", default="daqp", help="solver in the closed loops (default daqp)")
+    p.add_argument("--loop-solver", default="daqp", help="solver in the closed loops")
     p.add_argument("--quick", action="store_true", help="1 s closed loops, verdicts on 3 problems/chapter, no claims")
-    p.set_defaults(func=cmd_report)

@@ -3,50 +3,46 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
-from pathlib import Path
 
-import numpy as np
-import pandas as pd
-
-from ..cache import write_atomically
-from ..diagnostics import compute_diagnostics
-from ..export import FORMATS, export_suite
-from ..io import save_qp
-from ..reference import compute_reference
-from ..results import write_results
-from ..runner import RunConfig, run, unique
-from ..plugins import plugin_errors
-from ..solvers import default_solvers, get_solver, list_solvers
-from ..suites import find_problem, list_suites
-from ..summary import format_table, render_markdown, summarize
-from ..tolerances import PROFILES, get_profile
-from .common import ABSOLUTE_HELP, add_execution_options, load_problems, positive_int, writable_dir
+from ..defaults import EXPORT_FORMATS
+from ..tolerances import PROFILES
+from .common import (ABSOLUTE_HELP, add_command, add_execution_options, add_repeats_option, add_selection_options,
+                     load_problems, selected_problems, writable_dir)
 
 
-def _problems_table(suite: str) -> pd.DataFrame:
+def _problems_table(suite: str):
+    """One row per problem of ``suite``: id, chapter, variables, equality and inequality rows, diagnostics."""
+    import pandas as pd
+
+    from ..diagnostics import compute_diagnostics
+
     rows = []
     for qp in load_problems(suite)[0]:
         rows.append({
-            "problem": qp.problem_id, "chapter": qp.metadata.chapter, "scenario": qp.metadata.scenario,
-            "n": qp.n, "n_eq": qp.n_eq, "n_ineq": qp.n_ineq,
+            "problem": qp.problem_id, "ch": qp.metadata.chapter, "n": qp.n, "eq": qp.n_eq, "ineq": qp.n_ineq,
             "diagnostics": "; ".join(compute_diagnostics(qp).warnings),
         })
     return pd.DataFrame(rows)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    """Print the suite's problems and the available solvers."""
+    """Print the suite's problems, the available solvers and suites."""
+    import pandas as pd
+
+    from ..plugins import plugin_errors
+    from ..solvers import get_solver, list_solvers
+    from ..suites import list_suites
+    from ..summary import terminal_table
+
     if args.what in ("problems", "all"):
         table = _problems_table(args.suite)
         print(f"Problems of suite '{args.suite}' ({len(table)}):\n")
-        print(format_table(table))
+        print(terminal_table(table, full="`qpbench show PROBLEM`"))
     if args.what in ("solvers", "all"):
         solvers = [get_solver(name) for name in list_solvers()]
         print(f"\nSolvers ({len(solvers)}):\n")
-        print(format_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]})))
+        print(terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]})))
     if args.what in ("suites", "all"):
         print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz files")
     for plugin, reason in plugin_errors().items():
@@ -55,28 +51,41 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    """Print one problem: metadata, blocks, sizes, equations, diagnostics."""
+    """Print one problem: metadata, blocks, sizes, equations, diagnostics, reference optimum."""
+    import numpy as np
+    import pandas as pd
+
+    from ..diagnostics import compute_diagnostics
+    from ..io import save_qp
+    from ..reference import compute_reference
+    from ..suites import find_problem
+    from ..summary import terminal_table
+    from .common import say
+
     qp = find_problem(args.problem, args.suite)
     meta = qp.metadata
-    print(f"{qp.problem_id}: {meta.description}")
-    print(f"chapter {meta.chapter}, scenario '{meta.scenario}', t = {meta.t}, theta = {meta.theta}")
-    print(f"book equations: {' '.join(meta.equations)}")
+    theta = "-" if meta.theta is None else np.array2string(np.array(meta.theta), precision=4)
+    say(f"{qp.problem_id}: {meta.description}")
+    say(f"chapter {meta.chapter}, scenario '{meta.scenario}', t = {'-' if meta.t is None else f'{meta.t} s'}, "
+        f"theta = {theta} rad")
+    say(f"book equations: {' '.join(meta.equations)}")
     print(f"n = {qp.n} variables, {qp.n_eq} equality rows, {qp.n_ineq} inequality rows\n")
     blocks = [{"block": b.name, "kind": b.kind, "rows": f"{b.start}:{b.stop}", "size": b.size, "equation": b.equation}
               for b in qp.blocks]
     if qp.lb is not None:
         blocks.append({"block": qp.box_name, "kind": "box", "rows": "-", "size": qp.n, "equation": qp.box_equation})
-    print(format_table(pd.DataFrame(blocks)))
+    print(terminal_table(pd.DataFrame(blocks)))
     diagnostics = compute_diagnostics(qp).as_dict()
     print("\ndiagnostics:")
     for key, value in diagnostics.items():
-        print(f"  {key}: {value}")
+        say(f"  {key}: {value}", indent=4)
     reference = compute_reference(qp)
-    print(f"\nreference optimum: {reference.provenance}")
+    print()
+    say(f"reference optimum: {reference.provenance}")
     if reference.x is not None:
         print(f"  x* = {np.array2string(reference.x, precision=6, max_line_width=100)} (rad/s)")
-        print(f"  objective = {qp.objective(reference.x):.9g}, certified at high: {reference.certified}, "
-              f"unique: {reference.unique}")
+        say(f"  objective = {qp.objective(reference.x):.9g}, certified at high: {reference.certified}, "
+            f"unique: {reference.unique}", indent=4)
     if args.save:
         print(f"\nsaved to {save_qp(qp, args.save)}")
     return 0
@@ -84,13 +93,24 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the suite with the solvers and profiles asked for; write results and a summary."""
+    import json
+    import time
+    from pathlib import Path
+
+    from ..cache import write_atomically
+    from ..results import write_results
+    from ..runner import RunConfig, run, unique
+    from ..solvers import default_solvers, get_solver
+    from ..summary import render_markdown, summarize, terminal_table
+    from ..tolerances import get_profile
+
     solvers = unique(args.solver) if args.solver else tuple(default_solvers())
     for name in solvers:
         get_solver(name)  # unknown names fail here, before any work
-    profiles = [get_profile(name, absolute=args.absolute).name for name in unique(args.profile or sorted(PROFILES))]
+    profiles = [get_profile(name, absolute=args.absolute).name for name in unique(args.profile or list(PROFILES))]
     config = RunConfig(solvers, tuple(profiles), args.repeats, in_process=args.in_process, time_limit=args.time_limit)
     start = time.perf_counter()
-    problems, invalid = load_problems(args.suite)
+    problems, invalid = selected_problems(args)
     try:
         journal = run(problems, config, args.out, progress=not args.no_progress)
     except KeyboardInterrupt:
@@ -104,7 +124,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     environment = json.loads((path.parent / "environment.json").read_text())
     markdown = render_markdown(frame, environment, elapsed, invalid)
     write_atomically(path.parent / "summary.md", lambda temporary: Path(temporary).write_text(markdown))
-    print(format_table(summarize(frame)))
+    print(terminal_table(summarize(frame), full=str(path.parent / "summary.md")))
     print(f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
           f"wrote {path}, {path.parent / 'summary.md'}")
     return 0
@@ -112,6 +132,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Write the suite as .npz / .mat files or one qpbenchmark Parquet test set."""
+    from ..export import export_suite
+
     problems, _ = load_problems(args.suite)
     files = export_suite(problems, args.format, args.out, args.suite)
     print(f"exported {len(problems)} problems of suite '{args.suite}' as {args.format}: "
@@ -123,31 +145,32 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``list``, ``show``, ``run`` and ``export``."""
-    p = sub.add_parser("list", help="list the suite's problems and the available solvers")
-    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers", "suites"), default="all")
+    p = add_command(sub, "list", "list the suite's problems, the available solvers and suites",
+                    "qpbench list solvers", cmd_list)
+    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers", "suites"), default="all",
+                   help="what to list (default: all)")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
-    p.set_defaults(func=cmd_list)
 
-    p = sub.add_parser("show", help="show one problem: blocks, sizes, equations, diagnostics")
+    p = add_command(sub, "show", "show one problem: blocks, sizes, equations, diagnostics, reference optimum",
+                    "qpbench show ch4-single-obstacle-t00.600", cmd_show)
     p.add_argument("problem", help="problem id of the suite, or path to an .npz file")
-    p.add_argument("--suite", default="default")
-    p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
-    p.set_defaults(func=cmd_show)
-
-    p = sub.add_parser("run", help="solve the suite with every solver and profile, certify, time")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
-    p.add_argument("--solver", action="append", help="solver name (repeat; default: all installed)")
-    p.add_argument("--profile", action="append", choices=sorted(PROFILES), help="profile (repeat; default: all)")
+    p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
+
+    p = add_command(sub, "run", "solve the suite with every solver and profile: certify, time, write results",
+                    "qpbench run --solver daqp --solver rnn-generic --profile mid --chapter 4", cmd_run)
+    add_selection_options(p)
+    p.add_argument("--solver", action="append", help="solver name or module:callable (repeat; default: every "
+                                                      "default solver, see `qpbench list solvers`)")
+    p.add_argument("--profile", action="append", choices=list(PROFILES), help="profile (repeat; default: all)")
     p.add_argument("--out", type=writable_dir, default="results/default", help="output directory (resumed if it has results)")
-    p.add_argument("--repeats", type=positive_int, default=5, help="timed solves per result (default 5)")
+    add_repeats_option(p)
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     add_execution_options(p)
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("export", help="write the suite as npz / mat files or a qpbenchmark Parquet test set")
-    p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files")
-    p.add_argument("--format", choices=FORMATS, default="npz",
-                   help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set); default npz")
+    p = add_command(sub, "export", "write the suite as npz / mat files or a qpbenchmark Parquet test set",
+                    "qpbench export default --format parquet --out results/export", cmd_export)
+    p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files (default: default)")
+    p.add_argument("--format", choices=EXPORT_FORMATS, default="npz",
+                   help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set)")
     p.add_argument("--out", type=writable_dir, default="results/export", help="output directory")
-    p.set_defaults(func=cmd_export)
