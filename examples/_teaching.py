@@ -32,10 +32,16 @@ def solve_and_certify(qp: QP, solver_name: str, profile: str = "high") -> SolveR
         reference = compute_reference(qp)
         certificate = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=reference.x)
         failures = certificate.failures(PROFILES[profile])
-        distance = "no certified reference" if not reference.certified else (
-            f"distance to the reference {certificate.primal_distance:.1e} rad/s")
-        line += (f", certified at {profile}: {not failures}" + (f" (fails {', '.join(failures)})" if failures else "")
-                 + f", primal residual {certificate.primal_residual:.1e}, {distance}")
+        distance = (
+            "no certified reference"
+            if not reference.certified
+            else (f"distance to the reference {certificate.primal_distance:.1e} rad/s")
+        )
+        line += (
+            f", certified at {profile}: {not failures}"
+            + (f" (fails {', '.join(failures)})" if failures else "")
+            + f", primal residual {certificate.primal_residual:.1e}, {distance}"
+        )
     else:
         line += f" - {result.reason}"
     print(line)

@@ -15,8 +15,8 @@ from _teaching import duration, save_figure, solve_and_certify
 
 from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.tolerances import PROFILES
 from qpbench.reports.figures import plot_closed_loop
+from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch1-circle-repeatability-corrected", duration=duration(3 * np.pi))
 state = scenario.initial_state()
@@ -40,13 +40,16 @@ J, v = qp.A, qp.b
 J_pinv = np.linalg.pinv(J)
 K_alpha = -qp.q  # the objective is 1/2 ||x - (theta_dot_j + K alpha)||^2, see build_ch1_qp
 formula = J_pinv @ v + (np.eye(qp.n) - J_pinv @ J) @ K_alpha
-print(f"|daqp - formula| = {np.max(np.abs(daqp.x - formula)):.1e}, |jmpi - formula| = {np.max(np.abs(jmpi.x - formula)):.1e}")
+print(f"|daqp - formula| = {np.max(np.abs(daqp.x - formula)):.1e}")
+print(f"|jmpi - formula| = {np.max(np.abs(jmpi.x - formula)):.1e}")
 
 # %% [markdown]
 # ## Closed loop: the circle of Sect. 1.4.3, repeatability term as corrected (see the scenario)
 
 # %%
 trajectory = simulate(scenario, loop_solver("daqp", scenario), PROFILES["mid"])
-print(f"final tracking error {trajectory.measures['tracking_error'][-1]:.2e} m, "
-      f"joint drift {trajectory.measures['joint_drift'][-1]:.3f} rad")
+print(
+    f"final tracking error {trajectory.measures['tracking_error'][-1]:.2e} m, "
+    f"joint drift {trajectory.measures['joint_drift'][-1]:.3f} rad"
+)
 save_figure("ch1_repeatability.png", plot_closed_loop(trajectory, scenario, "daqp"))

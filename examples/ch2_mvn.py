@@ -16,10 +16,10 @@ from qpbench.problems.ch2_mvn import Ch2Inputs, build_ch2_qp
 from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import simulate
 from qpbench.reference import compute_reference
-from qpbench.solvers import get_solver
-from qpbench.tolerances import PROFILES
 from qpbench.reports.figures import plot_convergence
 from qpbench.rnn import RNNSolver
+from qpbench.solvers import get_solver
+from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch2-circle")
 # The book's start is 0.2 m off the circle and the first ticks are infeasible (the speed box is too

@@ -16,8 +16,8 @@ from _teaching import duration, qp_after, save_figure, solve_and_certify
 
 from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.tolerances import PROFILES
 from qpbench.reports.figures import plot_closed_loop
+from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch3-comparison", duration=duration(3.0))
 qp = qp_after("ch3-comparison", 0.3)  # the QP 0.3 s into the run (the first ticks are infeasible)

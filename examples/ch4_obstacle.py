@@ -13,14 +13,13 @@
 # and runs the projection network (4.15) to find it.
 
 # %%
-import numpy as np
 from _teaching import duration, save_figure, solve_and_certify
 
 from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_qp
 from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.tolerances import PROFILES
 from qpbench.reports.figures import plot_closed_loop
+from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch4-single-obstacle", duration=duration(15.0))
 
@@ -32,8 +31,19 @@ scenario = get_scenario("ch4-single-obstacle", duration=duration(15.0))
 # %%
 theta = scenario.theta0
 x_d, xd_dot = scenario.path(0.0)
-inputs = Ch4Inputs(scenario.robot, theta, x_d, xd_dot, scenario.k, scenario.limits, scenario.alpha,
-                   scenario.obstacles, scenario.d, scenario.g, t=0.0)
+inputs = Ch4Inputs(
+    scenario.robot,
+    theta,
+    x_d,
+    xd_dot,
+    scenario.k,
+    scenario.limits,
+    scenario.alpha,
+    scenario.obstacles,
+    scenario.d,
+    scenario.g,
+    t=0.0,
+)
 qp = build_ch4_qp(inputs, problem_id="ch4-example")
 print(qp)
 for block in qp.blocks:
@@ -54,6 +64,8 @@ for name in ("daqp", "rnn-ch4-printed", "rnn-ch4-424-printed"):
 
 # %%
 trajectory = simulate(scenario, loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
-print(f"min key-point distance {trajectory.measures['min_distance'].min():.4f} m (d = {scenario.d} m), "
-      f"final tracking error {trajectory.measures['tracking_error'][-1]:.2e} m")
+print(
+    f"min key-point distance {trajectory.measures['min_distance'].min():.4f} m (d = {scenario.d} m), "
+    f"final tracking error {trajectory.measures['tracking_error'][-1]:.2e} m"
+)
 save_figure("ch4_obstacle.png", plot_closed_loop(trajectory, scenario, "rnn-ch4-printed"))

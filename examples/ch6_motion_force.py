@@ -15,11 +15,11 @@
 # %%
 from _teaching import duration, qp_after, save_figure, solve_and_certify
 
+from qpbench.diagnostics import compute_diagnostics
 from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.diagnostics import compute_diagnostics
-from qpbench.tolerances import PROFILES
 from qpbench.reports.figures import plot_closed_loop
+from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch6-fixed-point", duration=duration(10.0))
 qp = qp_after("ch6-fixed-point", 3.0)  # the QP 3 s into the run (the first ticks are infeasible)

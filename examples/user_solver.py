@@ -31,13 +31,30 @@ class PiqpViaQpsolvers(Solver):
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve ``qp``; a failure is a result with its status, never an exception."""
         eps = profile.eps_abs
-        solution = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="piqp", eps_abs=eps, eps_rel=0.0,
-                                           check_duality_gap=True, eps_duality_gap_abs=eps, eps_duality_gap_rel=0.0)
+        solution = qpsolvers.solve_problem(
+            qp.to_qpsolvers(),
+            solver="piqp",
+            eps_abs=eps,
+            eps_rel=0.0,
+            check_duality_gap=True,
+            eps_duality_gap_abs=eps,
+            eps_duality_gap_rel=0.0,
+        )
         if not solution.found:
-            return SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED,
-                               reason="piqp found no solution")
-        return SolveResult(qp, self.name, self.version, profile.name, SolveStatus.SOLVED,
-                           x=self.perturb(solution.x), y=solution.y, z=solution.z, z_box=solution.z_box)
+            return SolveResult(
+                qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED, reason="piqp found no solution"
+            )
+        return SolveResult(
+            qp,
+            self.name,
+            self.version,
+            profile.name,
+            SolveStatus.SOLVED,
+            x=self.perturb(solution.x),
+            y=solution.y,
+            z=solution.z,
+            z_box=solution.z_box,
+        )
 
     def perturb(self, x: np.ndarray) -> np.ndarray:
         """The answer as sent (unchanged here)."""

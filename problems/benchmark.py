@@ -10,9 +10,9 @@ import time
 
 import pandas as pd
 
+from qpbench.certificate import compute_certificate
 from qpbench.problems.scenarios import SCENARIOS
 from qpbench.problems.simulation import simulate
-from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver
@@ -25,8 +25,14 @@ from .variants import VARIANTS
 REFERENCES = ("daqp", "osqp", "proxqp")
 #: Network run in the loop of each chapter's scenarios: the chapter's own (corrected where the
 #: printed one does not converge); chapter 1 (q != 0) and 6 (stiff, PSD) run generic networks.
-LOOP_VARIANTS = {1: "rnn-generic", 2: "rnn-ch2-printed", 3: "rnn-ch3-corrected", 4: "rnn-ch4-printed",
-                 5: "rnn-ch5-corrected", 6: "rnn-lvi-equilibrated"}
+LOOP_VARIANTS = {
+    1: "rnn-generic",
+    2: "rnn-ch2-printed",
+    3: "rnn-ch3-corrected",
+    4: "rnn-ch4-printed",
+    5: "rnn-ch5-corrected",
+    6: "rnn-lvi-equilibrated",
+}
 
 
 def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
@@ -55,8 +61,15 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
             solver = get_solver(name)
             timings = [_median_time(solver, qp, repeats) for qp in suite]
             ok = [t for t, certified in timings if certified]
-            rows.append({"chapter": chapter, "solver": name, "problems": len(suite), "certified": len(ok),
-                         "median_us": 1e6 * statistics.median(ok) if ok else float("nan")})
+            rows.append(
+                {
+                    "chapter": chapter,
+                    "solver": name,
+                    "problems": len(suite),
+                    "certified": len(ok),
+                    "median_us": 1e6 * statistics.median(ok) if ok else float("nan"),
+                }
+            )
     frame = pd.DataFrame(rows)
     daqp = frame[frame["solver"] == "daqp"].set_index("chapter")["median_us"]
     frame["ratio_to_daqp"] = frame["median_us"] / frame["chapter"].map(daqp)
@@ -74,8 +87,12 @@ def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, f
     start = time.perf_counter()
     _, _, outcomes, _ = solve_batch(group, variant, tol=PROFILES["mid"].primal)
     elapsed = time.perf_counter() - start
-    return {"variant": variant, "batch": len(group), "converged": outcomes.count("converged"),
-            "per_problem_us": 1e6 * elapsed / len(group)}
+    return {
+        "variant": variant,
+        "batch": len(group),
+        "converged": outcomes.count("converged"),
+        "per_problem_us": 1e6 * elapsed / len(group),
+    }
 
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
@@ -92,7 +109,14 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
         start = time.perf_counter()
         trajectory = simulate(scenario, TrackingRNN(variant, eps=scenario.eps), PROFILES["mid"])
         elapsed = time.perf_counter() - start
-        rows.append({"scenario": name, "solver": f"{variant}-tracking", "simulated_s": scenario.duration,
-                     "wall_s": elapsed, "real_time_factor": scenario.duration / elapsed,
-                     "failed_ticks": trajectory.failures})
+        rows.append(
+            {
+                "scenario": name,
+                "solver": f"{variant}-tracking",
+                "simulated_s": scenario.duration,
+                "wall_s": elapsed,
+                "real_time_factor": scenario.duration / elapsed,
+                "failed_ticks": trajectory.failures,
+            }
+        )
     return pd.DataFrame(rows)

@@ -84,12 +84,3 @@ def build_ch1_qp(inputs: Ch1Inputs, problem_id: str = "ch1", scenario: str = "")
         equalities=[Constraint("task", J_hat, inputs.v_ref, "(1.26b)")],
         metadata=Metadata(problem_id, 1, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )
-
-
-def compute_pseudo_inverse_command(inputs: Ch1Inputs) -> np.ndarray:
-    """The book's closed form ``J^+ v_ref + (I - J^+ J) K alpha`` (1.11c)/(1.26c), a test oracle."""
-    J = inputs.robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)
-    J_pinv = J.T @ np.linalg.inv(J @ J.T)
-    nominal = np.zeros(J.shape[1]) if inputs.x_nominal is None else inputs.x_nominal
-    null = np.eye(J.shape[1]) - J_pinv @ J
-    return J_pinv @ inputs.v_ref + null @ (nominal + inputs.K * (inputs.theta_ini - inputs.theta))

@@ -63,7 +63,6 @@ class Ch2Inputs:
     t: float | None = None
 
 
-
 def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "") -> QP:
     """Canonical QP of (2.10): ``P = I``, ``q = 0``, task equality, escape-velocity box."""
     n = inputs.robot.n
@@ -72,7 +71,9 @@ def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "")
     return QP.from_blocks(
         np.eye(n),
         np.zeros(n),
-        equalities=[Constraint("task", J_hat, compute_task_velocity(inputs.x, inputs.x_d, inputs.xd_dot, inputs.k), "(2.10b)")],
+        equalities=[
+            Constraint("task", J_hat, compute_task_velocity(inputs.x, inputs.x_d, inputs.xd_dot, inputs.k), "(2.10b)")
+        ],
         **escape_velocity_block(inputs.theta, inputs.limits, inputs.alpha, "(2.10c)"),
         metadata=Metadata(problem_id, 2, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )

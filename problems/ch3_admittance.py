@@ -93,8 +93,11 @@ def compute_admittance_velocity(inputs: Ch3Inputs) -> np.ndarray:
     normal_part = np.outer(n, n)
     force = -inputs.F_d * n  # pressing into the surface
     admittance = (force - inputs.K_p * (inputs.x - inputs.x_d)) / inputs.K_d
-    linear = inputs.xd_dot + normal_part @ admittance + (np.eye(3) - normal_part) @ (
-        inputs.k_position * (inputs.x_d - inputs.x))
+    linear = (
+        inputs.xd_dot
+        + normal_part @ admittance
+        + (np.eye(3) - normal_part) @ (inputs.k_position * (inputs.x_d - inputs.x))
+    )
     if not inputs.orientation:
         return linear
     angular = inputs.k_orientation * pin.log3(inputs.R_d @ inputs.R.T)
@@ -112,8 +115,9 @@ def build_ch3_qp(inputs: Ch3Inputs, problem_id: str = "ch3", scenario: str = "")
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
-        equalities=[Constraint("admittance", J if inputs.orientation else J[:3],
-                               compute_admittance_velocity(inputs), "(3.10b)")],
+        equalities=[
+            Constraint("admittance", J if inputs.orientation else J[:3], compute_admittance_velocity(inputs), "(3.10b)")
+        ],
         **escape_velocity_block(inputs.theta, inputs.limits, inputs.alpha, "(3.10c-d)"),
         metadata=Metadata(problem_id, 3, scenario, inputs.theta, inputs.t, EQUATIONS, description),
     )

@@ -93,7 +93,9 @@ def build_ch5_qp(inputs: Ch5Inputs, problem_id: str = "ch5", scenario: str = "")
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
-        equalities=[Constraint("compliance", robot.compute_jacobian(theta), compute_compliance_velocity(x, inputs), "(5.11b)")],
+        equalities=[
+            Constraint("compliance", robot.compute_jacobian(theta), compute_compliance_velocity(x, inputs), "(5.11b)")
+        ],
         inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(5.11d)")],
         **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(5.11c)"),
         metadata=Metadata(problem_id, 5, scenario, theta, inputs.t, EQUATIONS, description),

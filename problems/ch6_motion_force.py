@@ -115,8 +115,7 @@ def build_ch6_qp(inputs: Ch6Inputs, problem_id: str = "ch6", scenario: str = "")
     feedforward = J.T @ inputs.Fd_dot
     objective = "with" if inputs.torque_objective else "without"
     description = (
-        f"ch. 6 motion-force QP on {robot.name}, {objective} the torque-rate objective, "
-        f"k_f = {inputs.k_f:g} N/m"
+        f"ch. 6 motion-force QP on {robot.name}, {objective} the torque-rate objective, k_f = {inputs.k_f:g} N/m"
     )
     return QP.from_blocks(
         2.0 * AJ.T @ AJ,
@@ -126,8 +125,12 @@ def build_ch6_qp(inputs: Ch6Inputs, problem_id: str = "ch6", scenario: str = "")
             Constraint(
                 "torque_rate",
                 np.vstack([-H, H]),
-                np.concatenate([feedforward - inputs.beta * (inputs.tau_min - tau),
-                                inputs.beta * (inputs.tau_max - tau) - feedforward]),
+                np.concatenate(
+                    [
+                        feedforward - inputs.beta * (inputs.tau_min - tau),
+                        inputs.beta * (inputs.tau_max - tau) - feedforward,
+                    ]
+                ),
                 "(6.18)",
             )
         ],

@@ -19,14 +19,12 @@ class JointLimits:
     dtheta_max: np.ndarray
 
     @classmethod
-    def symmetric(cls, n: int, theta: float, dtheta: float) -> "JointLimits":
+    def symmetric(cls, n: int, theta: float, dtheta: float) -> JointLimits:
         """``|theta_i| <= theta``, ``|dtheta_i| <= dtheta`` for ``n`` joints."""
         return cls(np.full(n, -theta), np.full(n, theta), np.full(n, -dtheta), np.full(n, dtheta))
 
 
-def compute_escape_velocity_box(
-    theta: np.ndarray, limits: JointLimits, alpha: float
-) -> tuple[np.ndarray, np.ndarray]:
+def compute_escape_velocity_box(theta: np.ndarray, limits: JointLimits, alpha: float) -> tuple[np.ndarray, np.ndarray]:
     """Escape-velocity box, book (2.10c)/(4.11c).
 
     ``lb = max(alpha (theta_min - theta), dtheta_min)``,

@@ -67,8 +67,10 @@ def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...])
     """Closed-loop measures: ``min_distance`` and ``distance_<key point>`` to the nearest obstacle (m)."""
     key_points, _ = robot.compute_key_points(theta)
     nearest = compute_distances(key_points, obstacles).min(axis=1)
-    return {"min_distance": float(nearest.min()),
-            **{f"distance_{name}": float(d) for name, d in zip(robot.key_point_names, nearest)}}
+    return {
+        "min_distance": float(nearest.min()),
+        **{f"distance_{name}": float(d) for name, d in zip(robot.key_point_names, nearest)},
+    }
 
 
 def compute_obstacle_rows(
@@ -110,8 +112,9 @@ def compute_obstacle_rows(
     return rows.reshape(-1, n), bounds.reshape(-1)
 
 
-def obstacle_constraint(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...], d: float, g: ClassK,
-                        equation: str) -> Constraint:
+def obstacle_constraint(
+    robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...], d: float, g: ClassK, equation: str
+) -> Constraint:
     """The ``obstacle`` block ``J_o x <= B`` of ``robot``'s key points at ``theta`` ((4.11d), (5.11d))."""
     key_points, key_jacobians = robot.compute_key_points(theta)
     J_o, B = compute_obstacle_rows(key_points, key_jacobians, obstacles, d, g)

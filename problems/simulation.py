@@ -16,7 +16,6 @@ from qpbench.result import SolveStatus
 from qpbench.solvers import Solver, get_solver
 from qpbench.tolerances import Profile
 
-
 #: Most ticks one closed loop may run (an hour at 1 ms).
 MAX_TICKS = 3_600_000
 
@@ -95,8 +94,10 @@ def simulate(
     """
     steps = int(round(scenario.duration / scenario.dt))
     if not 1 <= steps <= MAX_TICKS:
-        raise ScenarioError(f"{scenario.name}: duration {scenario.duration:g} s is {steps} control periods of "
-                            f"{scenario.dt:g} s; expected 1 to {MAX_TICKS}")
+        raise ScenarioError(
+            f"{scenario.name}: duration {scenario.duration:g} s is {steps} control periods of "
+            f"{scenario.dt:g} s; expected 1 to {MAX_TICKS}"
+        )
     state = scenario.initial_state()
     n = state["theta"].shape[0]
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []

@@ -104,8 +104,15 @@ def random_ch4(count: int, rng: np.random.Generator) -> list[QP]:
             velocity = rng.normal(0.0, 0.05, 2) if i % 3 == 0 else None
             obstacles.append(PointObstacle(position, velocity))
         inputs = Ch4Inputs(
-            robot, theta, x + rng.normal(0.0, rng.uniform(0.005, 0.08), 2), rng.normal(0.0, 0.05, 2),
-            scenario.k, scenario.limits, scenario.alpha, tuple(obstacles), scenario.d,
+            robot,
+            theta,
+            x + rng.normal(0.0, rng.uniform(0.005, 0.08), 2),
+            rng.normal(0.0, 0.05, 2),
+            scenario.k,
+            scenario.limits,
+            scenario.alpha,
+            tuple(obstacles),
+            scenario.d,
             ClassK(kinds[i % len(kinds)], 200.0),
         )
         return build_ch4_qp(inputs, problem_id=problem_id, scenario="random")
@@ -122,9 +129,15 @@ def random_ch2(count: int, rng: np.random.Generator) -> list[QP]:
         theta = rng.uniform(-np.pi, np.pi, robot.n)
         x = robot.compute_position(theta)
         inputs = Ch2Inputs(
-            robot, theta, scenario.a_hat0 + rng.normal(0.0, 0.02, robot.n), x,
-            x + rng.normal(0.0, rng.uniform(0.005, 0.15), 3), rng.normal(0.0, 0.05, 3), scenario.k,
-            JointLimits.symmetric(robot.n, np.pi, 2.0), scenario.alpha,
+            robot,
+            theta,
+            scenario.a_hat0 + rng.normal(0.0, 0.02, robot.n),
+            x,
+            x + rng.normal(0.0, rng.uniform(0.005, 0.15), 3),
+            rng.normal(0.0, 0.05, 3),
+            scenario.k,
+            JointLimits.symmetric(robot.n, np.pi, 2.0),
+            scenario.alpha,
         )
         return build_ch2_qp(inputs, problem_id=problem_id, scenario="random")
 
@@ -152,9 +165,22 @@ def random_ch6(count: int, rng: np.random.Generator) -> list[QP]:
         k_f = CH6_STIFFNESS[i % 2]
         F = compute_contact_force(PlaneSurface(), x, np.zeros(2), k_f)
         inputs = Ch6Inputs(
-            robot, theta, np.array([0.3 + rng.normal(0.0, 0.005), 0.0]), np.array([rng.normal(0.0, 0.05), 0.0]),
-            F, np.array([0.0, -10.0 - rng.uniform(0.0, 10.0)]), np.zeros(2), PlaneSurface().frame(x), k_f,
-            8.0, 10.0, 10.0, limits, -10 * np.ones(robot.n), 10 * np.ones(robot.n), torque_objective=i % 4 < 2,
+            robot,
+            theta,
+            np.array([0.3 + rng.normal(0.0, 0.005), 0.0]),
+            np.array([rng.normal(0.0, 0.05), 0.0]),
+            F,
+            np.array([0.0, -10.0 - rng.uniform(0.0, 10.0)]),
+            np.zeros(2),
+            PlaneSurface().frame(x),
+            k_f,
+            8.0,
+            10.0,
+            10.0,
+            limits,
+            -10 * np.ones(robot.n),
+            10 * np.ones(robot.n),
+            torque_objective=i % 4 < 2,
         )
         problems.append(build_ch6_qp(inputs, problem_id=f"ch6-random-{i:02d}", scenario="random"))
     return problems
@@ -165,8 +191,14 @@ def random_ch1(count: int, rng: np.random.Generator) -> list[QP]:
     robot, theta_ini = planar4(), np.array([np.pi / 2, -np.pi / 2, 0.0, 0.0])
     problems = []
     for i in range(count):
-        inputs = Ch1Inputs(robot, theta_ini + rng.normal(0.0, 0.3, 4), theta_ini, np.array(NOMINAL_LINK_LENGTHS),
-                           rng.normal(0.0, 0.2, 2), float(rng.uniform(0.0, 10.0)))
+        inputs = Ch1Inputs(
+            robot,
+            theta_ini + rng.normal(0.0, 0.3, 4),
+            theta_ini,
+            np.array(NOMINAL_LINK_LENGTHS),
+            rng.normal(0.0, 0.2, 2),
+            float(rng.uniform(0.0, 10.0)),
+        )
         problems.append(build_ch1_qp(inputs, problem_id=f"ch1-random-{i:02d}", scenario="random"))
     return problems
 
@@ -181,11 +213,21 @@ def random_ch3(count: int, rng: np.random.Generator) -> list[QP]:
         placement = robot.compute_placement(theta)
         target = robot.compute_placement(start)
         inputs = Ch3Inputs(
-            robot, theta, iiwa_nominal.copy(), placement.translation, placement.rotation,
+            robot,
+            theta,
+            iiwa_nominal.copy(),
+            placement.translation,
+            placement.rotation,
             # near the contact equilibrium K_p (x - x_d) = -F_d n, where the admittance law is slow
             placement.translation + np.array([rng.normal(0.0, 0.01), rng.normal(0.0, 0.01), 20.0 / 4500.0]),
-            np.array([rng.normal(0.0, 0.05), rng.normal(0.0, 0.05), 0.0]), target.rotation,
-            np.array([0.0, 0.0, 1.0]), 20.0, 4500.0, 15.0, JointLimits.symmetric(7, np.inf, 2.0), 8.0,
+            np.array([rng.normal(0.0, 0.05), rng.normal(0.0, 0.05), 0.0]),
+            target.rotation,
+            np.array([0.0, 0.0, 1.0]),
+            20.0,
+            4500.0,
+            15.0,
+            JointLimits.symmetric(7, np.inf, 2.0),
+            8.0,
         )
         problems.append(build_ch3_qp(inputs, problem_id=f"ch3-random-{i:02d}", scenario="random"))
     return problems
@@ -195,10 +237,14 @@ def random_ch5(count: int, rng: np.random.Generator) -> list[QP]:
     """Planar arm near Sect. 5.4 starts, with the wall x = -0.05 or the corridor |y| <= 0.15."""
     robot = planar4()
     wall = (HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0])),)
-    corridor = (HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
-                HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])))
-    starts = {"wall": (np.array([1.57, -0.628, -0.524, -0.524]), wall, np.array([1.0, -1.0]) / np.sqrt(2.0)),
-              "corridor": (np.array([0.393, -1.05, 1.57, -0.785]), corridor, np.array([0.0, -1.0]))}
+    corridor = (
+        HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
+        HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])),
+    )
+    starts = {
+        "wall": (np.array([1.57, -0.628, -0.524, -0.524]), wall, np.array([1.0, -1.0]) / np.sqrt(2.0)),
+        "corridor": (np.array([0.393, -1.05, 1.57, -0.785]), corridor, np.array([0.0, -1.0])),
+    }
     problems = []
     for i in range(count):
         start, obstacles, direction = starts["wall" if i % 2 == 0 else "corridor"]
@@ -206,9 +252,18 @@ def random_ch5(count: int, rng: np.random.Generator) -> list[QP]:
         x = robot.compute_position(theta)
         inputs = Ch5Inputs(
             # x_d near the contact equilibrium K_p (x - x_d) = F_d of (5.3)
-            robot, theta, x - 20.0 * direction / 4000.0 + rng.normal(0.0, 0.002, 2), rng.normal(0.0, 0.05, 2),
-            20.0 * direction, 4000.0, 80.0,
-            JointLimits.symmetric(4, 3.0, 1.0), 8.0, obstacles, 0.01, ClassK("linear", 200.0),
+            robot,
+            theta,
+            x - 20.0 * direction / 4000.0 + rng.normal(0.0, 0.002, 2),
+            rng.normal(0.0, 0.05, 2),
+            20.0 * direction,
+            4000.0,
+            80.0,
+            JointLimits.symmetric(4, 3.0, 1.0),
+            8.0,
+            obstacles,
+            0.01,
+            ClassK("linear", 200.0),
         )
         problems.append(build_ch5_qp(inputs, problem_id=f"ch5-random-{i:02d}", scenario="random"))
     return problems

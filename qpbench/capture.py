@@ -13,8 +13,8 @@ import io
 import os
 import sys
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager, redirect_stderr, redirect_stdout
-from typing import Iterator
 
 _LIBC = ctypes.CDLL(None)
 

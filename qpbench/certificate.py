@@ -128,8 +128,10 @@ def describe_violations(violations: list[tuple[str, float, float]], profile: Pro
     """One line naming each failed field, its value and its limit at ``profile`` (empty if none)."""
     if not violations:
         return ""
-    parts = ["the problem is not convex" if name == "convexity" else f"{name} = {value:.3g} > {limit:.3g}"
-             for name, value, limit in violations]
+    parts = [
+        "the problem is not convex" if name == "convexity" else f"{name} = {value:.3g} > {limit:.3g}"
+        for name, value, limit in violations
+    ]
     return f"certificate fails at {profile.name}: " + ", ".join(parts)
 
 
@@ -185,8 +187,9 @@ def compute_certificate(
     for block in qp.ineq_blocks:
         rows = block.rows
         primal_blocks[block.name] = _max(np.maximum(-ineq_slack[rows], 0.0))
-        primal_scales[block.name] = (max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], qp.h[rows]))))
-                                     if block.size else 0.0)
+        primal_scales[block.name] = (
+            max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], qp.h[rows])))) if block.size else 0.0
+        )
         complementarity_blocks[block.name] = (
             _max(np.abs(z[rows]) * np.maximum(ineq_slack[rows], 0.0)) if z is not None else np.nan
         )
@@ -211,12 +214,14 @@ def compute_certificate(
         dual_infeasibility = _dual_infeasibility(qp, z, z_box)
         gap_terms = _duality_gap_terms(qp, x, y, z, z_box)
         duality_gap = float(abs(sum(gap_terms)))
-        scales.update({
-            "dual_residual": dual_scale,
-            "dual_infeasibility": dual_scale,
-            "complementarity": _complementarity_scale(qp, x, Gx, z, z_box),
-            "duality_gap": max(abs(t) for t in gap_terms),
-        })
+        scales.update(
+            {
+                "dual_residual": dual_scale,
+                "dual_infeasibility": dual_scale,
+                "complementarity": _complementarity_scale(qp, x, Gx, z, z_box),
+                "duality_gap": max(abs(t) for t in gap_terms),
+            }
+        )
 
     objective = qp.objective(x)
     primal_distance = objective_gap = None

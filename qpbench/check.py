@@ -9,21 +9,20 @@ anchor solver (DAQP) in the same run must not grow by more than ``max_slowdown``
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from .environment import describe_environment
 from .defaults import ANCHOR, MAX_SLOWDOWN
+from .environment import describe_environment
 from .exceptions import ResultsError
 from .qp import QP
 from .runner import collect
 from .solvers import Solver, get_solver
 from .tolerances import Profile
-
 
 
 @dataclass(frozen=True)
@@ -41,12 +40,18 @@ class Finding:
 
 
 def collect_rows(
-    problems: Sequence[QP], solvers: Mapping[str, Solver], profile: Profile, repeats: int = 1, progress: bool = False,
+    problems: Sequence[QP],
+    solvers: Mapping[str, Solver],
+    profile: Profile,
+    repeats: int = 1,
+    progress: bool = False,
     in_process: bool = False,
 ) -> pd.DataFrame:
     """Time and certify every solver on every problem at ``profile`` (rows of :func:`~qpbench.runner.collect`)."""
     todo = [(qp, name, profile) for qp in problems for name in solvers]
-    return pd.DataFrame(collect(todo, solvers, repeats, progress=progress, label="qpbench check", in_process=in_process))
+    return pd.DataFrame(
+        collect(todo, solvers, repeats, progress=progress, label="qpbench check", in_process=in_process)
+    )
 
 
 def run_checks(
@@ -104,8 +109,15 @@ def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]
             if solver in against_reference and row["reference_certified"]:
                 findings += _optimum_findings(row, profile)
         elif row["reference_certified"]:
-            findings.append(Finding(solver, problem, "status", f"{row['status']} ({row['reason']})",
-                                    "solved (the reference certifies an optimum)"))
+            findings.append(
+                Finding(
+                    solver,
+                    problem,
+                    "status",
+                    f"{row['status']} ({row['reason']})",
+                    "solved (the reference certifies an optimum)",
+                )
+            )
     return findings
 
 
@@ -140,7 +152,11 @@ def compute_time_ratios(rows: pd.DataFrame, anchor: str = ANCHOR) -> dict[str, f
 
 
 def make_baseline(
-    rows: pd.DataFrame, profile: Profile, suite: str, anchor: str = ANCHOR, chapters: Sequence[int] | None = None,
+    rows: pd.DataFrame,
+    profile: Profile,
+    suite: str,
+    anchor: str = ANCHOR,
+    chapters: Sequence[int] | None = None,
     problem_ids: Sequence[str] | None = None,
 ) -> dict:
     """Baseline document: per solver its time ratio to ``anchor`` and how many answers it certified.
@@ -151,15 +167,30 @@ def make_baseline(
     ratios = compute_time_ratios(rows, anchor)
     solvers = {}
     for solver, group in rows.groupby("solver"):
-        solvers[solver] = {"time_ratio": ratios.get(solver, np.nan), "certified": int(group["certified"].sum()),
-                           "problems": int(len(group))}
-    return {"qpbench_baseline": 1, "suite": suite, "profile": profile.name, "anchor": anchor,
-            **_selection(chapters, problem_ids), "solvers": solvers,
-            "environment": describe_environment()}
+        solvers[solver] = {
+            "time_ratio": ratios.get(solver, np.nan),
+            "certified": int(group["certified"].sum()),
+            "problems": int(len(group)),
+        }
+    return {
+        "qpbench_baseline": 1,
+        "suite": suite,
+        "profile": profile.name,
+        "anchor": anchor,
+        **_selection(chapters, problem_ids),
+        "solvers": solvers,
+        "environment": describe_environment(),
+    }
 
 
-def check_baseline_matches(baseline: dict, path: str | Path, suite: str, profile: Profile,
-                           chapters: Sequence[int] | None, problem_ids: Sequence[str] | None = None) -> None:
+def check_baseline_matches(
+    baseline: dict,
+    path: str | Path,
+    suite: str,
+    profile: Profile,
+    chapters: Sequence[int] | None,
+    problem_ids: Sequence[str] | None = None,
+) -> None:
     """Raise :class:`ResultsError` if ``baseline`` was saved for another suite, profile or selection.
 
     Time ratios over other problems, or at another accuracy, are not comparable.
@@ -176,8 +207,10 @@ def check_baseline_matches(baseline: dict, path: str | Path, suite: str, profile
 
 def _selection(chapters: Sequence[int] | None, problem_ids: Sequence[str] | None) -> dict:
     """The chapters and problem ids a run selected, ``None`` for all."""
-    return {"chapters": sorted(set(chapters)) if chapters else None,
-            "problems": sorted(set(problem_ids)) if problem_ids else None}
+    return {
+        "chapters": sorted(set(chapters)) if chapters else None,
+        "problems": sorted(set(problem_ids)) if problem_ids else None,
+    }
 
 
 def _describe(key: str, value: object) -> str:
@@ -214,10 +247,12 @@ def load_baseline(path: str | Path) -> dict:
         raise ResultsError(f"baseline {path}: 'anchor' must be a solver name and 'solvers' an object")
     for solver, entry in baseline["solvers"].items():
         ratio = entry.get("time_ratio") if isinstance(entry, dict) else entry
-        if not isinstance(entry, dict) or not (ratio is None or (isinstance(ratio, (int, float))
-                                                                  and not isinstance(ratio, bool) and ratio > 0)):
-            raise ResultsError(f"baseline {path}: solvers.{solver}.time_ratio must be a positive number or null, "
-                               f"got {ratio!r}")
+        if not isinstance(entry, dict) or not (
+            ratio is None or (isinstance(ratio, (int, float)) and not isinstance(ratio, bool) and ratio > 0)
+        ):
+            raise ResultsError(
+                f"baseline {path}: solvers.{solver}.time_ratio must be a positive number or null, got {ratio!r}"
+            )
     return baseline
 
 
@@ -230,6 +265,13 @@ def compare_to_baseline(rows: pd.DataFrame, baseline: dict, max_slowdown: float 
         if before is None or now is None or not np.isfinite(now):
             continue
         if now > max_slowdown * before:
-            findings.append(Finding(solver, f"the {baseline.get('suite', '')} suite", f"time ratio to {baseline['anchor']}",
-                                    f"{now:.3g}", f"{max_slowdown:g} x baseline {before:.3g}"))
+            findings.append(
+                Finding(
+                    solver,
+                    f"the {baseline.get('suite', '')} suite",
+                    f"time ratio to {baseline['anchor']}",
+                    f"{now:.3g}",
+                    f"{max_slowdown:g} x baseline {before:.3g}",
+                )
+            )
     return findings

@@ -89,8 +89,10 @@ def compute_diagnostics(qp: QP) -> Diagnostics:
     if asymmetry > RANK_RTOL * scale:
         warnings.append(f"P was not symmetric (max |P - P^T| = {asymmetry:.3g}): its symmetric part is the problem")
     if not psd:
-        warnings.append(f"P is indefinite (min eigenvalue {min_eig:.3g}): the QP is not convex, "
-                        "no answer is certified and there is no reference optimum")
+        warnings.append(
+            f"P is indefinite (min eigenvalue {min_eig:.3g}): the QP is not convex, "
+            "no answer is certified and there is no reference optimum"
+        )
     elif not pd:
         within = f", zero within the tolerance {qp.psd_tolerance:.3g} = 1e-10 ||P||" if min_eig < 0 else ""
         warnings.append(f"P is only positive semidefinite (min eigenvalue {min_eig:.3g}{within})")

@@ -5,13 +5,29 @@ from __future__ import annotations
 import os
 import platform
 import subprocess
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
 PACKAGES = (
-    "qpbench", "numpy", "scipy", "pin", "qpsolvers", "qpbenchmark", "cvxpy", "clarabel", "daqp",
-    "highspy", "osqp", "piqp", "proxsuite", "qpalm", "quadprog", "scs", "pandas", "pyarrow",
+    "qpbench",
+    "numpy",
+    "scipy",
+    "pin",
+    "qpsolvers",
+    "qpbenchmark",
+    "cvxpy",
+    "clarabel",
+    "daqp",
+    "highspy",
+    "osqp",
+    "piqp",
+    "proxsuite",
+    "qpalm",
+    "quadprog",
+    "scs",
+    "pandas",
+    "pyarrow",
 )
 
 
@@ -27,7 +43,10 @@ def _cpu() -> str:
 def _commit() -> str:
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
             cwd=Path(__file__).resolve().parent,
         )
         return out.stdout.strip() if out.returncode == 0 else "unknown"
@@ -44,7 +63,7 @@ def describe_environment() -> dict:
         except metadata.PackageNotFoundError:
             versions[name] = None
     return {
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "cpu": _cpu(),
         "cores": os.cpu_count(),
         "platform": platform.platform(),

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from queue import Empty
-from typing import Iterator
 
 import numpy as np
 
@@ -44,9 +44,16 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
     float vectors of the problem's sizes (an answer with NaN is a result: the certificate fails
     it). The error names the solver, the problem and the field.
     """
+
     def error(what: str) -> SolveResult:
-        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
-                           reason=f"solver '{solver.name}' on {qp.problem_id}: {what}")
+        return SolveResult(
+            qp,
+            solver.name,
+            solver.version,
+            profile.name,
+            SolveStatus.SOLVER_ERROR,
+            reason=f"solver '{solver.name}' on {qp.problem_id}: {what}",
+        )
 
     if not isinstance(value, SolveResult):
         return error(f"returned {type(value).__name__}, expected a SolveResult")
@@ -79,11 +86,23 @@ def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
     try:
         value = solver.solve(qp, profile)
     except SystemExit as error:  # the solver tried to end the process
-        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.CRASHED,
-                           reason=f"the solver called sys.exit({error.code!r})")
+        return SolveResult(
+            qp,
+            solver.name,
+            solver.version,
+            profile.name,
+            SolveStatus.CRASHED,
+            reason=f"the solver called sys.exit({error.code!r})",
+        )
     except Exception as error:  # noqa: BLE001 - a solver's bug costs one result, never the run
-        return SolveResult(qp, solver.name, solver.version, profile.name, SolveStatus.SOLVER_ERROR,
-                           reason=f"{type(error).__name__}: {error}")
+        return SolveResult(
+            qp,
+            solver.name,
+            solver.version,
+            profile.name,
+            SolveStatus.SOLVER_ERROR,
+            reason=f"{type(error).__name__}: {error}",
+        )
     return checked_result(value, qp, solver, profile)
 
 
@@ -190,14 +209,21 @@ class IsolatedExecutor:
                     continue
                 if outcome is None:
                     self._kill()
-                    status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker killed"
+                    status, reason = (
+                        SolveStatus.TIMEOUT,
+                        f"no answer within the hard limit of {limit:.3g} s: worker killed",
+                    )
                 elif isinstance(outcome, BrokenProcessPool):
                     self._kill()
                     status, reason = SolveStatus.CRASHED, f"worker died: {_exit_codes(outcome)}"
                 else:  # raised in the worker outside the solve (unpickling the solver, ...)
                     status, reason = SolveStatus.CRASHED, f"{type(outcome).__name__}: {outcome}"
-                yield SolveResult(qp, solver.name, solver.version, profile.name, status, reason=reason,
-                                  wall_time=elapsed), [elapsed]
+                yield (
+                    SolveResult(
+                        qp, solver.name, solver.version, profile.name, status, reason=reason, wall_time=elapsed
+                    ),
+                    [elapsed],
+                )
                 done += 1
                 break  # the rest of the batch goes to a fresh worker
 
@@ -240,4 +266,3 @@ def _exit_codes(error: Exception) -> str:
 def make_executor(in_process: bool = False) -> InProcessExecutor | IsolatedExecutor:
     """The executor of a run: isolated by default, in this process with ``in_process``."""
     return InProcessExecutor() if in_process else IsolatedExecutor()
-

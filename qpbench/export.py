@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -112,10 +112,15 @@ def read_parquet(path: str | Path) -> list[QP]:
         source = f"{path}:{row.name}"
         try:
             n = np.asarray(row.q).size
-            arrays = {key: _matrix(getattr(row, key), n) if key in ("P", "G", "A") else getattr(row, key)
-                      for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
-            meta = (json.loads(getattr(row, META_KEY)) if META_KEY in frame.columns
-                    else {"metadata": {"problem_id": str(row.name)}})
+            arrays = {
+                key: _matrix(getattr(row, key), n) if key in ("P", "G", "A") else getattr(row, key)
+                for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")
+            }
+            meta = (
+                json.loads(getattr(row, META_KEY))
+                if META_KEY in frame.columns
+                else {"metadata": {"problem_id": str(row.name)}}
+            )
         except (TypeError, ValueError) as error:  # json errors are ValueErrors
             raise ProblemFileError(f"{source}: bad row ({type(error).__name__}: {error})") from None
         problems.append(qp_from_arrays(arrays, meta, source))
@@ -127,10 +132,16 @@ def write_test_set(parquet: Path, problems: Sequence[QP], suite: str) -> Path:
     name = parquet.stem
     path = parquet.with_suffix(".py")
     chapters = ", ".join(str(c) for c in sorted({qp.metadata.chapter for qp in problems if qp.metadata.chapter}))
-    path.write_text(TEST_SET_TEMPLATE.format(  # every inserted text is a safe identifier or a number
-        suite=_identifier(suite), file=path.name, parquet=parquet.name, class_name=name.title().replace("_", ""),
-        count=len(problems), chapters=chapters or "-",
-    ))
+    path.write_text(
+        TEST_SET_TEMPLATE.format(  # every inserted text is a safe identifier or a number
+            suite=_identifier(suite),
+            file=path.name,
+            parquet=parquet.name,
+            class_name=name.title().replace("_", ""),
+            count=len(problems),
+            chapters=chapters or "-",
+        )
+    )
     return path
 
 

@@ -39,8 +39,9 @@ def max_elements() -> int:
     try:
         return int(os.environ.get(MAX_ELEMENTS_VARIABLE, 10_000_000))
     except ValueError:
-        raise ProblemFileError(f"${MAX_ELEMENTS_VARIABLE} must be a whole number, "
-                               f"got {os.environ[MAX_ELEMENTS_VARIABLE]!r}") from None
+        raise ProblemFileError(
+            f"${MAX_ELEMENTS_VARIABLE} must be a whole number, got {os.environ[MAX_ELEMENTS_VARIABLE]!r}"
+        ) from None
 
 
 def qp_arrays(qp: QP) -> dict[str, np.ndarray]:
@@ -60,13 +61,15 @@ def qp_arrays(qp: QP) -> dict[str, np.ndarray]:
 
 def qp_meta(qp: QP) -> str:
     """Blocks, box name and metadata of ``qp`` as the JSON string stored under ``qpbench``."""
-    return json.dumps({
-        "eq_blocks": [asdict(b) for b in qp.eq_blocks],
-        "ineq_blocks": [asdict(b) for b in qp.ineq_blocks],
-        "box_name": qp.box_name,
-        "box_equation": qp.box_equation,
-        "metadata": asdict(qp.metadata),
-    })
+    return json.dumps(
+        {
+            "eq_blocks": [asdict(b) for b in qp.eq_blocks],
+            "ineq_blocks": [asdict(b) for b in qp.ineq_blocks],
+            "box_name": qp.box_name,
+            "box_equation": qp.box_equation,
+            "metadata": asdict(qp.metadata),
+        }
+    )
 
 
 def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: object, source: str) -> QP:
@@ -104,13 +107,21 @@ def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: object, source: s
 
 
 #: Types of the metadata fields a problem file may carry (JSON types).
-META_TYPES = {"problem_id": (str,), "chapter": (int, type(None)), "scenario": (str,), "theta": (list, type(None)),
-              "t": (int, float, type(None)), "equations": (list,), "description": (str,)}
+META_TYPES = {
+    "problem_id": (str,),
+    "chapter": (int, type(None)),
+    "scenario": (str,),
+    "theta": (list, type(None)),
+    "t": (int, float, type(None)),
+    "equations": (list,),
+    "description": (str,),
+}
 BLOCK_TYPES = {"name": (str,), "kind": (str,), "start": (int,), "stop": (int,), "equation": (str,)}
 
 
 def _checked_meta(meta: object, source: str) -> dict:
     """``meta`` if it is a well-typed ``qpbench`` metadata object, else :class:`ProblemFileError` naming the field."""
+
     def bad(field: str, what: str) -> ProblemFileError:
         return ProblemFileError(f"{source}: bad '{META_KEY}' metadata: {field} {what}")
 
@@ -181,16 +192,23 @@ def _check_npz_sizes(path: Path) -> None:
         with zipfile.ZipFile(path) as archive:
             for info in archive.infolist():
                 if info.file_size > 8 * limit + 4096:
-                    raise ProblemFileError(f"{path}: member '{info.filename}' inflates to {info.file_size} bytes, "
-                                           f"more than {limit} floats (${MAX_ELEMENTS_VARIABLE})")
+                    raise ProblemFileError(
+                        f"{path}: member '{info.filename}' inflates to {info.file_size} bytes, "
+                        f"more than {limit} floats (${MAX_ELEMENTS_VARIABLE})"
+                    )
                 with archive.open(info) as stream:
                     version = np.lib.format.read_magic(stream)
-                    read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
-                                   else np.lib.format.read_array_header_2_0)
+                    read_header = (
+                        np.lib.format.read_array_header_1_0
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0
+                    )
                     shape, _, dtype = read_header(stream)
                 if not dtype.hasobject and math.prod(shape) > limit:  # object arrays are never read (no pickle)
-                    raise ProblemFileError(f"{path}: '{info.filename}' declares shape {shape}, more than {limit} "
-                                           f"elements (${MAX_ELEMENTS_VARIABLE})")
+                    raise ProblemFileError(
+                        f"{path}: '{info.filename}' declares shape {shape}, more than {limit} "
+                        f"elements (${MAX_ELEMENTS_VARIABLE})"
+                    )
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
         raise ProblemFileError(f"{path}: not a readable .npz file ({type(error).__name__}: {error})") from None
 
@@ -215,12 +233,21 @@ def load_mat(path: str | Path) -> QP:
     try:
         for name, shape, _ in scipy.io.whosmat(path):  # declared sizes, before anything is read
             if math.prod(shape) > limit:
-                raise ProblemFileError(f"{path}: '{name}' declares shape {shape}, more than {limit} elements "
-                                       f"(${MAX_ELEMENTS_VARIABLE})")
+                raise ProblemFileError(
+                    f"{path}: '{name}' declares shape {shape}, more than {limit} elements (${MAX_ELEMENTS_VARIABLE})"
+                )
         data = scipy.io.loadmat(path)
         arrays = {key: np.asarray(data[key], dtype=float) for key in KEYS if key in data}
         meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
-    except (OSError, ValueError, TypeError, EOFError, IndexError, NotImplementedError, scipy.io.matlab.MatReadError) as error:
+    except (
+        OSError,
+        ValueError,
+        TypeError,
+        EOFError,
+        IndexError,
+        NotImplementedError,
+        scipy.io.matlab.MatReadError,
+    ) as error:
         raise ProblemFileError(f"{path}: not a readable .mat file ({type(error).__name__}: {error})") from None
     for key in ("q", "h", "b", "lb", "ub"):  # MATLAB vectors are columns
         if key in arrays:
@@ -241,7 +268,9 @@ def _existing(path: str | Path) -> Path:
     try:
         str(path).encode("utf-8")
     except UnicodeEncodeError:
-        raise ProblemFileError(f"{str(path).encode('utf-8', 'surrogateescape')!r}: the file name is not valid UTF-8") from None
+        raise ProblemFileError(
+            f"{str(path).encode('utf-8', 'surrogateescape')!r}: the file name is not valid UTF-8"
+        ) from None
     if not path.is_file():
         raise ProblemFileError(f"{path}: no such file")
     return path

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import sys
-from typing import Iterable, TypeVar
+from collections.abc import Iterable
+from typing import TypeVar
 
 from tqdm import tqdm
 
@@ -18,12 +19,20 @@ def set_progress(enabled: bool) -> None:
     _enabled = enabled
 
 
-def progress_bar(iterable: Iterable[T] | None = None, *, desc: str, unit: str, total: int | None = None,
-                 enabled: bool = True) -> tqdm:
+def progress_bar(
+    iterable: Iterable[T] | None = None, *, desc: str, unit: str, total: int | None = None, enabled: bool = True
+) -> tqdm:
     """A bar on stderr over ``iterable`` (or updated by hand up to ``total``).
 
     It is drawn only when stderr is a terminal and neither ``enabled`` nor :func:`set_progress`
     turned it off.
     """
-    return tqdm(iterable, desc=desc, unit=unit, total=total, file=sys.stderr, dynamic_ncols=True,
-                disable=None if (enabled and _enabled) else True)
+    return tqdm(
+        iterable,
+        desc=desc,
+        unit=unit,
+        total=total,
+        file=sys.stderr,
+        dynamic_ncols=True,
+        disable=None if (enabled and _enabled) else True,
+    )

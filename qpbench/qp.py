@@ -18,9 +18,10 @@ certificate and the next solver see.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 import qpsolvers
@@ -152,6 +153,21 @@ class QP:
     A solver that needs to write takes a copy (:meth:`to_qpsolvers` gives one).
     """
 
+    P: np.ndarray
+    P_asymmetry: float
+    q: np.ndarray
+    G: np.ndarray | None
+    h: np.ndarray | None
+    A: np.ndarray | None
+    b: np.ndarray | None
+    lb: np.ndarray | None
+    ub: np.ndarray | None
+    eq_blocks: tuple[Block, ...]
+    ineq_blocks: tuple[Block, ...]
+    box_name: str
+    box_equation: str
+    metadata: Metadata
+
     def __init__(
         self,
         P: np.ndarray,
@@ -183,7 +199,13 @@ class QP:
         fields = {
             "P_asymmetry": float(np.max(np.abs(P - P.T))),
             "P": 0.5 * (P + P.T),
-            "q": q, "G": G, "h": h, "A": A, "b": b, "lb": lb, "ub": ub,
+            "q": q,
+            "G": G,
+            "h": h,
+            "A": A,
+            "b": b,
+            "lb": lb,
+            "ub": ub,
             "eq_blocks": _blocks(eq_blocks, "eq", A),
             "ineq_blocks": _blocks(ineq_blocks, "ineq", G),
             "box_name": box_name,
@@ -219,15 +241,25 @@ class QP:
         box_name: str = "box",
         box_equation: str = "",
         metadata: Metadata | None = None,
-    ) -> "QP":
+    ) -> QP:
         """Stack named constraint blocks into a QP (empty blocks are kept, with zero rows)."""
         n = np.asarray(q).shape[0]
         A, b, eq_blocks = _stack(equalities, "eq", n)
         G, h, ineq_blocks = _stack(inequalities, "ineq", n)
         return cls(
-            P, q, G, h, A, b, lb, ub,
-            eq_blocks=eq_blocks, ineq_blocks=ineq_blocks,
-            box_name=box_name, box_equation=box_equation, metadata=metadata,
+            P,
+            q,
+            G,
+            h,
+            A,
+            b,
+            lb,
+            ub,
+            eq_blocks=eq_blocks,
+            ineq_blocks=ineq_blocks,
+            box_name=box_name,
+            box_equation=box_equation,
+            metadata=metadata,
         )
 
     @property
@@ -314,7 +346,9 @@ class QP:
 
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """Return the same QP as a :class:`qpsolvers.Problem` (dense, writable copies of the arrays)."""
-        copies = [None if v is None else v.copy() for v in (self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)]
+        copies = [
+            None if v is None else v.copy() for v in (self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
+        ]
         return qpsolvers.Problem(*copies)
 
     def __repr__(self) -> str:

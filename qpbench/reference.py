@@ -27,7 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field, replace
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +45,7 @@ REFERENCE_SOLVERS = ("daqp", "proxqp", "clarabel", "piqp", "quadprog", "osqp")
 #: Changes whenever the way a reference is obtained changes (part of the cache key).
 REFERENCE_VERSION = 3
 
-_MEMORY: dict[str, "Reference"] = {}
+_MEMORY: dict[str, Reference] = {}
 
 
 @dataclass(frozen=True)
@@ -117,8 +117,12 @@ def compute_reference(qp: QP, solvers: tuple[str, ...] = REFERENCE_SOLVERS, use_
 
 def _solve_reference(qp: QP, solvers: tuple[str, ...]) -> Reference:
     if not qp.is_convex:
-        return Reference(None, "", False, f"no reference: P is indefinite (min eigenvalue "
-                                           f"{qp.P_eigenvalues[0]:.3g}), the QP is not convex")
+        return Reference(
+            None,
+            "",
+            False,
+            f"no reference: P is indefinite (min eigenvalue {qp.P_eigenvalues[0]:.3g}), the QP is not convex",
+        )
     profile = PROFILES["high"]
     answers: list[_Answer] = []
     outcomes: dict[str, str] = {}
@@ -133,15 +137,21 @@ def _solve_reference(qp: QP, solvers: tuple[str, ...]) -> Reference:
             if polished is not None:
                 answer = polished
         outcomes[name] = ("certified" if answer.certified else "not certified at high") + (
-            ", polished" if answer.solver.endswith("+polish") else "")
+            ", polished" if answer.solver.endswith("+polish") else ""
+        )
         answers.append(answer)
         agreed = _agreeing(answer, answers, profile.distance)
         if answer.certified and any(a.family != answer.family for a in agreed):
             best = min([answer, *agreed], key=lambda a: a.error)
             if is_strict_minimum(qp, best):
                 return _reference(best, [answer, *agreed], True, "agreed by two solver families", outcomes)
-            return _reference(best, [answer, *agreed], False, "optimum not unique: two solver families agree, "
-                              "but P is singular along the active constraints", outcomes)
+            return _reference(
+                best,
+                [answer, *agreed],
+                False,
+                "optimum not unique: two solver families agree, but P is singular along the active constraints",
+                outcomes,
+            )
     certified = [a for a in answers if a.certified]
     if not answers:
         return Reference(None, "", False, "no solution from any reference solver", answers=outcomes)
@@ -157,7 +167,7 @@ def _solve_reference(qp: QP, solvers: tuple[str, ...]) -> Reference:
     return _reference(best, agreed, False, status, outcomes)
 
 
-def polish(qp: QP, answer: "_Answer") -> "_Answer | None":
+def polish(qp: QP, answer: _Answer) -> _Answer | None:
     """The answer re-solved on its active set: one KKT solve, kept only if it passes ``high``.
 
     A row or bound is active where its multiplier exceeds its slack (the partition an
@@ -196,7 +206,7 @@ def polish(qp: QP, answer: "_Answer") -> "_Answer | None":
     return polished if polished.certified and polished.error <= answer.error else None
 
 
-def is_strict_minimum(qp: QP, answer: "_Answer") -> bool:
+def is_strict_minimum(qp: QP, answer: _Answer) -> bool:
     """Whether ``P`` is positive definite on the null space of the strongly active constraints.
 
     The second-order sufficient condition: at a KKT point it makes the optimum unique (for a
@@ -224,8 +234,16 @@ def is_strict_minimum(qp: QP, answer: "_Answer") -> bool:
 def _certify(qp: QP, solver: str, x, y, z, z_box) -> _Answer:
     cert = compute_certificate(qp, x, y, z, z_box)
     error = max(cert.primal_residual, cert.dual_residual, cert.duality_gap)
-    return _Answer(solver, FAMILIES.get(_base(solver), ""), np.asarray(x, dtype=float), y, z, z_box,
-                   float(error) if np.isfinite(error) else np.inf, cert.passes(PROFILES["high"]))
+    return _Answer(
+        solver,
+        FAMILIES.get(_base(solver), ""),
+        np.asarray(x, dtype=float),
+        y,
+        z,
+        z_box,
+        float(error) if np.isfinite(error) else np.inf,
+        cert.passes(PROFILES["high"]),
+    )
 
 
 def _agreeing(answer: _Answer, others: list[_Answer], distance: float) -> list[_Answer]:
@@ -240,11 +258,21 @@ def _reference(answer: _Answer, agreed: list[_Answer], unique: bool, status: str
     names = tuple(dict.fromkeys(_base(a.solver) for a in [answer, *agreed]))
     if answer.certified:
         status = f"{status} ({', '.join(names)})"
-    return Reference(answer.x, answer.solver, answer.certified, status, answer.y, answer.z, answer.z_box,
-                     names if answer.certified else (), unique, dict(outcomes))
+    return Reference(
+        answer.x,
+        answer.solver,
+        answer.certified,
+        status,
+        answer.y,
+        answer.z,
+        answer.z_box,
+        names if answer.certified else (),
+        unique,
+        dict(outcomes),
+    )
 
 
-@lru_cache(maxsize=None)
+@cache
 def _versions(solvers: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
     return tuple((name, get_solver(name).version) for name in solvers if name in reference_backends())
 

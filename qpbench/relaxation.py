@@ -21,11 +21,24 @@ def relax_equalities(qp: QP, weight: float = DEFAULT_WEIGHT) -> QP:
     q = -qp.A.T @ qp.b + weight * qp.q
     meta = qp.metadata
     return QP(
-        P, q, qp.G, qp.h, None, None, qp.lb, qp.ub,
-        ineq_blocks=qp.ineq_blocks, box_name=qp.box_name, box_equation=qp.box_equation,
+        P,
+        q,
+        qp.G,
+        qp.h,
+        None,
+        None,
+        qp.lb,
+        qp.ub,
+        ineq_blocks=qp.ineq_blocks,
+        box_name=qp.box_name,
+        box_equation=qp.box_equation,
         metadata=Metadata(
-            problem_id=f"{meta.problem_id}-relaxed", chapter=meta.chapter, scenario=meta.scenario,
-            theta=meta.theta, t=meta.t, equations=meta.equations,
+            problem_id=f"{meta.problem_id}-relaxed",
+            chapter=meta.chapter,
+            scenario=meta.scenario,
+            theta=meta.theta,
+            t=meta.t,
+            equations=meta.equations,
             description=f"least-violation relaxation of: {meta.description}",
         ),
     )

@@ -11,9 +11,10 @@ import fcntl
 import json
 import math
 import os
+from collections.abc import Iterator
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
-from typing import Iterator
 
 import pandas as pd
 import pyarrow as pa
@@ -47,8 +48,9 @@ def locked(out_dir: str | Path) -> Iterator[Path]:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise ResultsError(f"{out_dir}: another qpbench run is writing there; wait for it to end or "
-                               "choose another --out") from None
+            raise ResultsError(
+                f"{out_dir}: another qpbench run is writing there; wait for it to end or choose another --out"
+            ) from None
         for stale in out_dir.glob(".results.*"):  # left by a process killed while it rewrote a file
             stale.unlink(missing_ok=True)
         try:
@@ -87,7 +89,7 @@ class Journal:
                 # A run killed mid-write leaves a partial last line: drop it (it is redone), writing
                 # the repaired journal beside it and renaming it over: a kill now loses nothing.
                 text = "".join(json.dumps(row) + "\n" for row in rows)
-                write_atomically(self.path, lambda temporary: _write_synced(temporary, text))
+                write_atomically(self.path, partial(_write_synced, text=text))
                 continue
             if not isinstance(row, dict) or not all(isinstance(row.get(k), str) for k in KEY_FIELDS[:3]):
                 raise ResultsError(f"{self.path}: line {number} is not a qpbench result record")
@@ -106,8 +108,11 @@ class Journal:
         row = self._keys.get(_short_key(key))
         if row is None:
             return False
-        differing = [f"{field} {row.get(field)!r} (asked {key[field]!r})" for field in KEY_FIELDS[3:]
-                     if row.get(field) != key[field]]
+        differing = [
+            f"{field} {row.get(field)!r} (asked {key[field]!r})"
+            for field in KEY_FIELDS[3:]
+            if row.get(field) != key[field]
+        ]
         if differing:
             raise ResultsError(
                 f"{self.path}: the recorded result of {key['solver']} on {key['problem']} at {key['profile']} "
@@ -148,7 +153,9 @@ def write_results(frame: pd.DataFrame, out_dir: str | Path) -> Path:
     """
     out_dir = Path(out_dir)
     environment = describe_environment()
-    write_atomically(out_dir / ENVIRONMENT, lambda temporary: _write_synced(temporary, json.dumps(environment, indent=2)))
+    write_atomically(
+        out_dir / ENVIRONMENT, lambda temporary: _write_synced(temporary, json.dumps(environment, indent=2))
+    )
     table = pa.Table.from_pandas(frame, preserve_index=False)
     metadata = dict(table.schema.metadata or {})
     metadata[b"qpbench"] = json.dumps(environment).encode()

@@ -5,25 +5,24 @@ from __future__ import annotations
 import json
 import logging
 import statistics
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator, Mapping, Sequence
-
 
 from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
 from .execution import OUTPUT_KEY, make_executor
-from .qp import QP
 from .progress import progress_bar
+from .qp import QP
 from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
 from .results import Journal, locked
 from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
 
-
 log = logging.getLogger(__name__)
+
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -55,8 +54,13 @@ class RunConfig:
 
 
 def result_row(
-    result: SolveResult, times: list[float], profile: Profile, reference: Reference, diagnostics: Diagnostics,
-    name: str | None = None, repeats: int | None = None,
+    result: SolveResult,
+    times: list[float],
+    profile: Profile,
+    reference: Reference,
+    diagnostics: Diagnostics,
+    name: str | None = None,
+    repeats: int | None = None,
 ) -> dict:
     """Flat record of one timed result: problem, solver, status, certificate fields, times.
 
@@ -170,9 +174,14 @@ def run(
         for qp in problems:
             for name in config.solvers:
                 for profile in profiles:
-                    key = {"problem": qp.problem_id, "solver": name, "profile": profile.name,
-                           "problem_hash": qp.content_hash, "solver_version": solvers[name].version,
-                           "repeats_asked": config.repeats}
+                    key = {
+                        "problem": qp.problem_id,
+                        "solver": name,
+                        "profile": profile.name,
+                        "problem_hash": qp.content_hash,
+                        "solver_version": solvers[name].version,
+                        "repeats_asked": config.repeats,
+                    }
                     if not journal.has(key):
                         todo.append((qp, name, profile))
         for row in collect(todo, solvers, config.repeats, progress, in_process=config.in_process):

@@ -13,8 +13,8 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from .cache import cache_dir
 from .exceptions import ProblemFileError, ProblemNotFound, QPBenchError, SuiteError
@@ -94,12 +94,16 @@ def _built_suite(name: str, use_cache: bool) -> list[QP]:
     try:
         problems = list(builder())
     except Exception as error:  # noqa: BLE001 - a plug-in's builder may raise anything
-        raise SuiteError(f"suite '{name}': its builder {builder.__module__}.{builder.__qualname__} raised "
-                         f"{type(error).__name__}: {error}") from error
+        raise SuiteError(
+            f"suite '{name}': its builder {builder.__module__}.{builder.__qualname__} raised "
+            f"{type(error).__name__}: {error}"
+        ) from error
     wrong = [type(qp).__name__ for qp in problems if not isinstance(qp, QP)]
     if wrong or not problems:
-        raise SuiteError(f"suite '{name}': its builder must return a non-empty list of QP objects, got "
-                         f"{len(problems)} items" + (f" including {wrong[0]}" if wrong else ""))
+        raise SuiteError(
+            f"suite '{name}': its builder must return a non-empty list of QP objects, got "
+            f"{len(problems)} items" + (f" including {wrong[0]}" if wrong else "")
+        )
     _check_unique_ids(problems, [f"problem {i}" for i in range(len(problems))], f"suite '{name}'")
     if use_cache:
         _cache(problems, directory)

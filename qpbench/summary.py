@@ -35,8 +35,11 @@ def classify_answers(frame: pd.DataFrame) -> pd.Series:
     outcome = pd.Series("no_answer", index=frame.index)
     claims_infeasible = status == "primal_infeasible"
     outcome[certified | (claims_infeasible & feasible.eq(False))] = "correct"  # None: the LP check did not conclude
-    wrong = ((status == "solved") & ~certified) | (claims_infeasible & feasible.eq(True)) | (
-        (status == "dual_infeasible") & reference)
+    wrong = (
+        ((status == "solved") & ~certified)
+        | (claims_infeasible & feasible.eq(True))
+        | ((status == "dual_infeasible") & reference)
+    )
     outcome[wrong] = "wrong"
     outcome[(status == "unsupported") | ~convex] = "unsupported"
     return outcome
@@ -143,8 +146,9 @@ def terminal_table(table: pd.DataFrame, full: str = "", width: int = TERMINAL_WI
         if limit == max(lengths):
             break
         for column in cuttable:
-            table[column] = [v[: limit - 1] + "~" if isinstance(v, str) and len(v) > limit else v
-                             for v in table[column]]
+            table[column] = [
+                v[: limit - 1] + "~" if isinstance(v, str) and len(v) > limit else v for v in table[column]
+            ]
         text, cut = format_table(table), True
     dropped = []
     while _width(text) > width and table.shape[1] > 2:
@@ -193,6 +197,10 @@ def render_markdown(
         "",
     ]
     if invalid:
-        lines += ["## Invalid problem files (skipped)", "",
-                  format_table(pd.DataFrame(invalid, columns=["file", "reason"])), ""]
+        lines += [
+            "## Invalid problem files (skipped)",
+            "",
+            format_table(pd.DataFrame(invalid, columns=["file", "reason"])),
+            "",
+        ]
     return "\n".join(lines)

@@ -17,7 +17,7 @@ A failure lists every problem and certificate field that failed (see :class:`qpb
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from .check import Finding, run_checks
 from .defaults import DEFAULT_PROFILE

@@ -4,8 +4,9 @@ Solver profiles follow qpbenchmark (low 1e-3, mid 1e-6, high 1e-9 on the primal 
 dual residual and duality gap) for what solvers are asked. Answers are judged as OSQP, ProxQP,
 PIQP and SCS judge their own: a residual passes when it is at most ``eps_abs + eps_rel * scale``
 (:mod:`qpbench.certificate`), with ``eps_rel`` equal to the profile's absolute tolerance;
-:meth:`Profile.absolute` (``--absolute``) drops the relative part, qpbenchmark's convention. The checks that tests and simulations make against the book
-or against oracles are named here too, so no tolerance is scattered through the code.
+:meth:`Profile.absolute` (``--absolute``) drops the relative part, qpbenchmark's convention.
+The checks that tests and simulations make against the book or against oracles are named here
+too, so no tolerance is scattered through the code.
 """
 
 from __future__ import annotations
@@ -68,11 +69,11 @@ class Profile:
         """Whether answers are judged by absolute residuals only (``eps_rel = 0``)."""
         return self.eps_rel == 0.0
 
-    def with_time_limit(self, seconds: float | None) -> "Profile":
+    def with_time_limit(self, seconds: float | None) -> Profile:
         """The same profile with another time limit of one solve (``None``: unchanged)."""
         return self if seconds is None else replace(self, time_limit=seconds)
 
-    def absolute(self) -> "Profile":
+    def absolute(self) -> Profile:
         """The same profile judged by absolute residuals only, named ``<name>-absolute``."""
         if self.is_absolute:
             return self

@@ -45,8 +45,11 @@ def check_magnitude(array: np.ndarray, field: str) -> None:
     """Raise if a finite entry of ``array`` exceeds :data:`MAX_MAGNITUDE` in magnitude."""
     finite = np.abs(array[np.isfinite(array)])
     if finite.size and finite.max() > MAX_MAGNITUDE:
-        raise ProblemError(field, f"has an entry of magnitude {finite.max():.3g}, more than {MAX_MAGNITUDE:g}: "
-                                  "products of such values overflow double precision (rescale the problem)")
+        raise ProblemError(
+            field,
+            f"has an entry of magnitude {finite.max():.3g}, more than {MAX_MAGNITUDE:g}: "
+            "products of such values overflow double precision (rescale the problem)",
+        )
 
 
 def check_finite(array: np.ndarray, field: str) -> None:

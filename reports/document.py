@@ -22,7 +22,8 @@ table { border-collapse: collapse; font-size: 0.8em; margin: 0.8em 0; }
 th, td { border: 1px solid #ccd; padding: 2px 6px; text-align: right; }
 th { background: #eef; } td:first-child, th:first-child { text-align: left; }
 figure { margin: 1em 0; } figcaption { font-size: 0.85em; color: #555; }
-img { max-width: 100%; } pre { background: #f6f6fa; padding: 0.6em; font-size: 0.85em; overflow-x: auto; } code { background: #f3f3f7; padding: 0 3px; }
+img { max-width: 100%; } code { background: #f3f3f7; padding: 0 3px; }
+pre { background: #f6f6fa; padding: 0.6em; font-size: 0.85em; overflow-x: auto; }
 nav a { margin-right: 1em; }
 """
 
@@ -83,8 +84,14 @@ def _table_html(table: Table) -> str:
 def render_html(title: str, sections: list[Section]) -> str:
     """The self-contained HTML page."""
     parts = [
-        "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-        f"<title>{html.escape(title)}</title>", f"<style>{STYLE}</style>", "</head>", "<body>",
+        "<!DOCTYPE html>",
+        '<html lang="en">',
+        "<head>",
+        '<meta charset="utf-8">',
+        f"<title>{html.escape(title)}</title>",
+        f"<style>{STYLE}</style>",
+        "</head>",
+        "<body>",
         f"<h1>{html.escape(title)}</h1>",
         "<nav>" + "".join(f'<a href="#{s.anchor}">{html.escape(s.title)}</a>' for s in sections) + "</nav>",
     ]
@@ -100,8 +107,10 @@ def render_html(title: str, sections: list[Section]) -> str:
                 parts.append(_table_html(block))
             elif isinstance(block, Figure):
                 data = base64.b64encode(block.png).decode("ascii")
-                parts.append(f'<figure><img alt="{html.escape(block.caption)}" src="data:image/png;base64,{data}">'
-                             f"<figcaption>{_inline_html(block.caption)}</figcaption></figure>")
+                parts.append(
+                    f'<figure><img alt="{html.escape(block.caption)}" src="data:image/png;base64,{data}">'
+                    f"<figcaption>{_inline_html(block.caption)}</figcaption></figure>"
+                )
         parts.append("</section>")
     parts += ["</body>", "</html>", ""]
     return "\n".join(parts)
@@ -121,7 +130,10 @@ def render_markdown(title: str, sections: list[Section], figure_dir: Path) -> st
             elif isinstance(block, Table):
                 if block.caption:
                     lines += [f"*{block.caption}*", ""]
-                lines += [block.frame.to_markdown(index=False, floatfmt=".3g") if not block.frame.empty else "(none)", ""]
+                lines += [
+                    block.frame.to_markdown(index=False, floatfmt=".3g") if not block.frame.empty else "(none)",
+                    "",
+                ]
             elif isinstance(block, Figure):
                 (figure_dir / block.name).write_bytes(block.png)
                 lines += [f"![{block.caption}]({figure_dir.name}/{block.name})", "", f"*{block.caption}*", ""]

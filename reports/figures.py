@@ -69,7 +69,7 @@ def plot_convergence(histories: dict[str, np.ndarray], title: str) -> bytes:
 
 def plot_closed_loop(trajectory, scenario, solver: str) -> bytes:
     """The book-style panels of one closed-loop run (see the module docstring)."""
-    measures, t = trajectory.measures, trajectory.t
+    measures = trajectory.measures
     panels = ["arm", "tracking_error"]
     panels += [name for name in ("min_distance", "force_error", "torque_norm_sq") if name in measures]
     panels += ["theta", "u"]
@@ -80,7 +80,7 @@ def plot_closed_loop(trajectory, scenario, solver: str) -> bytes:
         _PANELS[panel](ax, trajectory, scenario)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.axis("off")
     figure.suptitle(f"{scenario.name} (book Sect. {scenario.section}) with {solver}", fontsize=10)
     figure.tight_layout()
@@ -124,7 +124,13 @@ def _series(name: str, ylabel: str, log: bool = False, transform=None, reference
         values = transform(values) if transform else values
         (ax.semilogy if log else ax.plot)(trajectory.t, np.maximum(values, 1e-12) if log else values, lw=1)
         if reference and hasattr(scenario, reference):
-            ax.axhline(getattr(scenario, reference), color="r", ls="--", lw=0.8, label=f"{reference} = {getattr(scenario, reference)}")
+            ax.axhline(
+                getattr(scenario, reference),
+                color="r",
+                ls="--",
+                lw=0.8,
+                label=f"{reference} = {getattr(scenario, reference)}",
+            )
             ax.legend(fontsize=6)
         ax.set(xlabel="t (s)", ylabel=ylabel)
 

@@ -36,8 +36,19 @@ def solve_batch(
     tau = np.array([stable_step(net) for net in networks])
     outcome, steps, residual = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64), np.zeros(B)
     kernels.run_batch(
-        np.stack([net.K for net in networks]), np.stack([net.c for net in networks]),
-        np.stack([net.lower for net in networks]), np.stack([net.upper for net in networks]),
-        W, has_W, xi, tau, max_steps, tol, rk4, outcome, steps, residual,
+        np.stack([net.K for net in networks]),
+        np.stack([net.c for net in networks]),
+        np.stack([net.lower for net in networks]),
+        np.stack([net.upper for net in networks]),
+        W,
+        has_W,
+        xi,
+        tau,
+        max_steps,
+        tol,
+        rk4,
+        outcome,
+        steps,
+        residual,
     )
     return networks, xi.reshape(B, N), [OUTCOMES[int(o)] for o in outcome], steps

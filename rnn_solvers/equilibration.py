@@ -44,10 +44,18 @@ def equilibrate(qp: QP) -> tuple[QP, Equilibration]:
     s = max(1.0, float(np.linalg.norm(qp.P, 2)))
     r_A, r_G = _row_norms(qp.A), _row_norms(qp.G)
     scaled = QP(
-        qp.P / s, qp.q / s,
-        None if qp.G is None else qp.G / r_G[:, None], None if qp.h is None else qp.h / r_G,
-        None if qp.A is None else qp.A / r_A[:, None], None if qp.b is None else qp.b / r_A,
-        qp.lb, qp.ub, eq_blocks=qp.eq_blocks, ineq_blocks=qp.ineq_blocks, box_name=qp.box_name,
-        box_equation=qp.box_equation, metadata=qp.metadata,
+        qp.P / s,
+        qp.q / s,
+        None if qp.G is None else qp.G / r_G[:, None],
+        None if qp.h is None else qp.h / r_G,
+        None if qp.A is None else qp.A / r_A[:, None],
+        None if qp.b is None else qp.b / r_A,
+        qp.lb,
+        qp.ub,
+        eq_blocks=qp.eq_blocks,
+        ineq_blocks=qp.ineq_blocks,
+        box_name=qp.box_name,
+        box_equation=qp.box_equation,
+        metadata=qp.metadata,
     )
     return scaled, Equilibration(s, r_A, r_G)

@@ -55,8 +55,17 @@ def integrate(
     if backend == "numba" and network.nonlinear is None:
         W = network.W if network.W is not None else np.zeros((0, 0))
         outcome, steps, residual = kernels.run_loop(
-            network.K, network.c, network.lower, network.upper, W, network.W is not None,
-            xi, tau, max_steps, tol, rk4,
+            network.K,
+            network.c,
+            network.lower,
+            network.upper,
+            W,
+            network.W is not None,
+            xi,
+            tau,
+            max_steps,
+            tol,
+            rk4,
         )
     else:
         outcome, steps, residual = _run_python(network, xi, tau, max_steps, tol, rk4)
@@ -97,7 +106,9 @@ def _integrate_lsoda(network: AffineNetwork, xi: np.ndarray, time_eps: float, to
     residual = network.natural_residual(xi)
     while residual > tol and elapsed < time_eps:
         span = min(chunk, time_eps - elapsed)
-        solution = solve_ivp(lambda _t, state: network.rhs(state), (0.0, span), xi, method="LSODA", rtol=1e-10, atol=1e-12)
+        solution = solve_ivp(
+            lambda _t, state: network.rhs(state), (0.0, span), xi, method="LSODA", rtol=1e-10, atol=1e-12
+        )
         evaluations += int(solution.nfev)
         xi[:] = solution.y[:, -1]
         elapsed += float(solution.t[-1])

@@ -20,8 +20,8 @@ runs on the NumPy integrators only (the compiled kernels take ``K, c``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -72,7 +72,9 @@ class RNNSolver(Solver):
         self.variant = VARIANTS[variant]
         self.method, self.backend, self.budget, self.tau = method, backend, budget, tau
         self.history_every = history_every
-        suffix = "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
+        suffix = (
+            "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
+        )
         self.name = variant + suffix
         self.version = metadata.version("qpbench")
         self.checked_against_reference = True
@@ -128,8 +130,9 @@ class RNNSolver(Solver):
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"
         elif integration.outcome == "budget":
             result.status = SolveStatus.MAX_ITER
-            result.reason = (f"budget spent: {steps} steps, {time_eps:.3g} eps, natural residual "
-                             f"{integration.residual:.3g}")
+            result.reason = (
+                f"budget spent: {steps} steps, {time_eps:.3g} eps, natural residual {integration.residual:.3g}"
+            )
         elif result.wall_time > profile.time_limit:
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"

@@ -7,8 +7,8 @@ needs the chapter's structure (``P = I``, ``q = 0``, its named blocks) and raise
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 import numpy as np
 
@@ -114,7 +114,9 @@ def build_ch3_corrected(qp: QP) -> AffineNetwork:
     return _ch3_matrix(qp, couple=True)
 
 
-def _ch4_matrix(qp: QP, B_sign: float, chapter: int = 4, blocks: tuple[str, ...] = ("task", "obstacle")) -> AffineNetwork:
+def _ch4_matrix(
+    qp: QP, B_sign: float, chapter: int = 4, blocks: tuple[str, ...] = ("task", "obstacle")
+) -> AffineNetwork:
     _require_mvn(qp, chapter, blocks)
     A, b, G, h, _, _ = qp_blocks(qp)
     n, m, k = qp.n, A.shape[0], G.shape[0]
@@ -231,7 +233,9 @@ class Variant:
         scaled, scales = equilibrate(qp)
         network = self.build_network(scaled)
         y_scale, z_scale = scales.dual_scales()
-        return replace(network, qp=qp, y_sign=network.y_sign * y_scale, z_sign=network.z_sign * z_scale)  # z_box follows from stationarity on qp
+        return replace(
+            network, qp=qp, y_sign=network.y_sign * y_scale, z_sign=network.z_sign * z_scale
+        )  # z_box follows from stationarity on qp
 
     def try_build(self, qp: QP) -> tuple[AffineNetwork | None, str]:
         """The network for ``qp``, or ``None`` and why this network does not apply to it."""
@@ -246,26 +250,52 @@ VARIANTS: dict[str, Variant] = {
     for v in (
         Variant("rnn-generic", "SPEC 5, (4.24)", build_generic, "projection network for the canonical QP"),
         Variant("rnn-lvi", "LVI-PDNN", build_lvi, "(I + M^T)-scaled primal-dual network, for merely PSD P"),
-        Variant("rnn-generic-equilibrated", "SPEC 5 on the equilibrated QP", build_generic,
-                "projection network, unit-norm rows and ||P|| <= 1", equilibrated=True),
-        Variant("rnn-lvi-equilibrated", "LVI-PDNN on the equilibrated QP", build_lvi,
-                "LVI primal-dual network, unit-norm rows and ||P|| <= 1", equilibrated=True),
+        Variant(
+            "rnn-generic-equilibrated",
+            "SPEC 5 on the equilibrated QP",
+            build_generic,
+            "projection network, unit-norm rows and ||P|| <= 1",
+            equilibrated=True,
+        ),
+        Variant(
+            "rnn-lvi-equilibrated",
+            "LVI-PDNN on the equilibrated QP",
+            build_lvi,
+            "LVI primal-dual network, unit-norm rows and ||P|| <= 1",
+            equilibrated=True,
+        ),
         Variant("rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed"),
         Variant("rnn-ch3-printed", "(3.8a-b)", build_ch3_printed, "chapter 3 nominal network as printed"),
-        Variant("rnn-ch3-corrected", "(3.8a), (3.11b)", build_ch3_corrected,
-                "chapter 3 network with the J omega term of (3.11b)"),
+        Variant(
+            "rnn-ch3-corrected",
+            "(3.8a), (3.11b)",
+            build_ch3_corrected,
+            "chapter 3 network with the J omega term of (3.11b)",
+        ),
         Variant("rnn-ch4-printed", "(4.15a-c)", build_ch4_printed, "chapter 4 network as printed"),
         Variant(
-            "rnn-ch4-424-printed", "(4.24), F_3 as printed", build_ch4_424_printed,
+            "rnn-ch4-424-printed",
+            "(4.24), F_3 as printed",
+            build_ch4_424_printed,
             "the compact form (4.24) with F_3 = -J_o theta_dot - B as printed",
         ),
-        Variant("rnn-ch5-printed", "(5.15a-c)", build_ch5_printed,
-                "chapter 5 network as printed, theta_dot/||theta_dot||^2 in (5.15a)"),
-        Variant("rnn-ch5-corrected", "(5.15) with (4.15a)", build_ch5_corrected,
-                "chapter 5 network with the objective's gradient in (5.15a)"),
+        Variant(
+            "rnn-ch5-printed",
+            "(5.15a-c)",
+            build_ch5_printed,
+            "chapter 5 network as printed, theta_dot/||theta_dot||^2 in (5.15a)",
+        ),
+        Variant(
+            "rnn-ch5-corrected",
+            "(5.15) with (4.15a)",
+            build_ch5_corrected,
+            "chapter 5 network with the objective's gradient in (5.15a)",
+        ),
         Variant("rnn-ch6-printed", "(6.23a-c)", build_ch6_printed, "chapter 6 network as printed"),
         Variant(
-            "rnn-ch6-corrected", "(6.23a-b), (6.23c) with the sign of (4.15c)", build_ch6_corrected,
+            "rnn-ch6-corrected",
+            "(6.23a-b), (6.23c) with the sign of (4.15c)",
+            build_ch6_corrected,
             "chapter 6 network with the lambda_2 sign corrected",
         ),
     )

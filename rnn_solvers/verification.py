@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 
 from qpbench.certificate import compute_certificate
-from qpbench.qp import QP
 from qpbench.progress import progress_bar
+from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.tolerances import CHECKS, PROFILES
@@ -108,15 +108,17 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
         if counts["not applicable"] == len(group):
             continue
         main = max(VERDICTS, key=lambda v: (counts[v], -VERDICTS.index(v)))
-        summary.append({
-            "chapter": chapter,
-            "variant": variant,
-            "verdict": main,
-            "problems": len(group),
-            "at_optimum": counts[VERDICTS[0]],
-            "max_primal_distance": group["primal_distance"].max(),
-            "certified_high": int(group["certified_high"].sum()),
-            "median_steps": group["steps"].median(),
-            "median_time_eps": group["time_eps"].median(),
-        })
+        summary.append(
+            {
+                "chapter": chapter,
+                "variant": variant,
+                "verdict": main,
+                "problems": len(group),
+                "at_optimum": counts[VERDICTS[0]],
+                "max_primal_distance": group["primal_distance"].max(),
+                "certified_high": int(group["certified_high"].sum()),
+                "median_steps": group["steps"].median(),
+                "median_time_eps": group["time_eps"].median(),
+            }
+        )
     return detail, pd.DataFrame(summary)

@@ -8,9 +8,9 @@ import pytest
 from qpbench.problems.scenarios import Ch4SingleObstacle
 from qpbench.problems.simulation import simulate
 from qpbench.problems.suite import loop_solver_name
-from qpbench.suites import load_suite
 from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
+from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
 
 

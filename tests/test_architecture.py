@@ -13,17 +13,41 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_layers_import_only_downwards():
     # In a process of its own: import-linter reconfigures logging (it would silence qpbench's loggers).
-    linted = subprocess.run([str(Path(sys.executable).parent / "lint-imports"), str(ROOT / "pyproject.toml"),
-                             "--no-cache"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    linted = subprocess.run(
+        [str(Path(sys.executable).parent / "lint-imports"), str(ROOT / "pyproject.toml"), "--no-cache"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert linted.returncode == 0, linted.stdout + linted.stderr  # the report names each import that breaks a layer
 
 
 def test_the_wheel_installs_one_package_with_the_linked_folders(tmp_path):
     source = tmp_path / "source"  # a copy, so that the build leaves nothing in the working tree
-    shutil.copytree(ROOT, source, symlinks=True,
-                    ignore=shutil.ignore_patterns(".*", "results", "build", "*.egg-info", "__pycache__"))
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
-                    "--wheel-dir", str(tmp_path), str(source)], check=True, capture_output=True, timeout=300)
+    shutil.copytree(
+        ROOT,
+        source,
+        symlinks=True,
+        ignore=shutil.ignore_patterns(".*", "results", "build", "*.egg-info", "__pycache__"),
+    )
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--wheel-dir",
+            str(tmp_path),
+            str(source),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     (wheel,) = tmp_path.glob("qpbench-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")} == {"qpbench"}

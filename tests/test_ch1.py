@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracles import compute_pseudo_inverse_command
 
-from qpbench.problems.ch1_repeatability import (
-    Ch1Inputs,
-    build_ch1_qp,
-    compute_pseudo_inverse_command,
-    compute_repeatability_weight,
-)
+from qpbench.exceptions import ModelError
+from qpbench.problems.ch1_repeatability import Ch1Inputs, build_ch1_qp, compute_repeatability_weight
 from qpbench.problems.robots import planar4
 from qpbench.problems.robots.planar4 import NOMINAL_LINK_LENGTHS
-from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 from qpbench.tolerances import CHECKS
 
@@ -25,8 +21,14 @@ def test_qp_optimum_is_the_pseudo_inverse_command(K):
     robot = planar4()
     theta_ini = np.array([np.pi / 2, -np.pi / 2, 0.0, 0.0])  # Sect. 1.4: x = [0.6, 0.3]
     for _ in range(3):
-        inputs = Ch1Inputs(robot, theta_ini + RNG.normal(0, 0.3, 4), theta_ini, np.array(NOMINAL_LINK_LENGTHS),
-                           RNG.normal(0, 0.2, 2), K)
+        inputs = Ch1Inputs(
+            robot,
+            theta_ini + RNG.normal(0, 0.3, 4),
+            theta_ini,
+            np.array(NOMINAL_LINK_LENGTHS),
+            RNG.normal(0, 0.2, 2),
+            K,
+        )
         reference = compute_reference(build_ch1_qp(inputs))
         assert reference.certified
         oracle = compute_pseudo_inverse_command(inputs)

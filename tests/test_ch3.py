@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from qpbench.exceptions import ModelError
 from qpbench.problems.ch3_admittance import Ch3Inputs, build_ch3_qp
 from qpbench.problems.limits import JointLimits
 from qpbench.problems.robots import iiwa
 from qpbench.problems.robots.iiwa import NOMINAL_PARAMETERS
-from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 
 THETA0 = np.array([0, np.pi / 3, 0, np.pi / 3, 0, np.pi / 3, 0])  # touches z = 0.094 (SPEC 3)
@@ -20,9 +20,20 @@ def _inputs(a_hat=None, **changes) -> Ch3Inputs:
     robot = iiwa()
     placement = robot.compute_placement(THETA0)
     inputs = Ch3Inputs(
-        robot, THETA0, robot.true_parameters if a_hat is None else a_hat, placement.translation, placement.rotation,
-        placement.translation + np.array([0.01, 0.0, 0.0]), np.array([0.0, 0.02, 0.0]), placement.rotation,
-        NORMAL, 20.0, 5000.0, 20.0, JointLimits.symmetric(7, 2.9, 2.0), 8.0,
+        robot,
+        THETA0,
+        robot.true_parameters if a_hat is None else a_hat,
+        placement.translation,
+        placement.rotation,
+        placement.translation + np.array([0.01, 0.0, 0.0]),
+        np.array([0.0, 0.02, 0.0]),
+        placement.rotation,
+        NORMAL,
+        20.0,
+        5000.0,
+        20.0,
+        JointLimits.symmetric(7, 2.9, 2.0),
+        8.0,
     )
     return Ch3Inputs(**{**inputs.__dict__, **changes})
 
@@ -34,7 +45,9 @@ def test_qp_is_six_rows_on_seven_joints_and_realises_the_admittance_law():
     x = compute_reference(qp).x
     velocity = qp.A @ x
     # along the normal: K_d (z' - zd') + K_p (z - z_d) = -F_d (pressing), (3.4) with (3.9)
-    assert inputs.K_d * (velocity[2] - inputs.xd_dot[2]) + inputs.K_p * (inputs.x[2] - inputs.x_d[2]) == pytest.approx(-20.0)
+    assert inputs.K_d * (velocity[2] - inputs.xd_dot[2]) + inputs.K_p * (inputs.x[2] - inputs.x_d[2]) == pytest.approx(
+        -20.0
+    )
     assert velocity[0] == pytest.approx(8.0 * 0.01)  # tangential position feedback
     assert np.allclose(velocity[3:], 0.0, atol=1e-9)  # orientation held
 

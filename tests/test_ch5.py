@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from qpbench.exceptions import ModelError
 from qpbench.problems.ch5_compliance import Ch5Inputs, build_ch5_qp
 from qpbench.problems.class_k import ClassK
 from qpbench.problems.limits import JointLimits
 from qpbench.problems.obstacles import HalfPlaneObstacle, compute_distances
 from qpbench.problems.robots import planar4
-from qpbench.exceptions import ModelError
 from qpbench.reference import compute_reference
 
 THETA0 = np.array([1.57, -0.628, -0.524, -0.524])  # Sect. 5.4.2
@@ -21,8 +21,20 @@ WALL = HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0]))  # Sect. 
 def _inputs(theta=THETA0, obstacles=(WALL,), K_p=5000.0, K_d=50.0) -> Ch5Inputs:
     robot = planar4()
     x = robot.compute_position(theta)
-    return Ch5Inputs(robot, theta, x + np.array([0.002, -0.001]), np.array([0.01, 0.01]), FORCE, K_p, K_d,
-                     JointLimits.symmetric(4, 3.0, 1.0), 8.0, obstacles, 0.01, ClassK("linear", 200.0))
+    return Ch5Inputs(
+        robot,
+        theta,
+        x + np.array([0.002, -0.001]),
+        np.array([0.01, 0.01]),
+        FORCE,
+        K_p,
+        K_d,
+        JointLimits.symmetric(4, 3.0, 1.0),
+        8.0,
+        obstacles,
+        0.01,
+        ClassK("linear", 200.0),
+    )
 
 
 def test_solution_realises_the_impedance_model():
@@ -49,8 +61,10 @@ def test_half_plane_rows_keep_key_points_off_the_wall():
 
 
 def test_corridor_has_two_rows_per_key_point():
-    corridor = (HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
-                HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])))
+    corridor = (
+        HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
+        HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])),
+    )
     theta = np.array([0.393, -1.05, 1.57, -0.785])  # Sect. 5.4.5
     qp = build_ch5_qp(_inputs(theta, corridor))
     assert qp.block("obstacle").size == 14 and qp.block("compliance").size == 2

@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from qpbench.certificate import compute_certificate
+from qpbench.diagnostics import compute_diagnostics
 from qpbench.problems.ch6_motion_force import Ch6Inputs, build_ch6_qp, compute_task_matrix, compute_torque_gradient
 from qpbench.problems.limits import JointLimits
 from qpbench.problems.robots import planar4
 from qpbench.problems.surfaces import ArcSurface, PlaneSurface, compute_contact_force
-from qpbench.certificate import compute_certificate
-from qpbench.diagnostics import compute_diagnostics
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
+from qpbench.rnn import Budget, RNNSolver
 from qpbench.solvers import get_solver
 from qpbench.tolerances import CHECKS, PROFILES
-from qpbench.rnn import Budget, RNNSolver
 
 #: Sect. 6.5.3 (4): the end effector starts on the fixed point x_d = [0.3, 0] (nudged off it).
 THETA = np.array([1.8850, -1.8850, -1.2566, 0.0]) + 0.01
@@ -23,9 +23,22 @@ THETA = np.array([1.8850, -1.8850, -1.2566, 0.0]) + 0.01
 
 def _inputs(torque_objective: bool = True, k_f: float = 1e3) -> Ch6Inputs:
     return Ch6Inputs(
-        planar4(), THETA, np.array([0.3, 0.0]), np.zeros(2), np.zeros(2), np.array([0.0, -10.0]), np.zeros(2),
-        PlaneSurface().frame(np.zeros(2)), k_f, 8.0, 10.0, 10.0, JointLimits.symmetric(4, 2.0, 2.0),
-        -10 * np.ones(4), 10 * np.ones(4), torque_objective,
+        planar4(),
+        THETA,
+        np.array([0.3, 0.0]),
+        np.zeros(2),
+        np.zeros(2),
+        np.array([0.0, -10.0]),
+        np.zeros(2),
+        PlaneSurface().frame(np.zeros(2)),
+        k_f,
+        8.0,
+        10.0,
+        10.0,
+        JointLimits.symmetric(4, 2.0, 2.0),
+        -10 * np.ones(4),
+        10 * np.ones(4),
+        torque_objective,
     )
 
 

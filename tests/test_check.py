@@ -64,8 +64,18 @@ def test_pytest_helper_the_way_a_user_calls_it():
 
 
 def test_rnn_farther_than_the_profile_distance_from_a_unique_optimum_fails():
-    row = {"solver": "rnn-x", "problem": "p", "status": "solved", "failed_fields": "", "unique_optimum": True,
-           "reference_certified": True, "primal_distance": 1e-3, "reason": "", "objective_gap": 0.0, "objective": 1.0}
+    row = {
+        "solver": "rnn-x",
+        "problem": "p",
+        "status": "solved",
+        "failed_fields": "",
+        "unique_optimum": True,
+        "reference_certified": True,
+        "primal_distance": 1e-3,
+        "reason": "",
+        "objective_gap": 0.0,
+        "objective": 1.0,
+    }
     rows = pd.DataFrame([row, {**row, "problem": "q", "unique_optimum": False}, {**row, "solver": "osqp"}])
     findings = check_rows(rows, PROFILES["mid"], against_reference={"rnn-x"})
     assert findings == [Finding("rnn-x", "p", "primal_distance", "0.001", "0.0001")]

@@ -22,10 +22,24 @@ def test_a_claim_without_its_experiment_is_not_measurable_with_the_reason():
 
 
 def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver():
-    claims = tuple(c for c in CLAIMS if c.key in (
-        "ch1-error-corrected", "ch1-repeat-corrected", "ch2-fixed-point-settling", "ch3-limits", "ch3-comparison-limits",
-        "ch4-steady-error", "ch4-distance", "ch5-distance", "ch5-force",
-        "ch6-fixed-point-torque", "ch6-fixed-point-torque-baseline"))
+    claims = tuple(
+        c
+        for c in CLAIMS
+        if c.key
+        in (
+            "ch1-error-corrected",
+            "ch1-repeat-corrected",
+            "ch2-fixed-point-settling",
+            "ch3-limits",
+            "ch3-comparison-limits",
+            "ch4-steady-error",
+            "ch4-distance",
+            "ch5-distance",
+            "ch5-force",
+            "ch6-fixed-point-torque",
+            "ch6-fixed-point-torque-baseline",
+        )
+    )
     rows = evaluate_claims(lambda scenario: get_solver(loop_solver_name()), claims)
     assert [r["verdict"] for r in rows] == [REPRODUCED] * len(claims), rows
 

@@ -39,8 +39,22 @@ def test_show_prints_blocks_equations_and_diagnostics(capsys, suite_dir, tmp_pat
 
 def test_run_writes_results_summary_and_resumes(capsys, suite_dir, tmp_path):
     out_dir = tmp_path / "out"
-    args = ["run", "--suite", str(suite_dir), "--solver", "daqp", "--solver", "osqp",
-            "--profile", "mid", "--repeats", "1", "--out", str(out_dir), "--no-progress"]
+    args = [
+        "run",
+        "--suite",
+        str(suite_dir),
+        "--solver",
+        "daqp",
+        "--solver",
+        "osqp",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--out",
+        str(out_dir),
+        "--no-progress",
+    ]
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert "success_%" in printed and "sgm_time" in printed
@@ -84,9 +98,13 @@ def test_simulate_keeps_one_file_per_solver_and_python_m_qpbench_runs(tmp_path, 
     import sys
 
     for solver in ("daqp", "osqp"):
-        assert main(["simulate", "ch4-single-obstacle", "--duration", "0.01", "--solver", solver,
-                     "--out", str(tmp_path)]) == 0
-    assert {p.name for p in tmp_path.glob("*.parquet")} == {"ch4-single-obstacle-daqp.parquet",
-                                                            "ch4-single-obstacle-osqp.parquet"}
+        assert (
+            main(["simulate", "ch4-single-obstacle", "--duration", "0.01", "--solver", solver, "--out", str(tmp_path)])
+            == 0
+        )
+    assert {p.name for p in tmp_path.glob("*.parquet")} == {
+        "ch4-single-obstacle-daqp.parquet",
+        "ch4-single-obstacle-osqp.parquet",
+    }
     version = subprocess.run([sys.executable, "-m", "qpbench", "--version"], capture_output=True, text=True)
     assert version.returncode == 0 and version.stdout.startswith("qpbench ")

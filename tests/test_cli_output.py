@@ -16,8 +16,10 @@ HEAVY = ("pandas", "scipy", "cvxpy", "qpsolvers", "pinocchio", "numba", "matplot
 
 
 def test_help_imports_nothing_heavy():
-    code = ("import sys; from qpbench.cli import build_parser; build_parser(); "
-            f"print([m for m in {HEAVY!r} if m in sys.modules])")
+    code = (
+        "import sys; from qpbench.cli import build_parser; build_parser(); "
+        f"print([m for m in {HEAVY!r} if m in sys.modules])"
+    )
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert loaded.stdout.strip() == "[]"  # so that `qpbench --help` answers at once
 
@@ -54,8 +56,9 @@ def test_quiet_prints_no_progress_and_verbose_counts(capsys):
 
 
 def test_terminal_tables_fit_100_columns_and_say_what_was_cut():
-    wide = pd.DataFrame({"problem": ["ch4-single-obstacle-t00.000"], "reason": ["x" * 300],
-                         **{f"c{i}": [1.5] for i in range(3)}})
+    wide = pd.DataFrame(
+        {"problem": ["ch4-single-obstacle-t00.000"], "reason": ["x" * 300], **{f"c{i}": [1.5] for i in range(3)}}
+    )
     text = terminal_table(wide, full="summary.md")
     assert max(len(line) for line in text.splitlines()) <= TERMINAL_WIDTH
     assert "ch4-single-obstacle-t00.000" in text  # the first column is never cut

@@ -20,8 +20,9 @@ def test_there_is_one_example_per_chapter():
 @pytest.mark.parametrize("script", CHAPTERS, ids=lambda p: p.stem)
 def test_example_runs_and_draws_its_figure(script, tmp_path):
     env = {**os.environ, "QPBENCH_EXAMPLES_FAST": "1", "QPBENCH_EXAMPLES_OUT": str(tmp_path), "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, script.name], cwd=EXAMPLES, env=env, capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run(
+        [sys.executable, script.name], cwd=EXAMPLES, env=env, capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "daqp: solved, certified at" in done.stdout  # a reference solver certified on the chapter's QP
     figures = list(tmp_path.glob("*.png"))

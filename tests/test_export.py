@@ -65,7 +65,9 @@ def test_parquet_round_trips_and_runs_under_qpbenchmark(tmp_path, default_suite)
     assert names == [qp.problem_id for qp in default_suite]
     from qpbench.reference import compute_reference
 
-    feasible = next(qp.problem_id for qp in default_suite if qp.metadata.chapter == 4 and compute_reference(qp).certified)
+    feasible = next(
+        qp.problem_id for qp in default_suite if qp.metadata.chapter == 4 and compute_reference(qp).certified
+    )
     results = Results(str(tmp_path / "results.csv"), test_set)
     run(test_set, results, only_problem=feasible, only_solver="daqp", only_settings="high_accuracy")
     frame = results.df
@@ -89,8 +91,20 @@ def test_hostile_problem_ids_and_suite_names_stay_inside_out(tmp_path, sample, m
     from qpbench.qp import QP
 
     def renamed(qp, problem_id):
-        return QP(qp.P, qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, eq_blocks=qp.eq_blocks,
-                  ineq_blocks=qp.ineq_blocks, box_name=qp.box_name, metadata=replace(qp.metadata, problem_id=problem_id))
+        return QP(
+            qp.P,
+            qp.q,
+            qp.G,
+            qp.h,
+            qp.A,
+            qp.b,
+            qp.lb,
+            qp.ub,
+            eq_blocks=qp.eq_blocks,
+            ineq_blocks=qp.ineq_blocks,
+            box_name=qp.box_name,
+            metadata=replace(qp.metadata, problem_id=problem_id),
+        )
 
     out = tmp_path / "out"
     hostile = [renamed(sample[0], "../escaped"), renamed(sample[1], str(tmp_path / "absolute"))]

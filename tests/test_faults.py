@@ -29,8 +29,16 @@ CASES = [
     (faulty.CallsOsExit, ["crashed"] * 3, "EXIT(0)"),
 ]
 #: The failure modes an in-process run survives too (no hang, no hard crash).
-IN_PROCESS = ("Raises", "RaisesOnThird", "ReturnsNaN", "WrongShape", "ReturnsNone", "ReturnsDict", "Mutates",
-              "CallsSysExit")
+IN_PROCESS = (
+    "Raises",
+    "RaisesOnThird",
+    "ReturnsNaN",
+    "WrongShape",
+    "ReturnsNone",
+    "ReturnsDict",
+    "Mutates",
+    "CallsSysExit",
+)
 COMPARED = ["problem", "status", "certified", "x_norm"]
 
 
@@ -38,9 +46,23 @@ COMPARED = ["problem", "status", "certified", "x_norm"]
 def fault_suite(default_suite) -> list[QP]:
     """Three feasible chapter-4 problems, ids ``fault-0`` .. ``fault-2``."""
     chosen = [qp for qp in default_suite if qp.metadata.scenario == "ch4-single-obstacle"][:3]
-    return [QP(qp.P, qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub, eq_blocks=qp.eq_blocks, ineq_blocks=qp.ineq_blocks,
-               box_name=qp.box_name, metadata=replace(qp.metadata, problem_id=f"fault-{i}"))
-            for i, qp in enumerate(chosen)]
+    return [
+        QP(
+            qp.P,
+            qp.q,
+            qp.G,
+            qp.h,
+            qp.A,
+            qp.b,
+            qp.lb,
+            qp.ub,
+            eq_blocks=qp.eq_blocks,
+            ineq_blocks=qp.ineq_blocks,
+            box_name=qp.box_name,
+            metadata=replace(qp.metadata, problem_id=f"fault-{i}"),
+        )
+        for i, qp in enumerate(chosen)
+    ]
 
 
 def _run(problems, solver, tmp_path, in_process=False):
@@ -52,8 +74,12 @@ def _run(problems, solver, tmp_path, in_process=False):
 
 @pytest.fixture(scope="module")
 def clean_daqp(fault_suite, tmp_path_factory):
-    frame = run(fault_suite, RunConfig(("daqp",), ("mid",), repeats=1, time_limit=0.5),
-                tmp_path_factory.mktemp("clean"), progress=False).frame()
+    frame = run(
+        fault_suite,
+        RunConfig(("daqp",), ("mid",), repeats=1, time_limit=0.5),
+        tmp_path_factory.mktemp("clean"),
+        progress=False,
+    ).frame()
     frame["x_norm"] = frame["objective"].round(9)
     return frame[COMPARED].reset_index(drop=True)
 
@@ -71,8 +97,7 @@ def test_a_faulty_solver_costs_its_own_results_only(fault_suite, clean_daqp, tmp
     assert daqp.equals(clean_daqp)
 
 
-@pytest.mark.parametrize("cls, statuses, reason", [c for c in CASES if c[0].__name__ in IN_PROCESS],
-                         ids=IN_PROCESS)
+@pytest.mark.parametrize("cls, statuses, reason", [c for c in CASES if c[0].__name__ in IN_PROCESS], ids=IN_PROCESS)
 def test_in_process_runs_give_the_same_results_where_they_survive(fault_suite, tmp_path, cls, statuses, reason):
     mine = _run(fault_suite, cls(), tmp_path, in_process=True)
     assert list(mine[mine["solver"] == cls().name].sort_values("problem")["status"]) == statuses
@@ -83,8 +108,24 @@ def test_the_command_line_run_ends_with_its_results_after_a_segfault(fault_suite
     for qp in fault_suite:
         save_qp(qp, suite / qp.problem_id)
     out = tmp_path / "out"
-    args = ["run", "--suite", str(suite), "--solver", "faulty_solvers:Segfaults", "--solver", "daqp",
-            "--profile", "mid", "--repeats", "1", "--time-limit", "0.5", "--out", str(out), "--no-progress"]
+    args = [
+        "run",
+        "--suite",
+        str(suite),
+        "--solver",
+        "faulty_solvers:Segfaults",
+        "--solver",
+        "daqp",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--time-limit",
+        "0.5",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     assert main(args) == 0
     assert (out / "results.parquet").is_file() and (out / "summary.md").is_file()
     assert "6 results for 3 problems" in capsys.readouterr().out

@@ -35,11 +35,16 @@ BAD_FILES = {
     "empty": (lambda p: p.write_bytes(b"") or p, "not a readable .npz"),
     "object P": (lambda p: _npz(p, P=np.array([None, 1], dtype=object), q=np.zeros(2)), "missing key 'P'"),
     "list metadata": (lambda p: _npz(p, P=np.eye(2), q=np.zeros(2), qpbench=np.array("[1, 2]")), "is a JSON list"),
-    "unhashable id": (lambda p: _npz(p, P=np.eye(2), q=np.zeros(2),
-                                     qpbench=np.array(json.dumps({"metadata": {"problem_id": ["x"]}}))),
-                      "metadata.problem_id is ['x']"),
-    "typed-wrong block": (lambda p: _npz(p, P=np.eye(2), q=np.zeros(2),
-                                         qpbench=np.array(json.dumps({"eq_blocks": [{"name": 1}]}))), "eq_blocks.name"),
+    "unhashable id": (
+        lambda p: _npz(
+            p, P=np.eye(2), q=np.zeros(2), qpbench=np.array(json.dumps({"metadata": {"problem_id": ["x"]}}))
+        ),
+        "metadata.problem_id is ['x']",
+    ),
+    "typed-wrong block": (
+        lambda p: _npz(p, P=np.eye(2), q=np.zeros(2), qpbench=np.array(json.dumps({"eq_blocks": [{"name": 1}]}))),
+        "eq_blocks.name",
+    ),
     "invalid json": (lambda p: _npz(p, P=np.eye(2), q=np.zeros(2), qpbench=np.array("{no")), "JSONDecodeError"),
     "declared 1e6 x 1e6": (lambda p: _declared(p, (1_000_000, 1_000_000)), "declares shape (1000000, 1000000)"),
     "zip bomb": (lambda p: _declared(p, (1200, 1200), compress=True), "inflates to"),
@@ -53,8 +58,10 @@ def test_bad_problem_files_are_one_error_line(tmp_path, monkeypatch, capsys, cas
     monkeypatch.setenv("QPBENCH_MAX_ELEMENTS", "1000000")
     make, text = BAD_FILES[case]
     path = make(tmp_path / "bad.npz")
-    with pytest.raises((ProblemFileError, ProblemError), match=text.replace("(", r"\(").replace(")", r"\)")
-                       .replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(
+        (ProblemFileError, ProblemError),
+        match=text.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[").replace("]", r"\]"),
+    ):
         load_qp(path)
     assert main(["show", str(path)]) == 2
     err = capsys.readouterr().err
@@ -87,21 +94,41 @@ def test_a_bad_file_in_a_suite_directory_costs_that_problem_only(tmp_path, defau
         save_qp(qp, suite / qp.problem_id)
     (suite / "broken.npz").write_bytes(b"junk")
     out = tmp_path / "out"
-    assert main(["run", "--suite", str(suite), "--solver", "daqp", "--profile", "mid", "--repeats", "1",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--suite",
+                str(suite),
+                "--solver",
+                "daqp",
+                "--profile",
+                "mid",
+                "--repeats",
+                "1",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     captured = capsys.readouterr()
     assert "skipped broken.npz" in captured.err and "2 results for 2 problems" in captured.out
     assert "broken.npz" in (out / "summary.md").read_text()
 
 
-@pytest.mark.parametrize("args, text", [
-    (["simulate", "ch4-single-obstacle", "--duration", "1e-9"], "control periods"),
-    (["simulate", "ch4-single-obstacle", "--duration", "inf"], "finite positive number"),
-    (["simulate", "ch4-single-obstacle", "--duration", "1e7"], "control periods"),
-    (["verify-rnn", "--variant", "nosuch"], "unknown network(s) ['nosuch']"),
-    (["check", "--solver", "no_such_module_xyz:Solver"], "cannot import module"),
-    (["run", "--solver", "daqp", "--time-limit", "nan"], "finite positive number"),
-])
+@pytest.mark.parametrize(
+    "args, text",
+    [
+        (["simulate", "ch4-single-obstacle", "--duration", "1e-9"], "control periods"),
+        (["simulate", "ch4-single-obstacle", "--duration", "inf"], "finite positive number"),
+        (["simulate", "ch4-single-obstacle", "--duration", "1e7"], "control periods"),
+        (["verify-rnn", "--variant", "nosuch"], "unknown network(s) ['nosuch']"),
+        (["check", "--solver", "no_such_module_xyz:Solver"], "cannot import module"),
+        (["run", "--solver", "daqp", "--time-limit", "nan"], "finite positive number"),
+    ],
+)
 def test_bad_command_lines_are_one_error_and_exit_2(args, text, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_info:
         raise SystemExit(main([*args, *(["--out", str(tmp_path / "o")] if args[0] in ("simulate",) else [])]))
@@ -116,11 +143,14 @@ def test_a_module_that_raises_on_import_is_one_error(tmp_path, monkeypatch, caps
     assert "RuntimeError: boom at import" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("content, text", [
-    (b"\xff\xfe\x00binary", "not a readable text file"),
-    (b'{"anchor": "daqp", "solvers": []}', "'solvers' an object"),
-    (b'{"anchor": "daqp", "solvers": {"x": {"time_ratio": "fast"}}}', "time_ratio must be a positive number"),
-])
+@pytest.mark.parametrize(
+    "content, text",
+    [
+        (b"\xff\xfe\x00binary", "not a readable text file"),
+        (b'{"anchor": "daqp", "solvers": []}', "'solvers' an object"),
+        (b'{"anchor": "daqp", "solvers": {"x": {"time_ratio": "fast"}}}', "time_ratio must be a positive number"),
+    ],
+)
 def test_malformed_baselines_are_one_error(tmp_path, capsys, content, text):
     path = tmp_path / "baseline.json"
     path.write_bytes(content)
@@ -169,7 +199,8 @@ def test_a_parquet_file_that_is_not_one_is_a_typed_error(tmp_path):
 def test_a_user_solver_may_not_take_a_built_in_name(tmp_path, monkeypatch, capsys):
     (tmp_path / "impostor.py").write_text(
         "from qpbench.solvers import QpsolversSolver\n"
-        "def Impostor():\n    solver = QpsolversSolver('osqp')\n    solver.name = 'daqp'\n    return solver\n")
+        "def Impostor():\n    solver = QpsolversSolver('osqp')\n    solver.name = 'daqp'\n    return solver\n"
+    )
     monkeypatch.chdir(tmp_path)
     assert main(["check", "--solver", "impostor:Impostor", "--chapter", "2", "--no-progress"]) == 2
     assert "the name of a built-in solver" in capsys.readouterr().err

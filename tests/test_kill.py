@@ -27,15 +27,40 @@ def test_kill_9_at_random_moments_then_resume_equals_an_uninterrupted_run(tmp_pa
     suite = tmp_path / "suite"
     for qp in problems:
         save_qp(qp, suite / qp.problem_id)
-    clean = run(problems, RunConfig(("daqp", "osqp"), ("low", "mid"), repeats=1, in_process=True),
-                tmp_path / "clean", progress=False).frame()
+    clean = run(
+        problems,
+        RunConfig(("daqp", "osqp"), ("low", "mid"), repeats=1, in_process=True),
+        tmp_path / "clean",
+        progress=False,
+    ).frame()
 
     out = tmp_path / "killed"
     out.mkdir()
-    junk = "".join(json.dumps({"problem": f"other-{i}", "solver": "x", "profile": "mid"}) + "\n" for i in range(JUNK_ROWS))
+    junk = "".join(
+        json.dumps({"problem": f"other-{i}", "solver": "x", "profile": "mid"}) + "\n" for i in range(JUNK_ROWS)
+    )
     (out / JOURNAL).write_text(junk + '{"problem": "half-writ')  # a run killed mid-write: repaired at the next start
-    command = [sys.executable, "-m", "qpbench.cli", "run", "--suite", str(suite), "--solver", "daqp", "--solver", "osqp",
-               "--profile", "low", "--profile", "mid", "--repeats", "1", "--out", str(out), "--no-progress"]
+    command = [
+        sys.executable,
+        "-m",
+        "qpbench.cli",
+        "run",
+        "--suite",
+        str(suite),
+        "--solver",
+        "daqp",
+        "--solver",
+        "osqp",
+        "--profile",
+        "low",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     rng = random.Random(20261213)
     for attempt in range(4):
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from qpbench import plugins, suites
-from qpbench.exceptions import QPBenchError, SuiteError
+from qpbench.exceptions import QPBenchError
 from qpbench.qp import QP, Metadata
 from qpbench.solvers import list_solvers
 
@@ -25,16 +25,32 @@ PLUGIN = Path(__file__).resolve().parent.parent / "examples" / "plugin"
 def plugin_path(tmp_path_factory) -> Path:
     """The example plug-in installed (with its entry points) into a folder of its own."""
     target = tmp_path_factory.mktemp("plugin")
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                    "--target", str(target), str(PLUGIN)], check=True, capture_output=True, timeout=300)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(PLUGIN),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     return target
 
 
 def _qpbench(plugin_path: Path, *args: str, cache: Path | None = None) -> subprocess.CompletedProcess:
     """``qpbench ARGS`` with the plug-in on the path (and a cache of its own where given)."""
     env = {**os.environ, "PYTHONPATH": str(plugin_path), **({"QPBENCH_CACHE": str(cache)} if cache else {})}
-    return subprocess.run([sys.executable, "-m", "qpbench", *args], capture_output=True, text=True, env=env,
-                          timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "qpbench", *args], capture_output=True, text=True, env=env, timeout=300
+    )
 
 
 def test_installed_plugin_adds_a_solver_and_a_suite(plugin_path, tmp_path):
@@ -42,16 +58,34 @@ def test_installed_plugin_adds_a_solver_and_a_suite(plugin_path, tmp_path):
     assert listed.returncode == 0, listed.stderr
     assert "example-kkt" in listed.stdout and "rnn-generic" in listed.stdout  # beside the built-in plug-in
     assert "example-equality" in _qpbench(plugin_path, "list", "suites", cache=tmp_path).stdout
-    checked = _qpbench(plugin_path, "check", "--suite", "example-equality", "--solver", "example-kkt",
-                       "--no-progress", cache=tmp_path)
+    checked = _qpbench(
+        plugin_path, "check", "--suite", "example-equality", "--solver", "example-kkt", "--no-progress", cache=tmp_path
+    )
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert "1 solver(s) x 5 problems at profile mid: all passed" in checked.stdout
 
 
 def test_plugin_solver_runs_beside_the_built_in_ones(plugin_path, tmp_path):
     out = tmp_path / "run"
-    ran = _qpbench(plugin_path, "run", "--suite", "example-equality", "--solver", "example-kkt", "--solver", "daqp",
-                   "--profile", "mid", "--repeats", "1", "--in-process", "--out", str(out), "--no-progress", cache=tmp_path)
+    ran = _qpbench(
+        plugin_path,
+        "run",
+        "--suite",
+        "example-equality",
+        "--solver",
+        "example-kkt",
+        "--solver",
+        "daqp",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--in-process",
+        "--out",
+        str(out),
+        "--no-progress",
+        cache=tmp_path,
+    )
     assert ran.returncode == 0, ran.stderr
     import pandas as pd
 
@@ -61,8 +95,9 @@ def test_plugin_solver_runs_beside_the_built_in_ones(plugin_path, tmp_path):
 
 
 def test_plugin_solver_says_unsupported_where_it_does_not_apply(plugin_path, default_suite):
-    checked = _qpbench(plugin_path, "check", "--chapter", "2", "--solver", "example-kkt", "--in-process",
-                       "--no-progress")
+    checked = _qpbench(
+        plugin_path, "check", "--chapter", "2", "--solver", "example-kkt", "--in-process", "--no-progress"
+    )
     assert checked.returncode == 0, checked.stderr
     assert "28 of 28 answers not checked: unsupported" in checked.stdout  # never a wrong answer
 
@@ -79,8 +114,7 @@ def test_broken_plugin_is_reported_and_costs_only_itself(monkeypatch, caplog):
     monkeypatch.setattr(plugins, "_loaded", set())
     monkeypatch.setattr(plugins, "_errors", {})
     monkeypatch.setattr(logging.getLogger("qpbench"), "propagate", True)  # the CLI, run earlier, may own it
-    monkeypatch.setattr(plugins.metadata, "entry_points",
-                        lambda group: [_BrokenEntryPoint(), *real(group=group)])
+    monkeypatch.setattr(plugins.metadata, "entry_points", lambda group: [_BrokenEntryPoint(), *real(group=group)])
     solvers = list_solvers()
     assert "rnn-generic" in solvers  # the working plug-in still registers
     assert "qpbench.solvers:broken" in plugins.plugin_errors()

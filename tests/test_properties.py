@@ -33,10 +33,14 @@ def hostile_qp_arguments(draw):
     shape = lambda: draw(st.tuples(st.integers(0, 4), st.integers(0, 4)))  # noqa: E731
     vector = lambda: draw(_array(draw(st.integers(0, 4))))  # noqa: E731
     return {
-        "P": draw(_array(shape())), "q": draw(_array(n)),
-        "G": draw(st.none() | _array(shape())), "h": draw(st.none()) if draw(st.booleans()) else vector(),
-        "A": draw(st.none() | _array(shape())), "b": draw(st.none()) if draw(st.booleans()) else vector(),
-        "lb": draw(st.none() | _array(n)), "ub": draw(st.none() | _array(n)),
+        "P": draw(_array(shape())),
+        "q": draw(_array(n)),
+        "G": draw(st.none() | _array(shape())),
+        "h": draw(st.none()) if draw(st.booleans()) else vector(),
+        "A": draw(st.none() | _array(shape())),
+        "b": draw(st.none()) if draw(st.booleans()) else vector(),
+        "lb": draw(st.none() | _array(n)),
+        "ub": draw(st.none() | _array(n)),
     }
 
 
@@ -47,10 +51,16 @@ def valid_qps(draw):
     M = draw(_array((n, n), SANE_FLOAT))
     m_i, m_e = draw(st.integers(0, 3)), draw(st.integers(0, 2))
     lb = draw(_array(n, st.floats(-10, 0, width=64) | st.just(-np.inf)))
-    return QP(M @ M.T, draw(_array(n, SANE_FLOAT)),
-              draw(_array((m_i, n), SANE_FLOAT)), draw(_array(m_i, SANE_FLOAT)),
-              draw(_array((m_e, n), SANE_FLOAT)), draw(_array(m_e, SANE_FLOAT)), lb,
-              np.where(np.isfinite(lb), lb + 20.0, np.inf))
+    return QP(
+        M @ M.T,
+        draw(_array(n, SANE_FLOAT)),
+        draw(_array((m_i, n), SANE_FLOAT)),
+        draw(_array(m_i, SANE_FLOAT)),
+        draw(_array((m_e, n), SANE_FLOAT)),
+        draw(_array(m_e, SANE_FLOAT)),
+        lb,
+        np.where(np.isfinite(lb), lb + 20.0, np.inf),
+    )
 
 
 @SETTINGS

@@ -28,13 +28,30 @@ def test_degenerate_qp_gets_the_exact_optimum_agreed_by_two_families():
 
 def test_a_set_of_optima_is_flagged_and_judged_by_objective_not_distance():
     # Linear objective along a face: every point of x0 + x1 = 1 in the box is optimal.
-    qp = QP(np.zeros((2, 2)), np.array([-1.0, -1.0]), np.array([[1.0, 1.0]]), np.array([1.0]),
-            lb=np.zeros(2), ub=np.ones(2), metadata=Metadata("face"))
+    qp = QP(
+        np.zeros((2, 2)),
+        np.array([-1.0, -1.0]),
+        np.array([[1.0, 1.0]]),
+        np.array([1.0]),
+        lb=np.zeros(2),
+        ub=np.ones(2),
+        metadata=Metadata("face"),
+    )
     reference = compute_reference(qp, use_cache=False)
     assert reference.certified and not reference.unique and "not unique" in reference.status
-    row = {"solver": "rnn-x", "problem": "face", "status": "solved", "violations": "[]", "convex": True,
-           "unique_optimum": False, "reference_certified": True, "primal_distance": 0.4, "objective": -1.0,
-           "objective_gap": 1e-9, "reason": ""}
+    row = {
+        "solver": "rnn-x",
+        "problem": "face",
+        "status": "solved",
+        "violations": "[]",
+        "convex": True,
+        "unique_optimum": False,
+        "reference_certified": True,
+        "primal_distance": 0.4,
+        "objective": -1.0,
+        "objective_gap": 1e-9,
+        "reason": "",
+    }
     rows = pd.DataFrame([row, {**row, "problem": "face-worse", "objective_gap": 1e-3}])
     findings = check_rows(rows, PROFILES["mid"], against_reference={"rnn-x"})
     assert [(f.problem, f.field) for f in findings] == [("face-worse", "objective_gap")]

@@ -44,8 +44,22 @@ class StrictChecker(HTMLParser):
 @pytest.fixture(scope="module")
 def report(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("report")
-    run = ["run", "--solver", "daqp", "--solver", "osqp", "--solver", "rnn-generic", "--profile", "mid",
-           "--repeats", "1", "--no-progress", "--out", str(base / "run")]
+    run = [
+        "run",
+        "--solver",
+        "daqp",
+        "--solver",
+        "osqp",
+        "--solver",
+        "rnn-generic",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--no-progress",
+        "--out",
+        str(base / "run"),
+    ]
     assert main(run) == 0
     assert main(["report", str(base / "run"), "--out", str(base / "report"), "--quick"]) == 0
     return base / "report"
@@ -72,9 +86,18 @@ def test_markdown_has_the_same_sections_and_its_figures_exist(report):
     markdown = (report / "report.md").read_text(encoding="utf-8")
     sections = re.findall(r"<h2>(.*?)</h2>", html_text)
     assert sections == re.findall(r"^## (.*)$", markdown, flags=re.M)
-    assert {"Environment", "Suite", "Success rate per solver and profile", "Shifted geometric means",
-            "Time distributions per chapter", "RNN convergence", "RNN verdicts", "Closed loops", "Claims",
-            "Errata"} <= set(sections)
+    assert {
+        "Environment",
+        "Suite",
+        "Success rate per solver and profile",
+        "Shifted geometric means",
+        "Time distributions per chapter",
+        "RNN convergence",
+        "RNN verdicts",
+        "Closed loops",
+        "Claims",
+        "Errata",
+    } <= set(sections)
     for target in re.findall(r"!\[[^]]*\]\(([^)]+)\)", markdown):
         assert (report / target).is_file()
 

@@ -10,14 +10,14 @@ from qpbench.problems.simulation import simulate
 from qpbench.qp import QP, Constraint
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
-from qpbench.solvers import get_solver, list_solvers
-from qpbench.tolerances import CHECKS, PROFILES
 from qpbench.rnn import RNNSolver, TrackingRNN
 from qpbench.rnn.batch import solve_batch
 from qpbench.rnn.integrators import integrate
 from qpbench.rnn.network import stable_step
 from qpbench.rnn.variants import VARIANTS, build_generic
 from qpbench.rnn.verification import VERDICTS, judge
+from qpbench.solvers import get_solver, list_solvers
+from qpbench.tolerances import CHECKS, PROFILES
 
 
 @pytest.fixture(scope="module")
@@ -32,17 +32,37 @@ def feasible(default_suite):
 
 
 def test_rnn_solvers_are_registered():
-    assert {"rnn-generic", "rnn-lvi", "rnn-ch2-printed", "rnn-ch3-printed", "rnn-ch3-corrected", "rnn-ch4-printed",
-            "rnn-ch4-424-printed", "rnn-ch5-printed", "rnn-ch5-corrected", "rnn-ch6-printed", "rnn-ch6-corrected",
-            "rnn-generic-equilibrated", "rnn-lvi-equilibrated"} <= set(list_solvers())
+    assert {
+        "rnn-generic",
+        "rnn-lvi",
+        "rnn-ch2-printed",
+        "rnn-ch3-printed",
+        "rnn-ch3-corrected",
+        "rnn-ch4-printed",
+        "rnn-ch4-424-printed",
+        "rnn-ch5-printed",
+        "rnn-ch5-corrected",
+        "rnn-ch6-printed",
+        "rnn-ch6-corrected",
+        "rnn-generic-equilibrated",
+        "rnn-lvi-equilibrated",
+    } <= set(list_solvers())
     assert get_solver("rnn-generic-rk4").name == "rnn-generic-rk4"
 
 
 @pytest.mark.parametrize(
     "chapter, variant",
-    [(2, "rnn-generic"), (2, "rnn-ch2-printed"), (2, "rnn-lvi"), (3, "rnn-ch3-corrected"),
-     (4, "rnn-generic"), (4, "rnn-ch4-printed"), (4, "rnn-lvi"), (5, "rnn-ch5-corrected"),
-     (4, "rnn-generic-equilibrated")],
+    [
+        (2, "rnn-generic"),
+        (2, "rnn-ch2-printed"),
+        (2, "rnn-lvi"),
+        (3, "rnn-ch3-corrected"),
+        (4, "rnn-generic"),
+        (4, "rnn-ch4-printed"),
+        (4, "rnn-lvi"),
+        (5, "rnn-ch5-corrected"),
+        (4, "rnn-generic-equilibrated"),
+    ],
 )
 def test_networks_reach_the_reference_optimum_on_their_chapter_suite(feasible, chapter, variant):
     for qp, x_ref in feasible[chapter]:
@@ -72,8 +92,9 @@ def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
     assert np.allclose(np.linalg.norm(scaled.A, axis=1)[np.linalg.norm(qp.A, axis=1) > 0], 1.0)
     assert np.linalg.norm(scaled.P, 2) <= 1.0 + 1e-12
     reference = compute_reference(scaled)
-    assert np.max(np.abs(reference.x - x_ref)) < 1e-6 or abs(qp.objective(reference.x) - qp.objective(x_ref)) < 1e-6 * abs(
-        qp.objective(x_ref))
+    assert np.max(np.abs(reference.x - x_ref)) < 1e-6 or abs(
+        qp.objective(reference.x) - qp.objective(x_ref)
+    ) < 1e-6 * abs(qp.objective(x_ref))
     # the state of a network built on the scaled copy, read as duals of the original, is stationary there
     network = VARIANTS["rnn-generic-equilibrated"].build(qp)
     xi = network.initial_state()
@@ -155,7 +176,9 @@ def test_infeasible_problem_spends_the_budget_without_raising(default_suite):
 
 
 def test_stable_step_rule():
-    qp = QP.from_blocks(np.eye(2), np.zeros(2), equalities=[Constraint("task", np.array([[3.0, 4.0]]), np.array([1.0]))])
+    qp = QP.from_blocks(
+        np.eye(2), np.zeros(2), equalities=[Constraint("task", np.array([[3.0, 4.0]]), np.array([1.0]))]
+    )
     tau = stable_step(build_generic(qp))
     # eigenvalues of [[I, -A^T], [A, 0]] with |A| = 5: 1 and (1 +- sqrt(1 - 100)) / 2
     assert tau == pytest.approx(0.9 * 2 * 0.5 / 25.0)
@@ -169,9 +192,12 @@ def test_tracking_carries_state_and_copes_with_rows_that_appear(feasible):
         result = tracker.solve(qp, PROFILES["mid"])
     assert np.max(np.abs(result.x - x_ref)) < CHECKS["rnn_primal_distance"]
     doubled = QP.from_blocks(
-        qp.P, qp.q, equalities=[Constraint("task", qp.A, qp.b)],
+        qp.P,
+        qp.q,
+        equalities=[Constraint("task", qp.A, qp.b)],
         inequalities=[Constraint("obstacle", np.vstack([qp.G, qp.G]), np.concatenate([qp.h, qp.h]))],
-        lb=qp.lb, ub=qp.ub,
+        lb=qp.lb,
+        ub=qp.ub,
     )
     result = tracker.solve(doubled, PROFILES["mid"])  # obstacle rows doubled: their multipliers restart
     assert result.status is SolveStatus.SOLVED and result.z.shape == (2 * qp.n_ineq,)
@@ -213,11 +239,14 @@ def test_residual_history_for_convergence_plots(feasible):
     assert traced.iterations == plain.iterations and np.allclose(traced.x, plain.x)
 
 
-@pytest.mark.parametrize("scenario_name, variant, seconds", [
-    ("ch2-fixed-point", "rnn-ch2-printed", 4.0),  # (2.9) adapts the link lengths alongside (2.12)
-    ("ch3-fixed-points", "rnn-ch3-corrected", 2.0),  # (3.11c-d) alongside (3.11a-b)
-    ("ch5-wall-uncertain", "rnn-ch5-corrected", 2.0),  # the interaction update of Sect. 5.4.4
-])
+@pytest.mark.parametrize(
+    "scenario_name, variant, seconds",
+    [
+        ("ch2-fixed-point", "rnn-ch2-printed", 4.0),  # (2.9) adapts the link lengths alongside (2.12)
+        ("ch3-fixed-points", "rnn-ch3-corrected", 2.0),  # (3.11c-d) alongside (3.11a-b)
+        ("ch5-wall-uncertain", "rnn-ch5-corrected", 2.0),  # the interaction update of Sect. 5.4.4
+    ],
+)
 def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, variant, seconds):
     """The closed loop with the network in tracking mode and the chapter's estimator updating each tick."""
     from qpbench.problems.scenarios import get_scenario

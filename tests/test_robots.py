@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracles import planar4_jacobian_oracle
 
+from qpbench.exceptions import ModelError
 from qpbench.problems.robots import iiwa, jaco2, planar4
 from qpbench.problems.robots.jaco2 import NOMINAL_PARAMETERS
-from qpbench.problems.robots.planar4 import planar4_jacobian_oracle
-from qpbench.exceptions import ModelError
 from qpbench.tolerances import CHECKS
 
 RNG = np.random.default_rng(7)
@@ -20,7 +20,9 @@ def finite_difference_jacobian(robot, theta, frame, h=1e-6):
     for i in range(robot.n):
         step = np.zeros(robot.n)
         step[i] = h
-        columns.append((robot.compute_position(theta + step, frame) - robot.compute_position(theta - step, frame)) / (2 * h))
+        columns.append(
+            (robot.compute_position(theta + step, frame) - robot.compute_position(theta - step, frame)) / (2 * h)
+        )
     return np.column_stack(columns)
 
 
@@ -76,15 +78,21 @@ def test_regressor_times_parameters_equals_jacobian_times_velocity(make):
         theta, v = RNG.normal(size=robot.n), RNG.normal(size=robot.n)
         Y = robot.compute_regressor(theta, v)
         assert Y.shape == (robot.m, len(robot.parameters))
-        assert np.allclose(Y @ robot.true_parameters, robot.compute_jacobian(theta) @ v, atol=CHECKS["kinematics_oracle"])
+        assert np.allclose(
+            Y @ robot.true_parameters, robot.compute_jacobian(theta) @ v, atol=CHECKS["kinematics_oracle"]
+        )
 
 
 def test_estimated_jacobian_equals_model_built_with_those_lengths():
     robot = jaco2()
     theta = RNG.normal(size=6)
-    estimate = type(robot)("jaco2-hat", robot.dh.with_lengths(
-        [0.0, NOMINAL_PARAMETERS[1], 0, 0, 0, 0], [NOMINAL_PARAMETERS[0], 0.0, *NOMINAL_PARAMETERS[2:]]
-    ), robot.task_axes)
+    estimate = type(robot)(
+        "jaco2-hat",
+        robot.dh.with_lengths(
+            [0.0, NOMINAL_PARAMETERS[1], 0, 0, 0, 0], [NOMINAL_PARAMETERS[0], 0.0, *NOMINAL_PARAMETERS[2:]]
+        ),
+        robot.task_axes,
+    )
     assert np.allclose(robot.compute_estimated_jacobian(theta, NOMINAL_PARAMETERS), estimate.compute_jacobian(theta))
 
 
@@ -98,7 +106,9 @@ def _jaco2_book_regressor(theta, v):
         (0, 0): 0.0,
         (0, 1): -t2 * c1 * c2 + t1 * s1 * s2,
         (0, 2): -t1 * c1,
-        (0, 3): t2 * (c1 * c2 * c3 + c1 * s2 * s3) + t1 * (c2 * s1 * s3 - c3 * s1 * s2) - t3 * (c1 * c2 * c3 + c1 * s2 * s3),
+        (0, 3): t2 * (c1 * c2 * c3 + c1 * s2 * s3)
+        + t1 * (c2 * s1 * s3 - c3 * s1 * s2)
+        - t3 * (c1 * c2 * c3 + c1 * s2 * s3),
         (1, 0): 0.0,
         (1, 1): -t1 * c1 * s2 - t2 * c2 * s1,
         (1, 2): -t1 * s1,

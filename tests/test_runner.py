@@ -100,34 +100,56 @@ def test_shifted_geometric_mean_is_qpbenchmarks():
 
 
 def _row(solver, problem, status, certified, wall_time=1e-3, **extra):
-    return {"solver": solver, "problem": problem, "profile": "mid", "status": status, "certified": certified,
-            "wall_time": wall_time, "primal_feasible": True, "convex": True, "reference_certified": True, **extra}
+    return {
+        "solver": solver,
+        "problem": problem,
+        "profile": "mid",
+        "status": status,
+        "certified": certified,
+        "wall_time": wall_time,
+        "primal_feasible": True,
+        "convex": True,
+        "reference_certified": True,
+        **extra,
+    }
 
 
 def test_answers_count_as_correct_wrong_no_answer_or_unsupported():
     from qpbench.summary import classify_answers
 
-    frame = pd.DataFrame([
-        _row("s", "ok", "solved", True),
-        _row("s", "infeasible", "primal_infeasible", False, primal_feasible=False, reference_certified=False),
-        _row("s", "feasible", "primal_infeasible", False),
-        _row("s", "uncertified", "solved", False),
-        _row("s", "limit", "max_iter", False),
-        _row("s", "outside", "unsupported", False),
-        _row("s", "concave", "solved", False, convex=False),
-        _row("s", "unknown", "primal_infeasible", False, primal_feasible=None, reference_certified=False),
-    ])
-    assert list(classify_answers(frame)) == ["correct", "correct", "wrong", "wrong", "no_answer", "unsupported",
-                                             "unsupported", "no_answer"]
+    frame = pd.DataFrame(
+        [
+            _row("s", "ok", "solved", True),
+            _row("s", "infeasible", "primal_infeasible", False, primal_feasible=False, reference_certified=False),
+            _row("s", "feasible", "primal_infeasible", False),
+            _row("s", "uncertified", "solved", False),
+            _row("s", "limit", "max_iter", False),
+            _row("s", "outside", "unsupported", False),
+            _row("s", "concave", "solved", False, convex=False),
+            _row("s", "unknown", "primal_infeasible", False, primal_feasible=None, reference_certified=False),
+        ]
+    )
+    assert list(classify_answers(frame)) == [
+        "correct",
+        "correct",
+        "wrong",
+        "wrong",
+        "no_answer",
+        "unsupported",
+        "unsupported",
+        "no_answer",
+    ]
     summary = summarize(frame).iloc[0]
     assert (summary["correct"], summary["wrong"], summary["no_answer"], summary["unsupported"]) == (2, 2, 2, 2)
     assert summary["success_%"] == pytest.approx(100 * 2 / 6)
 
 
 def test_time_is_averaged_over_the_problems_a_solver_applies_to():
-    frame = pd.DataFrame([_row("all", p, "solved", True) for p in "abc"]
-                         + [_row("chapter", "a", "solved", True)]
-                         + [_row("chapter", p, "unsupported", False) for p in "bc"])
+    frame = pd.DataFrame(
+        [_row("all", p, "solved", True) for p in "abc"]
+        + [_row("chapter", "a", "solved", True)]
+        + [_row("chapter", p, "unsupported", False) for p in "bc"]
+    )
     summary = summarize(frame).set_index("solver")
     assert summary.loc["chapter", "sgm_time"] == summary.loc["all", "sgm_time"] == 1.0
     assert summary.loc["chapter", "success_%"] == 100.0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qpbench.suites import load_suite
 from qpbench.certificate import compute_certificate
 from qpbench.check import run_checks
 from qpbench.cli import main
@@ -15,10 +14,11 @@ from qpbench.io import save_qp
 from qpbench.qp import QP, Metadata
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
+from qpbench.rnn.variants import build_generic
 from qpbench.runner import RunConfig, run
 from qpbench.solvers import QpsolversSolver, get_solver, registry
+from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
-from qpbench.rnn.variants import build_generic
 
 MID = PROFILES["mid"]
 
@@ -32,8 +32,10 @@ def _asymmetric_pair() -> tuple[QP, QP]:
     q = np.array([1.0, -2.0, 0.5])
     G, h = np.array([[1.0, 1.0, 1.0]]), np.array([0.3])
     lb, ub = -np.ones(3), np.ones(3)
-    return (QP(P0, q, G, h, lb=lb, ub=ub, metadata=Metadata("sym")),
-            QP(P0 + K - K.T, q, G, h, lb=lb, ub=ub, metadata=Metadata("asym")))
+    return (
+        QP(P0, q, G, h, lb=lb, ub=ub, metadata=Metadata("sym")),
+        QP(P0 + K - K.T, q, G, h, lb=lb, ub=ub, metadata=Metadata("asym")),
+    )
 
 
 def test_a_non_symmetric_p_is_one_problem_for_solvers_certificate_and_networks():
@@ -150,8 +152,10 @@ def _chapter_cases(default_suite):
         if chapter in cases or not reference.certified:
             continue
         duals = np.concatenate([d for d in (reference.y, reference.z, reference.z_box) if d is not None])
-        slack = {"z": qp.h - qp.G @ reference.x if qp.G is not None else np.zeros(0),
-                 "z_box": qp.ub - reference.x if qp.lb is not None else np.zeros(0)}
+        slack = {
+            "z": qp.h - qp.G @ reference.x if qp.G is not None else np.zeros(0),
+            "z_box": qp.ub - reference.x if qp.lb is not None else np.zeros(0),
+        }
         kind = max(slack, key=lambda k: np.max(slack[k], initial=-np.inf))
         if np.max(np.abs(duals)) < 1e-3:
             continue

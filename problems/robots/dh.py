@@ -35,7 +35,7 @@ class DHTable:
         """Number of joints."""
         return len(self.a)
 
-    def with_lengths(self, a: np.ndarray, d: np.ndarray) -> "DHTable":
+    def with_lengths(self, a: np.ndarray, d: np.ndarray) -> DHTable:
         """Same table with other link lengths ``a`` and offsets ``d``."""
         return replace(self, a=tuple(float(v) for v in a), d=tuple(float(v) for v in d))
 

@@ -6,8 +6,6 @@ Key points (Fig. 4.2): A1, A3, A5, A7 at the link centres, A2, A4, A6 at joints 
 
 from __future__ import annotations
 
-import numpy as np
-
 from .dh import DHTable, KeyPoint
 from .robot import LengthParameter, Robot
 
@@ -31,13 +29,3 @@ def planar4(link_lengths: tuple[float, ...] = LINK_LENGTHS) -> Robot:
     dh = DHTable(a=tuple(link_lengths), d=(0.0,) * 4, alpha=(0.0,) * 4, offset=(0.0,) * 4)
     parameters = tuple(LengthParameter("a", i) for i in range(4))
     return Robot("planar4", dh, task_axes=(0, 1), key_points=KEY_POINTS, parameters=parameters)
-
-
-def planar4_jacobian_oracle(theta: np.ndarray, a: np.ndarray = np.array(LINK_LENGTHS)) -> np.ndarray:
-    """The book's analytic Jacobian of the planar arm (chapter 1 appendix), a test oracle only."""
-    cumulative = np.cumsum(theta)
-    J = np.zeros((2, 4))
-    for j in range(4):
-        J[0, j] = -np.sum(a[j:] * np.sin(cumulative[j:]))
-        J[1, j] = np.sum(a[j:] * np.cos(cumulative[j:]))
-    return J

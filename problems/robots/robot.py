@@ -159,8 +159,9 @@ class Robot:
             zero, units = self._parameter_basis
             J0 = zero.compute_spatial_jacobian(theta)
             J = J0 + sum(a_i * (unit.compute_spatial_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
-            J[3:] = pin.getFrameJacobian(self.model, self.data, self._frame_id("ee"),
-                                         pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+            J[3:] = pin.getFrameJacobian(
+                self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )[3:]
         return np.array(J)
 
     def compute_jacobian_derivatives(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
@@ -186,7 +187,7 @@ class Robot:
     # Uncertain kinematic parameters (book Sect. 2.2.1, (2.3) and (2.8)).
 
     @cached_property
-    def _parameter_basis(self) -> tuple["Robot", tuple["Robot", ...]]:
+    def _parameter_basis(self) -> tuple[Robot, tuple[Robot, ...]]:
         """The arm with every uncertain length zero, and one with each set to 1 m."""
         if not self.parameters:
             raise ModelError(f"{self.name}: no uncertain parameters are defined")
@@ -213,7 +214,9 @@ class Robot:
         J0 = zero.compute_jacobian(theta)
         return J0 + sum(a_i * (unit.compute_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
 
-    def compute_jacobian_time_variation(self, theta: np.ndarray, v: np.ndarray, a_hat: np.ndarray | None = None) -> np.ndarray:
+    def compute_jacobian_time_variation(
+        self, theta: np.ndarray, v: np.ndarray, a_hat: np.ndarray | None = None
+    ) -> np.ndarray:
         """``dJ/dt`` of the end effector along joint velocity ``v`` (task rows), with lengths ``a_hat`` if given.
 
         The time variation is linear in the lengths as ``J`` is (book (1.13) uses ``J_hat_dot``).
@@ -222,10 +225,14 @@ class Robot:
         if a_hat is not None:
             zero, units = self._parameter_basis
             dJ0 = zero.compute_jacobian_time_variation(theta, v)
-            return dJ0 + sum(a_i * (unit.compute_jacobian_time_variation(theta, v) - dJ0) for a_i, unit in zip(a_hat, units))
+            return dJ0 + sum(
+                a_i * (unit.compute_jacobian_time_variation(theta, v) - dJ0) for a_i, unit in zip(a_hat, units)
+            )
         pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, v)
         pin.updateFramePlacements(self.model, self.data)
-        dJ = pin.getFrameJacobianTimeVariation(self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        dJ = pin.getFrameJacobianTimeVariation(
+            self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         return dJ[self._axes, :]
 
     def compute_regressor(self, theta: np.ndarray, v: np.ndarray) -> np.ndarray:

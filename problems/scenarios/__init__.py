@@ -43,4 +43,14 @@ def fixed_controller(scenario) -> Solver | None:
     return get_solver(name) if name else None
 
 
-__all__ = ["fixed_controller", "SCENARIOS", "Ch1Adaptive", "Ch2Circle", "Ch3Admittance", "Ch4SingleObstacle", "Ch5Compliance", "Ch6MotionForce", "get_scenario"]
+__all__ = [
+    "fixed_controller",
+    "SCENARIOS",
+    "Ch1Adaptive",
+    "Ch2Circle",
+    "Ch3Admittance",
+    "Ch4SingleObstacle",
+    "Ch5Compliance",
+    "Ch6MotionForce",
+    "get_scenario",
+]

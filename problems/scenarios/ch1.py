@@ -19,12 +19,11 @@ term, so the integrator cancels it (joint drift 0.16-0.39 rad at T, 2T, 3T); dam
 The ``-corrected`` scenarios use both corrections.
 """
 
-
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable
 
 import numpy as np
 
@@ -94,20 +93,36 @@ class Ch1Adaptive:
         """At rest at ``theta_ini`` with the nominal lengths, filters at zero (W_k(0) = 0, y(0) = 0)."""
         n, m, l = self.robot.n, self.robot.m, len(self.robot.parameters)
         x0 = self.robot.compute_position(self.theta_ini)
-        return {"theta": self.theta_ini.copy(), "theta_dot": np.zeros(n), "theta_dot_j": np.zeros(n),
-                "a_hat": self.a_hat0.copy(), "xi": x0, "W": np.zeros((m, l))}
+        return {
+            "theta": self.theta_ini.copy(),
+            "theta_dot": np.zeros(n),
+            "theta_dot_j": np.zeros(n),
+            "a_hat": self.a_hat0.copy(),
+            "xi": x0,
+            "W": np.zeros((m, l)),
+        }
 
     def K(self, t: float) -> float:
         """The null-space weight K(t) of (1.27) (0 without repeatability, ``K_constant`` if set)."""
         if not self.repeatability:
             return 0.0
-        return self.K_constant if self.K_constant is not None else compute_repeatability_weight(t, self.period, self.K_max)
+        return (
+            self.K_constant if self.K_constant is not None else compute_repeatability_weight(t, self.period, self.K_max)
+        )
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-1 QP whose optimum is (1.26a) at this tick."""
         J_hat = self.robot.compute_estimated_jacobian(state["theta"], state["a_hat"])
-        inputs = Ch1Inputs(self.robot, state["theta"], self.theta_ini, state["a_hat"], J_hat @ state["theta_dot_j"],
-                           self.K(t), t, x_nominal=state["theta_dot_j"])
+        inputs = Ch1Inputs(
+            self.robot,
+            state["theta"],
+            self.theta_ini,
+            state["a_hat"],
+            J_hat @ state["theta_dot_j"],
+            self.K(t),
+            t,
+            x_nominal=state["theta_dot_j"],
+        )
         return build_ch1_qp(inputs, problem_id=problem_id, scenario=self.name)
 
     def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
@@ -158,14 +173,17 @@ CH1_SCENARIOS = {
     "ch1-circle-nominal": partial(Ch1Adaptive, name="ch1-circle-nominal", section="1.4.2", estimate=False),
     "ch1-circle-estimation": partial(Ch1Adaptive),
     "ch1-circle-estimation-sign-corrected": partial(
-        Ch1Adaptive, name="ch1-circle-estimation-sign-corrected", adaptation="sign-corrected"),
+        Ch1Adaptive, name="ch1-circle-estimation-sign-corrected", adaptation="sign-corrected"
+    ),
     "ch1-circle-estimation-filter-only": partial(
-        Ch1Adaptive, name="ch1-circle-estimation-filter-only", adaptation="filter-only"),
+        Ch1Adaptive, name="ch1-circle-estimation-filter-only", adaptation="filter-only"
+    ),
 }
 for _name, _section, _fields in (
     ("ch1-circle-repeatability", "1.4.3", {"repeatability": True}),
     ("ch1-cardioid", "1.4.4", {"path": cardioid, "repeatability": True}),
 ):
     CH1_SCENARIOS[_name] = partial(Ch1Adaptive, name=_name, section=_section, **_fields)
-    CH1_SCENARIOS[_name + "-corrected"] = partial(Ch1Adaptive, name=_name + "-corrected", section=_section,
-                                                  **_fields, **CORRECTED)
+    CH1_SCENARIOS[_name + "-corrected"] = partial(
+        Ch1Adaptive, name=_name + "-corrected", section=_section, **_fields, **CORRECTED
+    )

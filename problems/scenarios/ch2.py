@@ -1,4 +1,5 @@
-"""Sect. 2.4.2-2.4.4: JACO2 regulates to a point, tracks a tilted circle or a "square" with the adaptive Jacobian (chapter 2).
+"""Sect. 2.4.2-2.4.4: JACO2 regulates to a point, tracks a tilted circle or a "square" (chapter 2),
+with the adaptive Jacobian.
 
 The square of Sect. 2.4.4 has the printed corners [0.3, 0.4, 0.4], [0.4, 0.3, 0.4],
 [0.3, 0.2, 0.2], [0.2, 0.3, 0.3] m: its edges are 0.141, 0.245, 0.173 and 0.173 m long and the
@@ -60,9 +61,7 @@ class Ch2Circle:
         """Chapter-2 QP inputs; ``x`` is measured on the true arm."""
         x_d, xd_dot = self.path(t)
         x = self.robot.compute_position(state["theta"])
-        return Ch2Inputs(
-            self.robot, state["theta"], state["a_hat"], x, x_d, xd_dot, self.k, self.limits, self.alpha, t
-        )
+        return Ch2Inputs(self.robot, state["theta"], state["a_hat"], x, x_d, xd_dot, self.k, self.limits, self.alpha, t)
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-2 QP (2.10) at ``state``."""
@@ -81,13 +80,21 @@ class Ch2Circle:
         return {"tracking_error": float(np.linalg.norm(x_d - self.robot.compute_position(state["theta"])))}
 
 
-
 #: Sect. 2.4.2: regulation to the fixed point [0.3, 0.4, 0.4] m (same start and gains).
 CH2_SCENARIOS = {
     "ch2-circle": Ch2Circle,
-    "ch2-fixed-point": partial(Ch2Circle, name="ch2-fixed-point", section="2.4.2", duration=5.0,
-                               path=CirclePath(np.array([0.3, 0.4, 0.4]), 0.0, 0.0, tilted_basis(0.0))),
-    "ch2-square": partial(Ch2Circle, name="ch2-square", section="2.4.4", duration=12.56,
-                          path=PolygonPath(np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2],
-                                                     [0.2, 0.3, 0.3]]), 12.56)),
+    "ch2-fixed-point": partial(
+        Ch2Circle,
+        name="ch2-fixed-point",
+        section="2.4.2",
+        duration=5.0,
+        path=CirclePath(np.array([0.3, 0.4, 0.4]), 0.0, 0.0, tilted_basis(0.0)),
+    ),
+    "ch2-square": partial(
+        Ch2Circle,
+        name="ch2-square",
+        section="2.4.4",
+        duration=12.56,
+        path=PolygonPath(np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2], [0.2, 0.3, 0.3]]), 12.56),
+    ),
 }

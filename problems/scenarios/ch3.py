@@ -26,9 +26,9 @@ asked for, ``ch3-comparison-jmpi`` always runs the JMPI baseline (``controller``
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -58,8 +58,10 @@ def comparison_point(t: float) -> tuple[np.ndarray, np.ndarray]:
 def rhodonea(t: float) -> tuple[np.ndarray, np.ndarray]:
     """Sect. 3.4.3 (3): ``[0.1 sin .4t cos .2t, 0.15 sin .4t sin .2t - 0.6, 0.094]``."""
     s4, c4, s2, c2 = np.sin(0.4 * t), np.cos(0.4 * t), np.sin(0.2 * t), np.cos(0.2 * t)
-    return (np.array([0.1 * s4 * c2, 0.15 * s4 * s2 - 0.6, PLANE_Z]),
-            np.array([0.04 * c4 * c2 - 0.02 * s4 * s2, 0.06 * c4 * s2 + 0.03 * s4 * c2, 0.0]))
+    return (
+        np.array([0.1 * s4 * c2, 0.15 * s4 * s2 - 0.6, PLANE_Z]),
+        np.array([0.04 * c4 * c2 - 0.02 * s4 * s2, 0.06 * c4 * s2 + 0.03 * s4 * c2, 0.0]),
+    )
 
 
 def rhodonea_force(t: float) -> float:
@@ -69,8 +71,10 @@ def rhodonea_force(t: float) -> float:
 
 def circle(t: float) -> tuple[np.ndarray, np.ndarray]:
     """Sect. 3.4.3 (2): ``[-0.1 + 0.1 cos .5t, -0.6 - 0.1 sin .5t, 0.094]``."""
-    return (np.array([-0.1 + 0.1 * np.cos(0.5 * t), -0.6 - 0.1 * np.sin(0.5 * t), PLANE_Z]),
-            np.array([-0.05 * np.sin(0.5 * t), -0.05 * np.cos(0.5 * t), 0.0]))
+    return (
+        np.array([-0.1 + 0.1 * np.cos(0.5 * t), -0.6 - 0.1 * np.sin(0.5 * t), PLANE_Z]),
+        np.array([-0.05 * np.sin(0.5 * t), -0.05 * np.cos(0.5 * t), 0.0]),
+    )
 
 
 @dataclass
@@ -105,10 +109,16 @@ class Ch3Admittance:
 
     def initial_state(self) -> State:
         """Start posture, nominal estimates (true values without adaptation), no force."""
-        W, a_hat = ([self.K_p0, self.K_d0], self.a_hat0) if self.adapt else (
-            [self.K_p, self.K_d], self.robot.true_parameters)
-        return {"theta": self.theta0.copy(), "W": np.array(W, dtype=float), "a_hat": np.array(a_hat, dtype=float),
-                "F": 0.0, "R_d": self.robot.compute_placement(self.theta0).rotation}
+        W, a_hat = (
+            ([self.K_p0, self.K_d0], self.a_hat0) if self.adapt else ([self.K_p, self.K_d], self.robot.true_parameters)
+        )
+        return {
+            "theta": self.theta0.copy(),
+            "W": np.array(W, dtype=float),
+            "a_hat": np.array(a_hat, dtype=float),
+            "F": 0.0,
+            "R_d": self.robot.compute_placement(self.theta0).rotation,
+        }
 
     def desired_force(self, t: float) -> float:
         """``F_d(t)`` (N)."""
@@ -117,10 +127,25 @@ class Ch3Admittance:
     def _inputs(self, state: State, t: float) -> Ch3Inputs:
         placement = self.robot.compute_placement(state["theta"])
         x_d, xd_dot = self.path(t)
-        return Ch3Inputs(self.robot, state["theta"], state["a_hat"], placement.translation, placement.rotation,
-                         x_d, xd_dot, state["R_d"], NORMAL, self.desired_force(t), state["W"][0], state["W"][1],
-                         self.limits, self.alpha, orientation=self.orientation, t=t,
-                         k_position=self.k_position if self.k_position is not None else state["W"][0] / state["W"][1])
+        return Ch3Inputs(
+            self.robot,
+            state["theta"],
+            state["a_hat"],
+            placement.translation,
+            placement.rotation,
+            x_d,
+            xd_dot,
+            state["R_d"],
+            NORMAL,
+            self.desired_force(t),
+            state["W"][0],
+            state["W"][1],
+            self.limits,
+            self.alpha,
+            orientation=self.orientation,
+            t=t,
+            k_position=self.k_position if self.k_position is not None else state["W"][0] / state["W"][1],
+        )
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-3 QP (3.10) with the current estimates."""
@@ -162,11 +187,26 @@ class Ch3Admittance:
 CH3_SCENARIOS = {
     "ch3-fixed-points": Ch3Admittance,
     "ch3-circle": partial(Ch3Admittance, name="ch3-circle", section="3.4.3 (2)", path=circle, duration=15.0),
-    "ch3-rhodonea": partial(Ch3Admittance, name="ch3-rhodonea", section="3.4.3 (3)", path=rhodonea,
-                            F_d=rhodonea_force, duration=30.0),
-    "ch3-comparison": partial(Ch3Admittance, name="ch3-comparison", section="3.4.2", path=comparison_point,
-                              duration=3.0, adapt=False, orientation=False),
-    "ch3-comparison-jmpi": partial(Ch3Admittance, name="ch3-comparison-jmpi", section="3.4.2",
-                                   path=comparison_point, duration=3.0, adapt=False, orientation=False,
-                                   controller="jmpi"),
+    "ch3-rhodonea": partial(
+        Ch3Admittance, name="ch3-rhodonea", section="3.4.3 (3)", path=rhodonea, F_d=rhodonea_force, duration=30.0
+    ),
+    "ch3-comparison": partial(
+        Ch3Admittance,
+        name="ch3-comparison",
+        section="3.4.2",
+        path=comparison_point,
+        duration=3.0,
+        adapt=False,
+        orientation=False,
+    ),
+    "ch3-comparison-jmpi": partial(
+        Ch3Admittance,
+        name="ch3-comparison-jmpi",
+        section="3.4.2",
+        path=comparison_point,
+        duration=3.0,
+        adapt=False,
+        orientation=False,
+        controller="jmpi",
+    ),
 }

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable
 
 import numpy as np
 
@@ -38,9 +38,7 @@ class Ch4SingleObstacle:
     eps: float = 1e-3
     robot: Robot = field(default_factory=planar4)
     theta0: np.ndarray = field(default_factory=lambda: np.array([np.pi / 2, -np.pi / 3, -np.pi / 4, 0.0]))
-    path: CirclePath = field(
-        default_factory=lambda: CirclePath(np.array([0.4, 0.4]), 0.1, 0.5, np.eye(2))
-    )
+    path: CirclePath = field(default_factory=lambda: CirclePath(np.array([0.4, 0.4]), 0.1, 0.5, np.eye(2)))
     obstacles: tuple[PointObstacle, ...] = (PointObstacle(np.array([-0.1, 0.2])),)
     k: float = 8.0
     alpha: float = 8.0
@@ -56,8 +54,17 @@ class Ch4SingleObstacle:
         """Chapter-4 QP inputs at ``state`` and time ``t``."""
         x_d, xd_dot = self.path(t)
         return Ch4Inputs(
-            self.robot, state["theta"], x_d, xd_dot, self.k, self.limits, self.alpha,
-            self.obstacles, self.d, self.g, t,
+            self.robot,
+            state["theta"],
+            x_d,
+            xd_dot,
+            self.k,
+            self.limits,
+            self.alpha,
+            self.obstacles,
+            self.d,
+            self.g,
+            t,
         )
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
@@ -72,8 +79,10 @@ class Ch4SingleObstacle:
         """Tracking error (m) and the key points' distances to the nearest obstacle (m), smallest first."""
         x_d, _ = self.path(t)
         x = self.robot.compute_position(state["theta"])
-        return {"tracking_error": float(np.linalg.norm(x_d - x)),
-                **measure_distances(self.robot, state["theta"], self.obstacles)}
+        return {
+            "tracking_error": float(np.linalg.norm(x_d - x)),
+            **measure_distances(self.robot, state["theta"], self.obstacles),
+        }
 
 
 def _variant(name: str, section: str, **fields) -> Callable[..., Ch4SingleObstacle]:
@@ -86,16 +95,22 @@ def _variant(name: str, section: str, **fields) -> Callable[..., Ch4SingleObstac
 #: d = 0.1: every tick is then infeasible for a reference solver.
 CH4_SCENARIOS: dict[str, Callable[..., Ch4SingleObstacle]] = {
     "ch4-single-obstacle": Ch4SingleObstacle,
-    **{f"ch4-classk-{kind}": _variant(f"ch4-classk-{kind}", "4.4.3", g=ClassK(kind, 200.0))
-       for kind in ("quadratic", "linear", "tanh5", "tanh10")},
+    **{
+        f"ch4-classk-{kind}": _variant(f"ch4-classk-{kind}", "4.4.3", g=ClassK(kind, 200.0))
+        for kind in ("quadratic", "linear", "tanh5", "tanh10")
+    },
     "ch4-two-obstacles": _variant(
-        "ch4-two-obstacles", "4.4.4", duration=20.0,
+        "ch4-two-obstacles",
+        "4.4.4",
+        duration=20.0,
         obstacles=(PointObstacle(np.array([0.1, 0.25])), PointObstacle(np.array([0.0, 0.4]))),
         path=CirclePath(np.array([0.45, 0.4]), 0.1, 0.5, np.eye(2)),
-        theta0=np.array([1.5, -1.0, -1.0, 0.0]), g=ClassK("sigmoid", 200.0),
+        theta0=np.array([1.5, -1.0, -1.0, 0.0]),
+        g=ClassK("sigmoid", 200.0),
     ),
     "ch4-rectangle": _variant(
-        "ch4-rectangle", "4.4.5",
+        "ch4-rectangle",
+        "4.4.5",
         obstacles=tuple(PointObstacle(np.array([x, 0.55])) for x in (0.05, 0.15, 0.25, 0.35)),
     ),
 }

@@ -13,9 +13,9 @@ here: obstacle gain k = 200 1/s in (5.10) (chapter 4's); control period 1 ms.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable
 
 import numpy as np
 
@@ -30,8 +30,10 @@ from ..robots import Robot, planar4
 State = dict[str, np.ndarray]
 DIAGONAL = np.array([1.0, -1.0]) / np.sqrt(2.0)
 WALL = (HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0])),)
-CORRIDOR = (HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
-            HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])))
+CORRIDOR = (
+    HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
+    HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])),
+)
 
 
 def _diagonal_path(t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -75,8 +77,12 @@ class Ch5Compliance:
 
     def initial_state(self) -> State:
         """Joint angles, interaction estimates ``[K_p, K_d]``, no contact force."""
-        return {"theta": self.theta0.copy(), "W": np.array([self.K_p0, self.K_d0]), "F": np.zeros(2),
-                "x_dot": np.zeros(2)}
+        return {
+            "theta": self.theta0.copy(),
+            "W": np.array([self.K_p0, self.K_d0]),
+            "F": np.zeros(2),
+            "x_dot": np.zeros(2),
+        }
 
     def _surface_depth(self, x: np.ndarray, t: float) -> float:
         x_d, _ = self.path(t)
@@ -87,8 +93,21 @@ class Ch5Compliance:
         x_d, xd_dot = self.path(t)
         K_p, K_d = state["W"]
         force = state["F"] if self.task_force == "measured" else self.force * self.direction
-        inputs = Ch5Inputs(self.robot, state["theta"], x_d, xd_dot, force, K_p, K_d,
-                           self.limits, self.alpha, self.obstacles, self.d, self.g, t)
+        inputs = Ch5Inputs(
+            self.robot,
+            state["theta"],
+            x_d,
+            xd_dot,
+            force,
+            K_p,
+            K_d,
+            self.limits,
+            self.alpha,
+            self.obstacles,
+            self.d,
+            self.g,
+            t,
+        )
         return build_ch5_qp(inputs, problem_id=problem_id, scenario=self.name)
 
     def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
@@ -126,11 +145,19 @@ class Ch5Compliance:
 CH5_SCENARIOS = {
     "ch5-no-obstacle": partial(Ch5Compliance),
     "ch5-wall": partial(Ch5Compliance, name="ch5-wall", section="5.4.3", obstacles=WALL),
-    "ch5-wall-jmpi": partial(Ch5Compliance, name="ch5-wall-jmpi", section="5.4.3, Fig. 5.3f", obstacles=WALL,
-                             controller="jmpi"),
-    "ch5-wall-uncertain": partial(Ch5Compliance, name="ch5-wall-uncertain", section="5.4.4", obstacles=WALL,
-                                  K_p0=4000.0, K_d0=80.0, adapt=True),
-    "ch5-corridor": partial(Ch5Compliance, name="ch5-corridor", section="5.4.5", obstacles=CORRIDOR,
-                            path=_corridor_path, direction=np.array([0.0, -1.0]),
-                            theta0=np.array([0.393, -1.05, 1.57, -0.785])),
+    "ch5-wall-jmpi": partial(
+        Ch5Compliance, name="ch5-wall-jmpi", section="5.4.3, Fig. 5.3f", obstacles=WALL, controller="jmpi"
+    ),
+    "ch5-wall-uncertain": partial(
+        Ch5Compliance, name="ch5-wall-uncertain", section="5.4.4", obstacles=WALL, K_p0=4000.0, K_d0=80.0, adapt=True
+    ),
+    "ch5-corridor": partial(
+        Ch5Compliance,
+        name="ch5-corridor",
+        section="5.4.5",
+        obstacles=CORRIDOR,
+        path=_corridor_path,
+        direction=np.array([0.0, -1.0]),
+        theta0=np.array([0.393, -1.05, 1.57, -0.785]),
+    ),
 }

@@ -21,9 +21,9 @@ Choices where the book is silent or inconsistent, kept here:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Callable
 
 import numpy as np
 
@@ -102,8 +102,23 @@ class Ch6MotionForce:
         F_d, Fd_dot = self.force(t)
         tau = np.full(self.robot.n, self.tau_max)
         inputs = Ch6Inputs(
-            self.robot, state["theta"], x_d, xd_dot, state["F"], F_d, Fd_dot, self.surface.frame(x_d),
-            self.k_f, self.k, self.alpha, self.beta, self.limits, -tau, tau, self.torque_objective, t,
+            self.robot,
+            state["theta"],
+            x_d,
+            xd_dot,
+            state["F"],
+            F_d,
+            Fd_dot,
+            self.surface.frame(x_d),
+            self.k_f,
+            self.k,
+            self.alpha,
+            self.beta,
+            self.limits,
+            -tau,
+            tau,
+            self.torque_objective,
+            t,
         )
         return build_ch6_qp(inputs, problem_id=problem_id, scenario=self.name)
 
@@ -115,7 +130,8 @@ class Ch6MotionForce:
         return {"theta": theta, "F": compute_contact_force(self.surface, x, x_dot, self.k_f)}
 
     def measure(self, state: State, t: float) -> dict[str, float]:
-        """Tangential tracking error (m), force error (N), ``||tau||^2`` (N^2 m^2), ``max |tau_i|`` (N m), penetration (m)."""
+        """Tangential tracking error (m), force error (N), ``||tau||^2`` (N^2 m^2), ``max |tau_i|`` (N m),
+        penetration (m)."""
         x_d, _ = self.path(t)
         F_d, _ = self.force(t)
         x = self.robot.compute_position(state["theta"])
@@ -140,14 +156,32 @@ for _optimised, _suffix in ((True, ""), (False, "-without-optimization")):
     for _name, _section, _fields in (
         ("ch6-fixed-point", "6.5.3 (1)", {}),
         ("ch6-line", "6.5.3 (2)", {"path": _line_path, "force": _line_force, "duration": 20.0}),
-        ("ch6-arc", "6.5.3 (3)", {"surface": ARC, "path": _arc_path, "force": _arc_force,
-                                  "theta0": np.array([1.5708, -0.9851, -1.1714, 0.0]), "duration": 20.0}),
+        (
+            "ch6-arc",
+            "6.5.3 (3)",
+            {
+                "surface": ARC,
+                "path": _arc_path,
+                "force": _arc_force,
+                "theta0": np.array([1.5708, -0.9851, -1.1714, 0.0]),
+                "duration": 20.0,
+            },
+        ),
         ("ch6-on-target", "6.5.3 (4)", {"theta0": np.array([1.8850, -1.8850, -1.2566, 0.0])}),
     ):
         CH6_SCENARIOS[_name + _suffix] = _variant(_name + _suffix, _section, torque_objective=_optimised, **_fields)
 CH6_SCENARIOS["ch6-fixed-point-kf-as-printed"] = _variant("ch6-fixed-point-kf-as-printed", "6.5.3 (1)", k_f=1e6)
-for _letter, _theta in zip("abcdef", (
-    [0.9, -0.75, -1.5, -1.6], [1.8, -0.3, -1.6, 0.6], [1.9, -1.5, -1.6, -0.6],
-    [0.5, -0.5, -1.6, -0.6], [0.7, -0.3, -2.0, 0.2], [0.3, -1.5, -1.6, -0.6],
-)):
-    CH6_SCENARIOS[f"ch6-fig6.8{_letter}"] = _variant(f"ch6-fig6.8{_letter}", "6.5.3 (4), Fig. 6.8", theta0=np.array(_theta))
+for _letter, _theta in zip(
+    "abcdef",
+    (
+        [0.9, -0.75, -1.5, -1.6],
+        [1.8, -0.3, -1.6, 0.6],
+        [1.9, -1.5, -1.6, -0.6],
+        [0.5, -0.5, -1.6, -0.6],
+        [0.7, -0.3, -2.0, 0.2],
+        [0.3, -1.5, -1.6, -0.6],
+    ),
+):
+    CH6_SCENARIOS[f"ch6-fig6.8{_letter}"] = _variant(
+        f"ch6-fig6.8{_letter}", "6.5.3 (4), Fig. 6.8", theta0=np.array(_theta)
+    )

@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Sequence
 from importlib import metadata
-from typing import Sequence
 
 from ..exceptions import QPBenchError
 from . import book, regression, report, suite
@@ -30,8 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="qpbench",
         description="Build, solve, certify and time the velocity-level QPs of redundant-arm control "
-                    "(the book's six chapters), with reference solvers and the book's RNNs.",
-        epilog=EXAMPLES, formatter_class=HelpFormatter,
+        "(the book's six chapters), with reference solvers and the book's RNNs.",
+        epilog=EXAMPLES,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"qpbench {metadata.version('qpbench')}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import (add_command, add_profile_option, add_repeats_option, load_problems, positive_float,
-                     writable_dir)
+from .common import add_command, add_profile_option, add_repeats_option, load_problems, positive_float, writable_dir
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -68,9 +67,11 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
         scenario = get_scenario("ch4-single-obstacle")
         trajectory = simulate(scenario, loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
         metrics = compute_metrics(trajectory, scenario)
-        print(f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
-              f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
-              f"min distance {metrics['min_obstacle_distance']:.4f} m (book: held at 0.1)")
+        print(
+            f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
+            f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
+            f"min distance {metrics['min_obstacle_distance']:.4f} m (book: held at 0.1)"
+        )
     return 0
 
 
@@ -133,32 +134,58 @@ def cmd_errata(args: argparse.Namespace) -> int:
         print(f"Errata ledger: {len(ERRATA)} equations whose used form differs from the print\n")
         for e in ERRATA:
             print(f"{e.key}  {e.equations}, Sect. {e.section}: printed form {e.outcome}")
-            for label, text in (("as printed", e.printed), ("as used", e.used), ("why", e.why),
-                                ("demo", e.command)):
-                print(textwrap.fill(text, width=TERMINAL_WIDTH, initial_indent=f"    {label + ':':12}",
-                                    subsequent_indent=" " * 16))
+            for label, text in (("as printed", e.printed), ("as used", e.used), ("why", e.why), ("demo", e.command)):
+                print(
+                    textwrap.fill(
+                        text, width=TERMINAL_WIDTH, initial_indent=f"    {label + ':':12}", subsequent_indent=" " * 16
+                    )
+                )
             print()
         if args.out:
-            table = pd.DataFrame([{"key": e.key, "equations": e.equations, "section": e.section,
-                                   "as printed": e.printed, "as used": e.used, "why": e.why,
-                                   "printed form": e.outcome, "command": e.command} for e in ERRATA])
+            table = pd.DataFrame(
+                [
+                    {
+                        "key": e.key,
+                        "equations": e.equations,
+                        "section": e.section,
+                        "as printed": e.printed,
+                        "as used": e.used,
+                        "why": e.why,
+                        "printed form": e.outcome,
+                        "command": e.command,
+                    }
+                    for e in ERRATA
+                ]
+            )
             table.to_csv(Path(args.out) / "errata.csv", index=False)
             print(f"wrote {Path(args.out) / 'errata.csv'}")
         return 0
     rows = []
     for erratum in progress_bar(chosen, desc="qpbench errata", unit="demo"):
         demo = erratum.demonstrate(fast=args.fast)
-        rows.append({"key": erratum.key, "equations": erratum.equations, "as printed": demo.printed,
-                     "as used": demo.used, "printed form": demo.outcome,
-                     "as in the ledger": "yes" if demo.outcome == erratum.outcome else f"no ({erratum.outcome})"})
+        rows.append(
+            {
+                "key": erratum.key,
+                "equations": erratum.equations,
+                "as printed": demo.printed,
+                "as used": demo.used,
+                "printed form": demo.outcome,
+                "as in the ledger": "yes" if demo.outcome == erratum.outcome else f"no ({erratum.outcome})",
+            }
+        )
     print(terminal_table(pd.DataFrame(rows)))
     return 0
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``simulate``, ``claims``, ``errata``, ``verify-rnn`` and ``bench``."""
-    p = add_command(sub, "simulate", "run a book scenario's closed loop with a solver in the loop",
-                    "qpbench simulate ch4-single-obstacle --solver rnn-ch4-printed", cmd_simulate)
+    p = add_command(
+        sub,
+        "simulate",
+        "run a book scenario's closed loop with a solver in the loop",
+        "qpbench simulate ch4-single-obstacle --solver rnn-ch4-printed",
+        cmd_simulate,
+    )
     p.add_argument("scenario", help="scenario name (an unknown name lists them)")
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
     p.add_argument("--reference", help="solver run alongside for the per-tick gap to the optimum")
@@ -166,30 +193,57 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=positive_float, help="simulated time (s), default the scenario's")
     p.add_argument("--out", type=writable_dir, default="results/simulate", help="output directory")
 
-    p = add_command(sub, "claims", "the book's numeric claims: book value, measured value, verdict",
-                    "qpbench claims --solver daqp --out results/claims", cmd_claims)
+    p = add_command(
+        sub,
+        "claims",
+        "the book's numeric claims: book value, measured value, verdict",
+        "qpbench claims --solver daqp --out results/claims",
+        cmd_claims,
+    )
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
     p.add_argument("--out", type=writable_dir, help="directory for claims.csv")
 
-    p = add_command(sub, "errata", "the equations qpbench uses in another form than printed, and why",
-                    "qpbench errata --demo 1.26d --fast", cmd_errata)
-    p.add_argument("--demo", action="append", metavar="KEY",
-                   help="run row KEY's printed and used forms side by side (repeat; 'all' for every row)")
+    p = add_command(
+        sub,
+        "errata",
+        "the equations qpbench uses in another form than printed, and why",
+        "qpbench errata --demo 1.26d --fast",
+        cmd_errata,
+    )
+    p.add_argument(
+        "--demo",
+        action="append",
+        metavar="KEY",
+        help="run row KEY's printed and used forms side by side (repeat; 'all' for every row)",
+    )
     p.add_argument("--fast", action="store_true", help="shorter closed loops in the demonstrations")
     p.add_argument("--out", type=writable_dir, help="directory for errata.csv (the whole ledger)")
 
-    p = add_command(sub, "verify-rnn", "does each RNN reach the reference optimum? verdicts per chapter",
-                    "qpbench verify-rnn --variant rnn-generic --variant rnn-ch4-printed", cmd_verify_rnn)
+    p = add_command(
+        sub,
+        "verify-rnn",
+        "does each RNN reach the reference optimum? verdicts per chapter",
+        "qpbench verify-rnn --variant rnn-generic --variant rnn-ch4-printed",
+        cmd_verify_rnn,
+    )
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     p.add_argument("--method", choices=("euler", "rk4", "lsoda"), default="euler", help="integrator")
     p.add_argument("--out", type=writable_dir, help="directory for the per-problem verdicts (parquet)")
     p.add_argument("--no-closed-loop", action="store_true", help="skip the ch. 4 closed-loop check")
 
-    p = add_command(sub, "bench", "benchmarks with ratios measured in one run: `qpbench bench rnn`",
-                    "qpbench bench rnn --repeats 5 --duration 2", cmd_bench)
+    p = add_command(
+        sub,
+        "bench",
+        "benchmarks with ratios measured in one run: `qpbench bench rnn`",
+        "qpbench bench rnn --repeats 5 --duration 2",
+        cmd_bench,
+    )
     p.add_argument("what", choices=("rnn",), help="which benchmark")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     add_repeats_option(p)
-    p.add_argument("--duration", type=positive_float,
-                   help="simulated time of each closed loop (s; default: each scenario's full duration)")
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        help="simulated time of each closed loop (s; default: each scenario's full duration)",
+    )

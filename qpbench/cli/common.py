@@ -10,7 +10,7 @@ import argparse
 import logging
 import math
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 from ..defaults import DEFAULT_PROFILE, DEFAULT_REPEATS
 from ..tolerances import PROFILES
@@ -21,8 +21,11 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        if action.default not in (None, False, argparse.SUPPRESS, []) and "%(default)" not in text \
-                and action.option_strings:
+        if (
+            action.default not in (None, False, argparse.SUPPRESS, [])
+            and "%(default)" not in text
+            and action.option_strings
+        ):
             text += " (default: %(default)s)"
         return text
 
@@ -36,11 +39,13 @@ def say(text: str, indent: int = 2) -> None:
     print(textwrap.fill(text, width=TERMINAL_WIDTH, subsequent_indent=" " * indent, break_on_hyphens=False))
 
 
-def add_command(sub: argparse._SubParsersAction, name: str, summary: str, example: str,
-                func: Callable[[argparse.Namespace], int]) -> argparse.ArgumentParser:
+def add_command(
+    sub: argparse._SubParsersAction, name: str, summary: str, example: str, func: Callable[[argparse.Namespace], int]
+) -> argparse.ArgumentParser:
     """Declare the command ``name``: its one-line ``summary``, an ``example`` line and its function."""
-    parser = sub.add_parser(name, help=summary, description=summary, epilog=f"example:\n  {example}",
-                            formatter_class=HelpFormatter)
+    parser = sub.add_parser(
+        name, help=summary, description=summary, epilog=f"example:\n  {example}", formatter_class=HelpFormatter
+    )
     parser.set_defaults(func=func)
     return parser
 
@@ -48,8 +53,13 @@ def add_command(sub: argparse._SubParsersAction, name: str, summary: str, exampl
 def add_output_options(parser: argparse.ArgumentParser) -> None:
     """``-v``, ``-q`` and ``--no-progress``, which every command takes."""
     group = parser.add_argument_group("output")
-    group.add_argument("-v", "--verbose", action="count", default=0,
-                       help="more messages on stderr (-v: info, -vv: debug, solver output included)")
+    group.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="more messages on stderr (-v: info, -vv: debug, solver output included)",
+    )
     group.add_argument("-q", "--quiet", action="store_true", help="no progress bars; warnings and errors only")
     group.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -89,13 +99,19 @@ def add_profile_option(p: argparse.ArgumentParser, help: str = "accuracy profile
 
 def add_repeats_option(p: argparse.ArgumentParser) -> None:
     """``--repeats`` with the one default number of timed solves."""
-    p.add_argument("--repeats", type=positive_int, default=DEFAULT_REPEATS,
-                   help="timed solves per result, after one warm-up solve (their median is reported)")
+    p.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=DEFAULT_REPEATS,
+        help="timed solves per result, after one warm-up solve (their median is reported)",
+    )
 
 
 def add_selection_options(p: argparse.ArgumentParser) -> None:
     """``--suite``, ``--chapter`` and ``--problem``: which problems a command takes (both filters apply)."""
-    p.add_argument("--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz files")
+    p.add_argument(
+        "--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz files"
+    )
     p.add_argument("--chapter", type=int, action="append", metavar="N", help="only chapter N's problems (repeat)")
     p.add_argument("--problem", action="append", metavar="ID", help="only the problem ID (repeat)")
 
@@ -116,17 +132,24 @@ def selected_problems(args: argparse.Namespace) -> tuple[list, list[tuple[str, s
         missing = sorted(set(ids) - {qp.problem_id for qp in problems})
         if missing:
             raise ProblemNotFound(f"no problem {', '.join(missing)} in suite '{args.suite}' (see `qpbench list`)")
-    chosen = [qp for qp in problems
-              if (not chapters or qp.metadata.chapter in chapters) and (not ids or qp.problem_id in ids)]
+    chosen = [
+        qp for qp in problems if (not chapters or qp.metadata.chapter in chapters) and (not ids or qp.problem_id in ids)
+    ]
     if not chosen:
-        asked = (f"chapter(s) {chapters}" if chapters else "") + (" and " if chapters and ids else "") + \
-            (f"problem(s) {ids}" if ids else "")
+        asked = (
+            (f"chapter(s) {chapters}" if chapters else "")
+            + (" and " if chapters and ids else "")
+            + (f"problem(s) {ids}" if ids else "")
+        )
         raise ProblemNotFound(f"no problem of suite '{args.suite}' is in {asked}")
     return chosen, invalid
 
+
 #: Help of ``--absolute`` (run, check, baseline save).
-ABSOLUTE_HELP = ("judge residuals by absolute tolerances only (eps_rel = 0, qpbenchmark's convention; "
-                 "profile names get the suffix -absolute); default: eps_abs + eps_rel * scale")
+ABSOLUTE_HELP = (
+    "judge residuals by absolute tolerances only (eps_rel = 0, qpbenchmark's convention; "
+    "profile names get the suffix -absolute); default: eps_abs + eps_rel * scale"
+)
 
 
 def positive_float(text: str) -> float:
@@ -153,11 +176,18 @@ def positive_int(text: str) -> int:
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
     """``--in-process`` and ``--time-limit`` (run, check, baseline save)."""
-    p.add_argument("--in-process", action="store_true",
-                   help="solve in this process (faster start, no protection against a solver that hangs or crashes)")
-    p.add_argument("--time-limit", type=positive_float, metavar="S",
-                   help="time limit of one solve in seconds (default: the profile's, 10 s); the isolated worker "
-                        "is killed after (1 + repeats) x this + 2 s")
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="solve in this process (faster start, no protection against a solver that hangs or crashes)",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=positive_float,
+        metavar="S",
+        help="time limit of one solve in seconds (default: the profile's, 10 s); the isolated worker "
+        "is killed after (1 + repeats) x this + 2 s",
+    )
 
 
 def profile_from_args(args: argparse.Namespace, name: str):

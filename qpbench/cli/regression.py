@@ -6,8 +6,17 @@ import argparse
 import sys
 
 from ..defaults import ANCHOR, MAX_SLOWDOWN
-from .common import (ABSOLUTE_HELP, add_command, add_execution_options, add_profile_option, add_repeats_option,
-                     add_selection_options, positive_float, profile_from_args, selected_problems)
+from .common import (
+    ABSOLUTE_HELP,
+    add_command,
+    add_execution_options,
+    add_profile_option,
+    add_repeats_option,
+    add_selection_options,
+    positive_float,
+    profile_from_args,
+    selected_problems,
+)
 
 
 def _setup(args: argparse.Namespace) -> tuple[list, dict]:
@@ -29,9 +38,16 @@ def cmd_check(args: argparse.Namespace) -> int:
     if baseline is not None:
         check_baseline_matches(baseline, args.baseline, args.suite, profile, args.chapter, args.problem)
     problems, solvers = _setup(args)
-    rows, findings = run_checks(problems, solvers, profile, args.repeats, baseline=baseline,
-                                max_slowdown=args.max_slowdown, progress=not args.no_progress,
-                                in_process=args.in_process)
+    rows, findings = run_checks(
+        problems,
+        solvers,
+        profile,
+        args.repeats,
+        baseline=baseline,
+        max_slowdown=args.max_slowdown,
+        progress=not args.no_progress,
+        in_process=args.in_process,
+    )
     for finding in findings:
         print(finding)
     verdict = f"{len(findings)} failure(s)" if findings else "all passed"
@@ -39,8 +55,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     skipped = int(((answers["status"] == "unsupported") | ~answers["convex"].astype(bool)).sum())
     if skipped:
         verdict += f" ({skipped} of {len(answers)} answers not checked: unsupported or non-convex)"
-    print(f"qpbench check: {len(solvers)} solver(s) x {len(problems)} problems at profile {profile.name}: {verdict}",
-          file=sys.stderr if findings else sys.stdout)
+    print(
+        f"qpbench check: {len(solvers)} solver(s) x {len(problems)} problems at profile {profile.name}: {verdict}",
+        file=sys.stderr if findings else sys.stdout,
+    )
     return 1 if findings else 0
 
 
@@ -53,8 +71,9 @@ def cmd_baseline_save(args: argparse.Namespace) -> int:
     if ANCHOR not in solvers:
         solvers[ANCHOR] = get_solver(ANCHOR)
     profile = profile_from_args(args, args.profile)
-    rows = collect_rows(problems, solvers, profile, args.repeats, progress=not args.no_progress,
-                        in_process=args.in_process)
+    rows = collect_rows(
+        problems, solvers, profile, args.repeats, progress=not args.no_progress, in_process=args.in_process
+    )
     baseline = make_baseline(rows, profile, args.suite, chapters=args.chapter, problem_ids=args.problem)
     save_baseline(args.file, baseline)
     print(f"wrote {args.file}: {len(baseline['solvers'])} solvers, profile {profile.name}, anchor {ANCHOR}")
@@ -63,8 +82,9 @@ def cmd_baseline_save(args: argparse.Namespace) -> int:
 
 def _common(p: argparse.ArgumentParser) -> None:
     add_selection_options(p)
-    p.add_argument("--solver", action="append",
-                   help="solver name or module:callable (repeat; default: every default solver)")
+    p.add_argument(
+        "--solver", action="append", help="solver name or module:callable (repeat; default: every default solver)"
+    )
     add_profile_option(p)
     add_repeats_option(p)
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
@@ -73,15 +93,29 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``check`` and ``baseline``."""
-    p = add_command(sub, "check", "fail (exit 1) when an answer is not certified or a time ratio worsens",
-                    "qpbench check --solver daqp --chapter 4 --baseline baseline.json", cmd_check)
+    p = add_command(
+        sub,
+        "check",
+        "fail (exit 1) when an answer is not certified or a time ratio worsens",
+        "qpbench check --solver daqp --chapter 4 --baseline baseline.json",
+        cmd_check,
+    )
     _common(p)
     p.add_argument("--baseline", metavar="FILE", help="baseline from `qpbench baseline save` to compare times to")
-    p.add_argument("--max-slowdown", type=positive_float, default=MAX_SLOWDOWN,
-                   help=f"largest accepted growth of a time ratio to {ANCHOR}")
+    p.add_argument(
+        "--max-slowdown",
+        type=positive_float,
+        default=MAX_SLOWDOWN,
+        help=f"largest accepted growth of a time ratio to {ANCHOR}",
+    )
 
-    p = add_command(sub, "baseline", "`qpbench baseline save FILE`: record time ratios for `check`",
-                    "qpbench baseline save baseline.json --solver daqp --solver osqp", cmd_baseline_save)
+    p = add_command(
+        sub,
+        "baseline",
+        "`qpbench baseline save FILE`: record time ratios for `check`",
+        "qpbench baseline save baseline.json --solver daqp --solver osqp",
+        cmd_baseline_save,
+    )
     p.add_argument("action", choices=("save",))
     p.add_argument("file", help="baseline file to write (JSON)")
     _common(p)

@@ -21,11 +21,22 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``report``."""
-    p = add_command(sub, "report", "self-contained HTML and Markdown report of runs",
-                    "qpbench report results/default --out results/report", cmd_report)
-    p.add_argument("results", nargs="*", default=["results/default"],
-                   help="run directories of `qpbench run` (default: results/default)")
-    p.add_argument("--out", type=writable_dir, default="results/report", help="output directory (index.html, report.md, figures/)")
+    p = add_command(
+        sub,
+        "report",
+        "self-contained HTML and Markdown report of runs",
+        "qpbench report results/default --out results/report",
+        cmd_report,
+    )
+    p.add_argument(
+        "results",
+        nargs="*",
+        default=["results/default"],
+        help="run directories of `qpbench run` (default: results/default)",
+    )
+    p.add_argument(
+        "--out", type=writable_dir, default="results/report", help="output directory (index.html, report.md, figures/)"
+    )
     p.add_argument("--suite", default="default", help="suite the RNN curves and verdicts use")
     p.add_argument("--loop-solver", default="daqp", help="solver in the closed loops")
     p.add_argument("--quick", action="store_true", help="1 s closed loops, verdicts on 3 problems/chapter, no claims")

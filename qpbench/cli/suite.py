@@ -7,8 +7,16 @@ import sys
 
 from ..defaults import EXPORT_FORMATS
 from ..tolerances import PROFILES
-from .common import (ABSOLUTE_HELP, add_command, add_execution_options, add_repeats_option, add_selection_options,
-                     load_problems, selected_problems, writable_dir)
+from .common import (
+    ABSOLUTE_HELP,
+    add_command,
+    add_execution_options,
+    add_repeats_option,
+    add_selection_options,
+    load_problems,
+    selected_problems,
+    writable_dir,
+)
 
 
 def _problems_table(suite: str):
@@ -19,10 +27,16 @@ def _problems_table(suite: str):
 
     rows = []
     for qp in load_problems(suite)[0]:
-        rows.append({
-            "problem": qp.problem_id, "ch": qp.metadata.chapter, "n": qp.n, "eq": qp.n_eq, "ineq": qp.n_ineq,
-            "diagnostics": "; ".join(compute_diagnostics(qp).warnings),
-        })
+        rows.append(
+            {
+                "problem": qp.problem_id,
+                "ch": qp.metadata.chapter,
+                "n": qp.n,
+                "eq": qp.n_eq,
+                "ineq": qp.n_ineq,
+                "diagnostics": "; ".join(compute_diagnostics(qp).warnings),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -42,7 +56,9 @@ def cmd_list(args: argparse.Namespace) -> int:
     if args.what in ("solvers", "all"):
         solvers = [get_solver(name) for name in list_solvers()]
         print(f"\nSolvers ({len(solvers)}):\n")
-        print(terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]})))
+        print(
+            terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]}))
+        )
     if args.what in ("suites", "all"):
         print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz files")
     for plugin, reason in plugin_errors().items():
@@ -66,12 +82,16 @@ def cmd_show(args: argparse.Namespace) -> int:
     meta = qp.metadata
     theta = "-" if meta.theta is None else np.array2string(np.array(meta.theta), precision=4)
     say(f"{qp.problem_id}: {meta.description}")
-    say(f"chapter {meta.chapter}, scenario '{meta.scenario}', t = {'-' if meta.t is None else f'{meta.t} s'}, "
-        f"theta = {theta} rad")
+    say(
+        f"chapter {meta.chapter}, scenario '{meta.scenario}', t = {'-' if meta.t is None else f'{meta.t} s'}, "
+        f"theta = {theta} rad"
+    )
     say(f"book equations: {' '.join(meta.equations)}")
     print(f"n = {qp.n} variables, {qp.n_eq} equality rows, {qp.n_ineq} inequality rows\n")
-    blocks = [{"block": b.name, "kind": b.kind, "rows": f"{b.start}:{b.stop}", "size": b.size, "equation": b.equation}
-              for b in qp.blocks]
+    blocks = [
+        {"block": b.name, "kind": b.kind, "rows": f"{b.start}:{b.stop}", "size": b.size, "equation": b.equation}
+        for b in qp.blocks
+    ]
     if qp.lb is not None:
         blocks.append({"block": qp.box_name, "kind": "box", "rows": "-", "size": qp.n, "equation": qp.box_equation})
     print(terminal_table(pd.DataFrame(blocks)))
@@ -84,8 +104,11 @@ def cmd_show(args: argparse.Namespace) -> int:
     say(f"reference optimum: {reference.provenance}")
     if reference.x is not None:
         print(f"  x* = {np.array2string(reference.x, precision=6, max_line_width=100)} (rad/s)")
-        say(f"  objective = {qp.objective(reference.x):.9g}, certified at high: {reference.certified}, "
-            f"unique: {reference.unique}", indent=4)
+        say(
+            f"  objective = {qp.objective(reference.x):.9g}, certified at high: {reference.certified}, "
+            f"unique: {reference.unique}",
+            indent=4,
+        )
     if args.save:
         print(f"\nsaved to {save_qp(qp, args.save)}")
     return 0
@@ -125,8 +148,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     markdown = render_markdown(frame, environment, elapsed, invalid)
     write_atomically(path.parent / "summary.md", lambda temporary: Path(temporary).write_text(markdown))
     print(terminal_table(summarize(frame), full=str(path.parent / "summary.md")))
-    print(f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
-          f"wrote {path}, {path.parent / 'summary.md'}")
+    print(
+        f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
+        f"wrote {path}, {path.parent / 'summary.md'}"
+    )
     return 0
 
 
@@ -136,8 +161,10 @@ def cmd_export(args: argparse.Namespace) -> int:
 
     problems, _ = load_problems(args.suite)
     files = export_suite(problems, args.format, args.out, args.suite)
-    print(f"exported {len(problems)} problems of suite '{args.suite}' as {args.format}: "
-          f"{len(files)} file(s) in {args.out}")
+    print(
+        f"exported {len(problems)} problems of suite '{args.suite}' as {args.format}: "
+        f"{len(files)} file(s) in {args.out}"
+    )
     if args.format == "parquet":
         print(f"run them with qpbenchmark: qpbenchmark {files[1]} --results-path {args.out}/results.csv run")
     return 0
@@ -145,32 +172,64 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``list``, ``show``, ``run`` and ``export``."""
-    p = add_command(sub, "list", "list the suite's problems, the available solvers and suites",
-                    "qpbench list solvers", cmd_list)
-    p.add_argument("what", nargs="?", choices=("all", "problems", "solvers", "suites"), default="all",
-                   help="what to list (default: all)")
+    p = add_command(
+        sub, "list", "list the suite's problems, the available solvers and suites", "qpbench list solvers", cmd_list
+    )
+    p.add_argument(
+        "what",
+        nargs="?",
+        choices=("all", "problems", "solvers", "suites"),
+        default="all",
+        help="what to list (default: all)",
+    )
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
 
-    p = add_command(sub, "show", "show one problem: blocks, sizes, equations, diagnostics, reference optimum",
-                    "qpbench show ch4-single-obstacle-t00.600", cmd_show)
+    p = add_command(
+        sub,
+        "show",
+        "show one problem: blocks, sizes, equations, diagnostics, reference optimum",
+        "qpbench show ch4-single-obstacle-t00.600",
+        cmd_show,
+    )
     p.add_argument("problem", help="problem id of the suite, or path to an .npz file")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
 
-    p = add_command(sub, "run", "solve the suite with every solver and profile: certify, time, write results",
-                    "qpbench run --solver daqp --solver rnn-generic --profile mid --chapter 4", cmd_run)
+    p = add_command(
+        sub,
+        "run",
+        "solve the suite with every solver and profile: certify, time, write results",
+        "qpbench run --solver daqp --solver rnn-generic --profile mid --chapter 4",
+        cmd_run,
+    )
     add_selection_options(p)
-    p.add_argument("--solver", action="append", help="solver name or module:callable (repeat; default: every "
-                                                      "default solver, see `qpbench list solvers`)")
+    p.add_argument(
+        "--solver",
+        action="append",
+        help="solver name or module:callable (repeat; default: every default solver, see `qpbench list solvers`)",
+    )
     p.add_argument("--profile", action="append", choices=list(PROFILES), help="profile (repeat; default: all)")
-    p.add_argument("--out", type=writable_dir, default="results/default", help="output directory (resumed if it has results)")
+    p.add_argument(
+        "--out", type=writable_dir, default="results/default", help="output directory (resumed if it has results)"
+    )
     add_repeats_option(p)
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     add_execution_options(p)
 
-    p = add_command(sub, "export", "write the suite as npz / mat files or a qpbenchmark Parquet test set",
-                    "qpbench export default --format parquet --out results/export", cmd_export)
-    p.add_argument("suite", nargs="?", default="default", help="suite name or directory of .npz files (default: default)")
-    p.add_argument("--format", choices=EXPORT_FORMATS, default="npz",
-                   help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set)")
+    p = add_command(
+        sub,
+        "export",
+        "write the suite as npz / mat files or a qpbenchmark Parquet test set",
+        "qpbench export default --format parquet --out results/export",
+        cmd_export,
+    )
+    p.add_argument(
+        "suite", nargs="?", default="default", help="suite name or directory of .npz files (default: default)"
+    )
+    p.add_argument(
+        "--format",
+        choices=EXPORT_FORMATS,
+        default="npz",
+        help="npz (qpsolvers layout), mat (MATLAB), parquet (qpbenchmark test set)",
+    )
     p.add_argument("--out", type=writable_dir, default="results/export", help="output directory")

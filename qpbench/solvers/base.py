@@ -28,14 +28,14 @@ class Solver(ABC):
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve ``qp`` to the accuracy of ``profile``."""
 
-    def start_episode(self, dt: float) -> None:
+    def start_episode(self, dt: float) -> None:  # noqa: B027 - an optional hook, a no-op by default
         """Called once before a closed-loop run with control period ``dt`` (s).
 
         Stateless solvers ignore it; a stateful solver (an RNN in tracking mode) resets its
         state here and then carries it from one :meth:`solve` call (tick) to the next.
         """
 
-    def for_closed_loop(self, eps: float) -> "Solver":
+    def for_closed_loop(self, eps: float) -> Solver:
         """The solver to run in a closed loop whose networks have time constant ``eps`` (s).
 
         A stateless solver is its own closed-loop solver; a static RNN returns its network in

@@ -45,9 +45,14 @@ class JmpiSolver(Solver):
         solution = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
         wall_time = time.perf_counter() - start
         return SolveResult(
-            qp, self.name, self.version, profile.name, SolveStatus.SOLVED,
+            qp,
+            self.name,
+            self.version,
+            profile.name,
+            SolveStatus.SOLVED,
             reason="inequalities and bounds ignored by design",
-            x=solution[:n], y=solution[n:] if m else None,
+            x=solution[:n],
+            y=solution[n:] if m else None,
             z=np.zeros(qp.n_ineq) if qp.n_ineq else None,
             z_box=np.zeros(n) if qp.lb is not None or qp.ub is not None else None,
             wall_time=wall_time,

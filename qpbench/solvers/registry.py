@@ -13,7 +13,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 import qpsolvers
 
@@ -70,8 +70,9 @@ def load_user_solver(spec: str) -> Solver:
     try:
         module = importlib.import_module(module_name)
     except Exception as error:  # noqa: BLE001 - a user's module may raise anything while it imports
-        raise SolverNotFound(f"solver '{spec}': cannot import module '{module_name}' "
-                             f"({type(error).__name__}: {error})") from None
+        raise SolverNotFound(
+            f"solver '{spec}': cannot import module '{module_name}' ({type(error).__name__}: {error})"
+        ) from None
     factory = getattr(module, attribute, None)
     if factory is None or not callable(factory):
         raise SolverNotFound(f"solver '{spec}': module '{module_name}' has no attribute '{attribute}' to call")
@@ -86,8 +87,10 @@ def load_user_solver(spec: str) -> Solver:
     if not solver.name:
         solver.name = spec
     elif solver.name in list_solvers():
-        raise SolverNotFound(f"solver '{spec}' calls itself '{solver.name}', the name of a built-in solver: "
-                             "give it a name of its own (results would be mixed up)")
+        raise SolverNotFound(
+            f"solver '{spec}' calls itself '{solver.name}', the name of a built-in solver: "
+            "give it a name of its own (results would be mixed up)"
+        )
     return solver
 
 

@@ -23,15 +23,28 @@ class KKTSolver(Solver):
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """The KKT point of ``qp``, or ``unsupported`` when it has inequalities or bounds."""
         if qp.G is not None or qp.lb is not None:
-            return SolveResult(qp, self.name, self.version, profile.name, SolveStatus.UNSUPPORTED,
-                               reason="example-kkt takes equality-constrained problems only")
+            return SolveResult(
+                qp,
+                self.name,
+                self.version,
+                profile.name,
+                SolveStatus.UNSUPPORTED,
+                reason="example-kkt takes equality-constrained problems only",
+            )
         A = qp.A if qp.A is not None else np.zeros((0, qp.n))
         b = qp.b if qp.b is not None else np.zeros(0)
         m = A.shape[0]
         K = np.block([[qp.P, A.T], [A, np.zeros((m, m))]])
         solution = np.linalg.lstsq(K, np.concatenate([-qp.q, b]), rcond=None)[0]
-        return SolveResult(qp, self.name, self.version, profile.name, SolveStatus.SOLVED,
-                           x=solution[: qp.n], y=solution[qp.n:] if m else None)
+        return SolveResult(
+            qp,
+            self.name,
+            self.version,
+            profile.name,
+            SolveStatus.SOLVED,
+            x=solution[: qp.n],
+            y=solution[qp.n :] if m else None,
+        )
 
 
 register_solver(KKTSolver.name, KKTSolver)

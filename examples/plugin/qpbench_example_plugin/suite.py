@@ -18,8 +18,15 @@ def build_suite(count: int = 5, seed: int = 7) -> list[QP]:
     problems = []
     for i in range(count):
         J, v = rng.standard_normal((3, 7)), rng.standard_normal(3)
-        problems.append(QP(np.eye(7), np.zeros(7), A=J, b=v,
-                           metadata=Metadata(problem_id=f"example-mvn-{i}", description="random minimum norm")))
+        problems.append(
+            QP(
+                np.eye(7),
+                np.zeros(7),
+                A=J,
+                b=v,
+                metadata=Metadata(problem_id=f"example-mvn-{i}", description="random minimum norm"),
+            )
+        )
     return problems
 
 
