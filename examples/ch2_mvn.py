@@ -13,7 +13,7 @@ import numpy as np
 from _teaching import save_figure, solve_and_certify
 
 from qpbench.problems.ch2_mvn import Ch2Inputs, build_ch2_qp
-from qpbench.problems.scenarios import get_scenario
+from qpbench.problems.chapters import get_scenario
 from qpbench.problems.simulation import simulate
 from qpbench.reference import compute_reference
 from qpbench.reports.figures import plot_convergence

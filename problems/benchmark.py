@@ -11,7 +11,7 @@ import time
 import pandas as pd
 
 from qpbench.certificate import compute_certificate
-from qpbench.problems.scenarios import SCENARIOS
+from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.simulation import simulate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
@@ -23,18 +23,10 @@ from .tracking import TrackingRNN
 from .variants import VARIANTS
 
 REFERENCES = ("daqp", "osqp", "proxqp")
+
+
 #: Network run in the loop of each chapter's scenarios: the chapter's own (corrected where the
 #: printed one does not converge); chapter 1 (q != 0) and 6 (stiff, PSD) run generic networks.
-LOOP_VARIANTS = {
-    1: "rnn-generic",
-    2: "rnn-ch2-printed",
-    3: "rnn-ch3-corrected",
-    4: "rnn-ch4-printed",
-    5: "rnn-ch5-corrected",
-    6: "rnn-lvi-equilibrated",
-}
-
-
 def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
     profile = PROFILES["mid"]
     solver.solve(qp, profile)
@@ -101,11 +93,11 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
     rows = []
-    for name, make in SCENARIOS.items():
+    for chapter, (name, make) in ((c, item) for c in CHAPTERS for item in c.scenarios.items()):
         scenario = make() if duration is None else make(duration=min(duration, make().duration))
-        if getattr(scenario, "controller", None):
+        if scenario.controller:
             continue
-        variant = LOOP_VARIANTS[scenario.chapter]
+        variant = chapter.loop_network
         start = time.perf_counter()
         trajectory = simulate(scenario, TrackingRNN(variant, eps=scenario.eps), PROFILES["mid"])
         elapsed = time.perf_counter() - start

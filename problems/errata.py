@@ -24,8 +24,8 @@ from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
 
 from .ch6_motion_force import compute_task_matrix
+from .chapters import get_scenario
 from .limits import JointLimits, compute_escape_velocity_box
-from .scenarios import get_scenario
 from .simulation import simulate
 
 #: Verdicts of a network that does not reach the optimum (:mod:`~qpbench.rnn.verification`).

@@ -68,7 +68,7 @@ def loop_solver(name: str, scenario) -> Solver:
     """The solver ``name`` as it runs in ``scenario``'s loop (an RNN in tracking mode, eps from the
     scenario); a baseline scenario (``ch3-comparison-jmpi``) runs its own controller whatever is asked.
     """
-    from .scenarios import fixed_controller
+    from .chapters import fixed_controller
 
     return fixed_controller(scenario) or get_solver(name).for_closed_loop(scenario.eps)
 

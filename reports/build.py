@@ -9,8 +9,8 @@ judges the networks on a few problems per chapter and leaves the claims out (sai
 
 from __future__ import annotations
 
-import importlib
 import inspect
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,9 +19,9 @@ import numpy as np
 import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
+from qpbench.problems.chapters import CHAPTERS, get_scenario
 from qpbench.problems.claims import evaluate_claims
 from qpbench.problems.errata import ERRATA
-from qpbench.problems.scenarios import get_scenario
 from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.reference import compute_reference
 from qpbench.results import load_results
@@ -34,35 +34,8 @@ from qpbench.tolerances import PROFILES
 from .document import Code, Figure, Section, Table, Text, write_report
 from .figures import plot_closed_loop, plot_convergence, plot_time_distributions
 
+
 #: The closed loops drawn, one per chapter (each also behind a claim).
-LOOPS = (
-    "ch1-circle-repeatability-corrected",
-    "ch2-circle",
-    "ch3-fixed-points",
-    "ch4-single-obstacle",
-    "ch5-wall",
-    "ch6-fixed-point",
-)
-#: Chapter QP builders, whose docstrings give the formulation.
-BUILDERS = {
-    1: "qpbench.problems.ch1_repeatability",
-    2: "qpbench.problems.ch2_mvn",
-    3: "qpbench.problems.ch3_admittance",
-    4: "qpbench.problems.ch4_obstacle",
-    5: "qpbench.problems.ch5_compliance",
-    6: "qpbench.problems.ch6_motion_force",
-}
-#: Networks drawn in the convergence curves, per chapter.
-CURVES = {
-    1: ("rnn-generic", "rnn-lvi"),
-    2: ("rnn-ch2-printed", "rnn-generic", "rnn-lvi-equilibrated"),
-    3: ("rnn-ch3-corrected", "rnn-ch3-printed", "rnn-lvi"),
-    4: ("rnn-ch4-printed", "rnn-ch4-424-printed", "rnn-lvi"),
-    5: ("rnn-ch5-corrected", "rnn-generic-equilibrated"),
-    6: ("rnn-generic-equilibrated", "rnn-lvi-equilibrated"),
-}
-
-
 @dataclass(frozen=True)
 class ReportOptions:
     """What the report runs: ``quick`` (short loops, few verdicts, no claims), the loop solver, the suite."""
@@ -158,8 +131,8 @@ def suite_section(problems: list) -> Section:
         )
     ]
     rows = []
-    for chapter, module_name in BUILDERS.items():
-        module = importlib.import_module(module_name)
+    for record in CHAPTERS:
+        chapter, module = record.number, sys.modules[record.builder.__module__]
         in_chapter = [qp for qp in problems if qp.metadata.chapter == chapter]
         blocks += [
             Text(f"Chapter {chapter}, book equations {' '.join(module.EQUATIONS)}:"),
@@ -245,7 +218,8 @@ def rnn_sections(problems: list, options: ReportOptions) -> list[Section]:
         )
     ]
     subset = []
-    for chapter, variants in CURVES.items():
+    for record in CHAPTERS:
+        chapter, variants = record.number, record.curves
         feasible = [qp for qp in problems if qp.metadata.chapter == chapter and compute_reference(qp).certified]
         if not feasible:
             continue
@@ -266,7 +240,7 @@ def rnn_sections(problems: list, options: ReportOptions) -> list[Section]:
                 f"chapter {chapter}: {qp.problem_id}",
             )
         )
-    _, summary = verify(subset, sorted({v for variants in CURVES.values() for v in variants}))
+    _, summary = verify(subset, sorted({v for record in CHAPTERS for v in record.curves}))
     verdicts = Section(
         "RNN verdicts",
         [
@@ -287,7 +261,7 @@ def closed_loop_sections(options: ReportOptions) -> list[Section]:
     if not options.quick:
         claims = pd.DataFrame(evaluate_claims(lambda scenario: loop_solver(options.loop_solver, scenario), runs=runs))
     blocks = []
-    for name in LOOPS:
+    for name in (record.report_loop for record in CHAPTERS):
         if name not in runs:
             scenario = get_scenario(name, duration=1.0) if options.quick else get_scenario(name)
             runs[name] = (simulate(scenario, loop_solver(options.loop_solver, scenario), PROFILES["mid"]), scenario)

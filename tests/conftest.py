@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qpbench.problems.scenarios import Ch4SingleObstacle
+from qpbench.problems.chapters import Ch4SingleObstacle
+from qpbench.problems.sampling import loop_solver_name
 from qpbench.problems.simulation import simulate
-from qpbench.problems.suite import loop_solver_name
 from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
 from qpbench.suites import load_suite

@@ -75,7 +75,7 @@ def test_position_only_task_has_three_rows_and_jmpi_is_the_pseudo_inverse():
 
 def test_adaptation_moves_the_estimates_toward_the_true_interaction():
     """(3.11c) with eta along the inward normal: F = W^T eta, so K_p_hat climbs from 4500 toward 5000."""
-    from qpbench.problems.scenarios import get_scenario
+    from qpbench.problems.chapters import get_scenario
     from qpbench.problems.simulation import simulate
     from qpbench.solvers import get_solver
     from qpbench.tolerances import PROFILES

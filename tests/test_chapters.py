@@ -9,10 +9,10 @@ import pytest
 from qpbench.exceptions import ModelError
 from qpbench.problems.ch2_mvn import build_ch2_cvxpy, build_ch2_qp
 from qpbench.problems.ch4_obstacle import build_ch4_cvxpy, build_ch4_qp
+from qpbench.problems.chapters import Ch2Circle, Ch4SingleObstacle
 from qpbench.problems.class_k import SHAPES, ClassK
 from qpbench.problems.limits import JointLimits, compute_escape_velocity_box
 from qpbench.problems.obstacles import PointObstacle
-from qpbench.problems.scenarios import Ch2Circle, Ch4SingleObstacle
 from qpbench.reference import compute_reference
 from qpbench.tolerances import CHECKS
 

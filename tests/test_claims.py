@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from qpbench.problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
-from qpbench.problems.suite import loop_solver_name
+from qpbench.problems.sampling import loop_solver_name
 from qpbench.solvers import get_solver
 
 
@@ -46,7 +46,7 @@ def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver
 
 def test_every_scenario_runs_a_second_with_a_reference_solver():
     """Every experiment of SCENARIOS builds its QPs and completes (short runs)."""
-    from qpbench.problems.scenarios import SCENARIOS, get_scenario
+    from qpbench.problems.chapters import SCENARIOS, get_scenario
     from qpbench.problems.simulation import simulate
     from qpbench.tolerances import PROFILES
 
@@ -56,7 +56,12 @@ def test_every_scenario_runs_a_second_with_a_reference_solver():
         assert len(trajectory.t) == round(0.2 / scenario.dt) and "tracking_error" in trajectory.measures, name
 
 
-def test_notes_name_existing_claims():
-    from qpbench.problems.claims import NOTES
+def test_each_chapter_owns_its_claims_and_their_scenarios():
+    from qpbench.problems.chapters import CHAPTERS
 
-    assert set(NOTES) <= {claim.key for claim in CLAIMS}
+    keys = [claim.key for claim in CLAIMS]
+    assert len(keys) == len(set(keys)) == 27
+    for chapter in CHAPTERS:
+        for claim in chapter.claims:
+            assert claim.key.startswith(f"ch{chapter.number}-")
+            assert set(claim.scenarios) <= set(chapter.scenarios), claim.key  # one chapter file holds it all

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qpbench.problems.scenarios import Ch4SingleObstacle
+from qpbench.problems.chapters import Ch4SingleObstacle
 from qpbench.problems.simulation import simulate
 from qpbench.qp import QP, Constraint
 from qpbench.reference import compute_reference
@@ -249,7 +249,7 @@ def test_residual_history_for_convergence_plots(feasible):
 )
 def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, variant, seconds):
     """The closed loop with the network in tracking mode and the chapter's estimator updating each tick."""
-    from qpbench.problems.scenarios import get_scenario
+    from qpbench.problems.chapters import get_scenario
     from qpbench.problems.simulation import loop_solver
 
     scenario = get_scenario(scenario_name, duration=seconds)

@@ -6,7 +6,8 @@ from collections import Counter
 
 import numpy as np
 
-from qpbench.problems.suite import HARVESTED, classify_active_set
+from qpbench.problems.chapters import CHAPTERS
+from qpbench.problems.sampling import classify_active_set
 from qpbench.suites import load_suite
 from qpbench.tolerances import CHECKS
 
@@ -34,7 +35,16 @@ def test_suite_covers_chapters_active_sets_and_infeasible_instances(default_suit
     ids = [qp.problem_id for qp in default_suite]
     assert len(ids) == len(set(ids))
     assert {qp.metadata.chapter for qp in default_suite} == {1, 2, 3, 4, 5, 6}
-    assert {qp.metadata.scenario for qp in default_suite} == {"ch4-single-obstacle", "ch2-circle", "random", *HARVESTED}
+    harvested = {name for chapter in CHAPTERS for name, _ in chapter.harvest}
+    assert harvested == {
+        "ch4-single-obstacle",
+        "ch2-circle",
+        "ch1-circle-estimation-filter-only",
+        "ch3-fixed-points",
+        "ch5-wall",
+        "ch6-fixed-point",
+    }
+    assert {qp.metadata.scenario for qp in default_suite} == {"random", *harvested}
     labels = Counter(classify_active_set(qp) for qp in default_suite)
     assert labels["rows"] + labels["rows+bounds"] >= 5  # obstacle rows bind
     assert labels["bounds"] + labels["rows+bounds"] >= 5  # escape-velocity bounds bind

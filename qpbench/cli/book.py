@@ -14,8 +14,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
+    from ..problems.chapters import get_scenario
     from ..problems.metrics import compute_metrics
-    from ..problems.scenarios import get_scenario
     from ..problems.simulation import loop_solver, simulate
     from ..solvers import get_solver
     from ..tolerances import PROFILES
@@ -46,8 +46,8 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..exceptions import QPBenchError
+    from ..problems.chapters import get_scenario
     from ..problems.metrics import compute_metrics
-    from ..problems.scenarios import get_scenario
     from ..problems.simulation import loop_solver, simulate
     from ..rnn import VARIANTS
     from ..rnn.verification import verify

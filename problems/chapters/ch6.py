@@ -30,11 +30,19 @@ import numpy as np
 from qpbench.qp import QP
 
 from ..ch6_motion_force import Ch6Inputs, build_ch6_qp
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    metric,
+    near,
+    reduction,
+    steady_torque,
+)
 from ..limits import JointLimits
 from ..robots import Robot, planar4
+from ..scenario import State
 from ..surfaces import ArcSurface, PlaneSurface, compute_contact_force
 
-State = dict[str, np.ndarray]
 Signal = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
 START = np.array([1.57, -1.26, -0.52, -0.52])
@@ -75,6 +83,7 @@ class Ch6MotionForce:
 
     name: str = "ch6-fixed-point"
     chapter: int = 6
+    controller: str = ""  # no baseline controller: the solver asked for runs
     section: str = "6.5.3 (1)"
     duration: float = 10.0
     dt: float = 0.01
@@ -185,3 +194,133 @@ for _letter, _theta in zip(
     CH6_SCENARIOS[f"ch6-fig6.8{_letter}"] = _variant(
         f"ch6-fig6.8{_letter}", "6.5.3 (4), Fig. 6.8", theta0=np.array(_theta)
     )
+
+
+#: Chapter 6 contact stiffness: the book's 1000 N/mm (Sect. 6.5.1), and 1000 N/m.
+CH6_STIFFNESS = (1e6, 1e3)
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm near the surface y = 0 (Sect. 6.5 settings), half with each contact stiffness.
+
+    The end effector sits within a few mm of the desired point on the surface, with or without
+    the torque-rate objective; these instances carry chapter 6's traps (dependent equality
+    rows, PSD-only P, stiff rows at the book's stiffness).
+    """
+    robot = planar4()
+    start = np.array([1.8850, -1.8850, -1.2566, 0.0])  # Sect. 6.5.3 (4): on x_d = [0.3, 0]
+    limits = JointLimits.symmetric(robot.n, 2.0, 2.0)
+    problems = []
+    for i in range(count):
+        theta = start + rng.normal(0.0, 0.01, robot.n)
+        x = robot.compute_position(theta)
+        k_f = CH6_STIFFNESS[i % 2]
+        F = compute_contact_force(PlaneSurface(), x, np.zeros(2), k_f)
+        inputs = Ch6Inputs(
+            robot,
+            theta,
+            np.array([0.3 + rng.normal(0.0, 0.005), 0.0]),
+            np.array([rng.normal(0.0, 0.05), 0.0]),
+            F,
+            np.array([0.0, -10.0 - rng.uniform(0.0, 10.0)]),
+            np.zeros(2),
+            PlaneSurface().frame(x),
+            k_f,
+            8.0,
+            10.0,
+            10.0,
+            limits,
+            -10 * np.ones(robot.n),
+            10 * np.ones(robot.n),
+            torque_objective=i % 4 < 2,
+        )
+        problems.append(build_ch6_qp(inputs, problem_id=f"ch6-random-{i:02d}", scenario="random"))
+    return problems
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch6-line-jtau",
+        "6.5.3 (2), Fig. 6.5d",
+        "J_tau drops 16.2 % (142 -> 119) on the line",
+        "J_tau reduction (fraction)",
+        "0.162",
+        ("ch6-line", "ch6-line-without-optimization"),
+        reduction(metric("ch6-line", "J_tau"), metric("ch6-line-without-optimization", "J_tau")),
+        near(0.162),
+        note=(
+            "without the torque objective the QP's optimum is a set and the solver picks one, so the "
+            "baseline (and the reduction) depends on the solver"
+        ),
+    ),
+    Claim(
+        "ch6-line-jtau-values",
+        "6.5.3 (2), Fig. 6.5d",
+        "J_tau = 119 with the torque objective (142 without)",
+        "J_tau with optimization (N^2 m^2 s)",
+        "119",
+        ("ch6-line",),
+        metric("ch6-line", "J_tau"),
+        near(119.0),
+        note=(
+            "J_tau scales with the squared force and the duration; the text fixes neither (20 - 2 cos 0.5t N"
+            " over 20 s gives ~7x the book's values)"
+        ),
+    ),
+    Claim(
+        "ch6-line-jtau-baseline",
+        "6.5.3 (2), Fig. 6.5d",
+        "J_tau = 142 without the torque objective",
+        "J_tau without optimization (N^2 m^2 s)",
+        "142",
+        ("ch6-line-without-optimization",),
+        metric("ch6-line-without-optimization", "J_tau"),
+        near(142.0),
+        note="as ch6-line-jtau-values",
+    ),
+    Claim(
+        "ch6-arc-jtau",
+        "6.5.3 (3), Fig. 6.6e",
+        "J_tau drops 17.6 % (88.1 -> 72.6) on the arc",
+        "J_tau reduction (fraction)",
+        "0.176",
+        ("ch6-arc", "ch6-arc-without-optimization"),
+        reduction(metric("ch6-arc", "J_tau"), metric("ch6-arc-without-optimization", "J_tau")),
+        near(0.176),
+        note="the arc's path speed is ours (the book gives none); many ticks are infeasible on the arc",
+    ),
+    Claim(
+        "ch6-fixed-point-torque",
+        "6.5.3 (1), Fig. 6.4d",
+        "steady ||tau|| 4.3 -> 3.7 at the fixed point",
+        "steady ||tau|| with optimization (N m)",
+        "3.7",
+        ("ch6-fixed-point",),
+        steady_torque("ch6-fixed-point"),
+        near(3.7),
+    ),
+    Claim(
+        "ch6-fixed-point-torque-baseline",
+        "6.5.3 (1), Fig. 6.4d",
+        "steady ||tau|| 4.3 without optimization",
+        "steady ||tau|| without optimization (N m)",
+        "4.3",
+        ("ch6-fixed-point-without-optimization",),
+        steady_torque("ch6-fixed-point-without-optimization"),
+        near(4.3),
+    ),
+)
+
+CHAPTER = Chapter(
+    number=6,
+    title="motion-force control with the torque-rate objective",
+    builder=build_ch6_qp,
+    scenarios=CH6_SCENARIOS,
+    sample=sample_random,
+    random_count=8,
+    harvest=(("ch6-fixed-point", None),),
+    loop_network="rnn-lvi-equilibrated",
+    report_loop="ch6-fixed-point",
+    curves=("rnn-generic-equilibrated", "rnn-lvi-equilibrated"),
+    claims=CLAIMS,
+)

@@ -34,13 +34,22 @@ import numpy as np
 import pinocchio as pin
 
 from qpbench.qp import QP
+from qpbench.tolerances import CHECKS
 
 from ..ch3_admittance import Ch3Inputs, build_ch3_qp, compute_admittance_velocity
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    final,
+    metric,
+    near,
+    settling_time,
+)
 from ..limits import JointLimits
 from ..robots import Robot, iiwa
 from ..robots.iiwa import NOMINAL_PARAMETERS
+from ..scenario import State
 
-State = dict[str, np.ndarray]
 NORMAL = np.array([0.0, 0.0, 1.0])
 PLANE_Z = 0.094
 
@@ -104,7 +113,7 @@ class Ch3Admittance:
     orientation: bool = True
     #: Tangential position feedback gain (1/s); ``None``: (3.9) as printed, isotropic, ``K_p / K_d``.
     k_position: float | None = 8.0
-    controller: str | None = None
+    controller: str = ""  # a solver this scenario always runs (a baseline), or none
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(7, 2.0, 2.0))
 
     def initial_state(self) -> State:
@@ -210,3 +219,124 @@ CH3_SCENARIOS = {
         controller="jmpi",
     ),
 }
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """iiwa near the Sect. 3.4 contact posture, nominal lengths, K_p/K_d nominal 4500/15."""
+    robot = iiwa()
+    start = np.array([0.0, np.pi / 3, 0.0, np.pi / 3, 0.0, np.pi / 3, 0.0])
+    problems = []
+    for i in range(count):
+        theta = start + rng.normal(0.0, 0.05, 7)
+        placement = robot.compute_placement(theta)
+        target = robot.compute_placement(start)
+        inputs = Ch3Inputs(
+            robot,
+            theta,
+            NOMINAL_PARAMETERS.copy(),
+            placement.translation,
+            placement.rotation,
+            # near the contact equilibrium K_p (x - x_d) = -F_d n, where the admittance law is slow
+            placement.translation + np.array([rng.normal(0.0, 0.01), rng.normal(0.0, 0.01), 20.0 / 4500.0]),
+            np.array([rng.normal(0.0, 0.05), rng.normal(0.0, 0.05), 0.0]),
+            target.rotation,
+            np.array([0.0, 0.0, 1.0]),
+            20.0,
+            4500.0,
+            15.0,
+            JointLimits.symmetric(7, np.inf, 2.0),
+            8.0,
+        )
+        problems.append(build_ch3_qp(inputs, problem_id=f"ch3-random-{i:02d}", scenario="random"))
+    return problems
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch3-limits",
+        "3.4.3 (1), Fig. 3.5",
+        "joint angles and velocities never exceed their limits",
+        "largest angle or velocity limit violation (rad, rad/s)",
+        "0",
+        ("ch3-fixed-points",),
+        lambda runs: max(
+            metric("ch3-fixed-points", "theta_limit_violation")(runs),
+            metric("ch3-fixed-points", "dtheta_limit_violation")(runs),
+        ),
+        lambda v: v <= 1e-9,
+    ),
+    Claim(
+        "ch3-settling",
+        "3.4.3 (1), Fig. 3.5a",
+        "the stabilization time is about 0.5 s (fixed point P1)",
+        "time until the tracking error stays < 1 mm, before the switch to P2 at 5 s (s)",
+        "~0.5",
+        ("ch3-fixed-points",),
+        settling_time("ch3-fixed-points", 1e-3, until=5.0),
+        lambda v: v <= 1.0,
+        note="our start is 0.79 m from P1 (the book says ~0.2 m) and the first ticks are infeasible",
+    ),
+    Claim(
+        "ch3-force",
+        "3.4.3 (1), Fig. 3.5",
+        "contact force converges to F_d = 20 N with adapting K_p, K_d",
+        "force error at the end (N)",
+        "0",
+        ("ch3-fixed-points",),
+        final("ch3-fixed-points", "force_error"),
+        lambda v: v <= CHECKS["claim_force_error"],
+        note=(
+            "with the projected (3.11c) K_p_hat climbs slowly (4500 -> ~4800 in 10 s: its rate is Gamma1 "
+            "eta_1^2 with eta_1 = penetration ~4 mm)"
+        ),
+    ),
+    Claim(
+        "ch3-jmpi-speed",
+        "3.4.2, Fig. 3.4b",
+        "the JMPI output is big at the start, ||theta_dot|| about 20 rad/s",
+        "peak ||u|| with JMPI (rad/s)",
+        "~20",
+        ("ch3-comparison-jmpi",),
+        metric("ch3-comparison-jmpi", "peak_speed"),
+        near(20.0),
+        note="our start is 0.79 m from P1 (the book says ~0.2 m), the book's P0 or P1 differs",
+    ),
+    Claim(
+        "ch3-jmpi-limit",
+        "3.4.2, Fig. 3.4c",
+        "with JMPI theta_6 exceeds its upper bound during 0.2-1 s",
+        "largest joint-angle limit violation with JMPI (rad)",
+        "> 0",
+        ("ch3-comparison-jmpi",),
+        metric("ch3-comparison-jmpi", "theta_limit_violation"),
+        lambda v: v > 0,
+        note="with our start theta_6 stays within 2 rad under JMPI; only the speed limits are broken",
+    ),
+    Claim(
+        "ch3-comparison-limits",
+        "3.4.2, Fig. 3.4e-f",
+        "the QP controller keeps joint angles and speeds in their limits",
+        "largest angle or velocity limit violation (rad, rad/s)",
+        "0",
+        ("ch3-comparison",),
+        lambda runs: max(
+            metric("ch3-comparison", "theta_limit_violation")(runs),
+            metric("ch3-comparison", "dtheta_limit_violation")(runs),
+        ),
+        lambda v: v <= 1e-9,
+    ),
+)
+
+CHAPTER = Chapter(
+    number=3,
+    title="admittance control of the contact force (equality constraint)",
+    builder=build_ch3_qp,
+    scenarios=CH3_SCENARIOS,
+    sample=sample_random,
+    random_count=6,
+    harvest=(("ch3-fixed-points", None),),
+    loop_network="rnn-ch3-corrected",
+    report_loop="ch3-fixed-points",
+    curves=("rnn-ch3-corrected", "rnn-ch3-printed", "rnn-lvi"),
+    claims=CLAIMS,
+)

@@ -28,13 +28,20 @@ from functools import partial
 import numpy as np
 
 from qpbench.qp import QP
+from qpbench.tolerances import CHECKS
 
 from ..ch1_repeatability import Ch1Inputs, build_ch1_qp, compute_repeatability_weight
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    drift_at_periods,
+    steady,
+)
 from ..limits import JointLimits
 from ..robots import Robot, planar4
 from ..robots.planar4 import NOMINAL_LINK_LENGTHS
+from ..scenario import State
 
-State = dict[str, np.ndarray]
 #: Sign of the error terms ``k1 Y^T (dx_hat + k1 e) + k3 Y^T e`` in (1.26d) for each form.
 ADAPTATION_SIGNS = {"printed": 1.0, "sign-corrected": -1.0, "filter-only": 0.0}
 Path = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -61,6 +68,7 @@ class Ch1Adaptive:
 
     name: str = "ch1-circle-estimation"
     chapter: int = 1
+    controller: str = ""  # no baseline controller: the solver asked for runs
     section: str = "1.4.2"
     duration: float = 3 * np.pi
     dt: float = 1e-3
@@ -187,3 +195,83 @@ for _name, _section, _fields in (
     CH1_SCENARIOS[_name + "-corrected"] = partial(
         Ch1Adaptive, name=_name + "-corrected", section=_section, **_fields, **CORRECTED
     )
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm away from theta_ini = [pi/2, -pi/2, 0, 0] (Sect. 1.4), nominal lengths, K in [0, 10]."""
+    robot, theta_ini = planar4(), np.array([np.pi / 2, -np.pi / 2, 0.0, 0.0])
+    problems = []
+    for i in range(count):
+        inputs = Ch1Inputs(
+            robot,
+            theta_ini + rng.normal(0.0, 0.3, 4),
+            theta_ini,
+            np.array(NOMINAL_LINK_LENGTHS),
+            rng.normal(0.0, 0.2, 2),
+            float(rng.uniform(0.0, 10.0)),
+        )
+        problems.append(build_ch1_qp(inputs, problem_id=f"ch1-random-{i:02d}", scenario="random"))
+    return problems
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch1-error",
+        "1.4.2, Fig. 1.3b",
+        "tracking error < 1 mm with parameter estimation ((1.26d) as printed)",
+        "max error for t > T (m)",
+        "< 1e-3",
+        ("ch1-circle-estimation",),
+        steady("ch1-circle-estimation", "tracking_error", after=np.pi),
+        lambda v: v < 1e-3,
+        note="(1.26d) as printed makes the length estimates diverge; ch1-error-corrected keeps its filter term only",
+    ),
+    Claim(
+        "ch1-error-corrected",
+        "1.4.2, Fig. 1.3b",
+        "the same with the filter-only adaptation law",
+        "max error for t > T (m)",
+        "< 1e-3",
+        ("ch1-circle-estimation-filter-only",),
+        steady("ch1-circle-estimation-filter-only", "tracking_error", after=np.pi),
+        lambda v: v < 1e-3,
+    ),
+    Claim(
+        "ch1-repeat",
+        "1.4.3, Fig. 1.4d",
+        "||theta - theta_ini|| = 0 at t = T, 2T, ... ((1.26) as printed)",
+        "max drift at t = 2T, 3T (rad)",
+        "0",
+        ("ch1-circle-repeatability",),
+        drift_at_periods("ch1-circle-repeatability"),
+        lambda v: v < CHECKS["claim_joint_drift"],
+        note=(
+            "(1.26b) damps the whole theta_dot and so cancels the null-space repeatability term; "
+            "ch1-repeat-corrected damps theta_dot_j"
+        ),
+    ),
+    Claim(
+        "ch1-repeat-corrected",
+        "1.4.3, Fig. 1.4d",
+        "the same with theta_dot_j damped and filter-only adaptation",
+        "max drift at t = 2T, 3T (rad)",
+        "0",
+        ("ch1-circle-repeatability-corrected",),
+        drift_at_periods("ch1-circle-repeatability-corrected"),
+        lambda v: v < CHECKS["claim_joint_drift"],
+    ),
+)
+
+CHAPTER = Chapter(
+    number=1,
+    title="repeatable motion with uncertain link lengths (pseudo-inverse, null space, adaptation)",
+    builder=build_ch1_qp,
+    scenarios=CH1_SCENARIOS,
+    sample=sample_random,
+    random_count=4,
+    harvest=(("ch1-circle-estimation-filter-only", None),),
+    loop_network="rnn-generic",
+    report_loop="ch1-circle-repeatability-corrected",
+    curves=("rnn-generic", "rnn-lvi"),
+    claims=CLAIMS,
+)

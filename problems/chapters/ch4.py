@@ -9,15 +9,22 @@ from functools import partial
 import numpy as np
 
 from qpbench.qp import QP
+from qpbench.tolerances import CHECKS
 
 from ..ch4_obstacle import Ch4Inputs, build_ch4_qp
-from ..class_k import ClassK
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    metric,
+    near,
+)
+from ..class_k import SHAPES, ClassK
 from ..limits import JointLimits
 from ..obstacles import PointObstacle, measure_distances
 from ..paths import CirclePath
 from ..robots import Robot, planar4
-
-State = dict[str, np.ndarray]
+from ..sampling import sample_with_quotas
+from ..scenario import State
 
 
 @dataclass
@@ -32,6 +39,7 @@ class Ch4SingleObstacle:
 
     name: str = "ch4-single-obstacle"
     chapter: int = 4
+    controller: str = ""  # no baseline controller: the solver asked for runs
     section: str = "4.4.2"
     duration: float = 15.0
     dt: float = 1e-3
@@ -114,3 +122,85 @@ CH4_SCENARIOS: dict[str, Callable[..., Ch4SingleObstacle]] = {
         obstacles=tuple(PointObstacle(np.array([x, 0.55])) for x in (0.05, 0.15, 0.25, 0.35)),
     ),
 }
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """Random planar-arm states with one or two obstacle points near a random key point."""
+    scenario = Ch4SingleObstacle()
+    robot, kinds = scenario.robot, sorted(SHAPES)
+
+    def draw(i: int, problem_id: str) -> QP:
+        theta = rng.uniform(-2.9, 2.9, robot.n)
+        x = robot.compute_position(theta)
+        key_points, _ = robot.compute_key_points(theta)
+        obstacles = []
+        for _ in range(1 + i % 2):
+            direction = rng.normal(size=2)
+            A = key_points[rng.integers(len(key_points))]
+            position = A + rng.uniform(0.1, 0.15) * direction / np.linalg.norm(direction)
+            velocity = rng.normal(0.0, 0.05, 2) if i % 3 == 0 else None
+            obstacles.append(PointObstacle(position, velocity))
+        inputs = Ch4Inputs(
+            robot,
+            theta,
+            x + rng.normal(0.0, rng.uniform(0.005, 0.08), 2),
+            rng.normal(0.0, 0.05, 2),
+            scenario.k,
+            scenario.limits,
+            scenario.alpha,
+            tuple(obstacles),
+            scenario.d,
+            ClassK(kinds[i % len(kinds)], 200.0),
+        )
+        return build_ch4_qp(inputs, problem_id=problem_id, scenario="random")
+
+    return sample_with_quotas(draw, count, "ch4-random")
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch4-steady-error",
+        "4.4.2, Fig. 4.3c",
+        "steady tracking error < 1e-4 m",
+        "max error for t > 5 s (m)",
+        "< 1e-4",
+        ("ch4-single-obstacle",),
+        metric("ch4-single-obstacle", "steady_tracking_error_max"),
+        lambda v: v < CHECKS["ch4_steady_tracking_error"],
+    ),
+    Claim(
+        "ch4-distance",
+        "4.4.2, Fig. 4.3d",
+        "||A1 O1|| held at d = 0.1 m",
+        "min key-point distance (m)",
+        "0.1",
+        ("ch4-single-obstacle",),
+        metric("ch4-single-obstacle", "min_obstacle_distance"),
+        lambda v: v >= 0.1 - CHECKS["ch4_rnn_distance_dip"],
+    ),
+    Claim(
+        "ch4-classk-distance",
+        "4.4.3, Fig. 4.4b",
+        "with the same gain K the minimum distance is about 0.08 m",
+        "min key-point distance, g = K|D|^2 (m)",
+        "0.08",
+        ("ch4-classk-quadratic",),
+        metric("ch4-classk-quadratic", "min_obstacle_distance"),
+        near(0.08),
+        note="a reference solver holds d exactly; the book's dip to 0.08 m is its network's lag",
+    ),
+)
+
+CHAPTER = Chapter(
+    number=4,
+    title="obstacle avoidance by key-point distance inequalities with a class-K function",
+    builder=build_ch4_qp,
+    scenarios=CH4_SCENARIOS,
+    sample=sample_random,
+    random_count=12,
+    harvest=(("ch4-single-obstacle", 600),),
+    loop_network="rnn-ch4-printed",
+    report_loop="ch4-single-obstacle",
+    curves=("rnn-ch4-printed", "rnn-ch4-424-printed", "rnn-lvi"),
+    claims=CLAIMS,
+)

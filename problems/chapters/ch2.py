@@ -17,12 +17,18 @@ import numpy as np
 from qpbench.qp import QP
 
 from ..ch2_mvn import Ch2Inputs, build_ch2_qp
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    metric,
+    settling_time,
+)
 from ..limits import JointLimits
 from ..paths import CirclePath, PolygonPath, tilted_basis
 from ..robots import Robot, jaco2
 from ..robots.jaco2 import NOMINAL_PARAMETERS
-
-State = dict[str, np.ndarray]
+from ..sampling import sample_with_quotas
+from ..scenario import State
 
 
 @dataclass
@@ -38,6 +44,7 @@ class Ch2Circle:
 
     name: str = "ch2-circle"
     chapter: int = 2
+    controller: str = ""  # no baseline controller: the solver asked for runs
     section: str = "2.4.3"
     duration: float = 10.0
     dt: float = 1e-3
@@ -98,3 +105,79 @@ CH2_SCENARIOS = {
         path=PolygonPath(np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2], [0.2, 0.3, 0.3]]), 12.56),
     ),
 }
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """Random JACO2 states with perturbed parameter estimates and nearby targets."""
+    scenario = Ch2Circle()
+    robot = scenario.robot
+
+    def draw(i: int, problem_id: str) -> QP:
+        theta = rng.uniform(-np.pi, np.pi, robot.n)
+        x = robot.compute_position(theta)
+        inputs = Ch2Inputs(
+            robot,
+            theta,
+            scenario.a_hat0 + rng.normal(0.0, 0.02, robot.n),
+            x,
+            x + rng.normal(0.0, rng.uniform(0.005, 0.15), 3),
+            rng.normal(0.0, 0.05, 3),
+            scenario.k,
+            JointLimits.symmetric(robot.n, np.pi, 2.0),
+            scenario.alpha,
+        )
+        return build_ch2_qp(inputs, problem_id=problem_id, scenario="random")
+
+    return sample_with_quotas(draw, count, "ch2-random")
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch2-settling",
+        "2.4.3, Fig. 2.4b",
+        "convergence time about 0.5 s (circle)",
+        "time until error < 1 mm (s)",
+        "~0.5",
+        ("ch2-circle",),
+        settling_time("ch2-circle", 1e-3),
+        lambda v: v <= 1.0,
+        note=(
+            "the start is infeasible for 178 ticks and the (2.9) estimate with Gamma1 = 0.5 adapts slowly: "
+            "the error stays at a few mm"
+        ),
+    ),
+    Claim(
+        "ch2-fixed-point-settling",
+        "2.4.2, Fig. 2.3b",
+        "regulation error converges in about 0.5 s",
+        "time until error < 1 mm (s)",
+        "~0.5",
+        ("ch2-fixed-point",),
+        settling_time("ch2-fixed-point", 1e-3),
+        lambda v: v <= 1.0,
+    ),
+    Claim(
+        "ch2-speed-limit",
+        "2.4.2-2.4.4",
+        "u never exceeds its limit |u| <= 2 rad/s",
+        "limit violation (rad/s)",
+        "0",
+        ("ch2-circle",),
+        metric("ch2-circle", "dtheta_limit_violation"),
+        lambda v: v <= 1e-9,
+    ),
+)
+
+CHAPTER = Chapter(
+    number=2,
+    title="minimum velocity norm tracking with an adaptive Jacobian",
+    builder=build_ch2_qp,
+    scenarios=CH2_SCENARIOS,
+    sample=sample_random,
+    random_count=8,
+    harvest=(("ch2-circle", 500),),
+    loop_network="rnn-ch2-printed",
+    report_loop="ch2-circle",
+    curves=("rnn-ch2-printed", "rnn-generic", "rnn-lvi-equilibrated"),
+    claims=CLAIMS,
+)

@@ -20,14 +20,24 @@ from functools import partial
 import numpy as np
 
 from qpbench.qp import QP
+from qpbench.tolerances import CHECKS
 
 from ..ch5_compliance import Ch5Inputs, build_ch5_qp
+from ..chapter import Chapter
+from ..claim import (
+    Claim,
+    final,
+    metric,
+    near,
+    objective_difference_share,
+    steady,
+)
 from ..class_k import ClassK
 from ..limits import JointLimits
 from ..obstacles import HalfPlaneObstacle, measure_distances
 from ..robots import Robot, planar4
+from ..scenario import State
 
-State = dict[str, np.ndarray]
 DIAGONAL = np.array([1.0, -1.0]) / np.sqrt(2.0)
 WALL = (HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0])),)
 CORRIDOR = (
@@ -71,7 +81,7 @@ class Ch5Compliance:
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(4, 3.0, 1.0))
     d: float = 0.01
     g: ClassK = ClassK("linear", 200.0)
-    controller: str | None = None
+    controller: str = ""  # a solver this scenario always runs (a baseline), or none
     #: Force in the task velocity (5.11b): ``desired`` (F_d, as used) or ``measured`` (F, as printed).
     task_force: str = "desired"
 
@@ -161,3 +171,108 @@ CH5_SCENARIOS = {
         theta0=np.array([0.393, -1.05, 1.57, -0.785]),
     ),
 }
+
+
+def sample_random(count: int, rng: np.random.Generator) -> list[QP]:
+    """Planar arm near Sect. 5.4 starts, with the wall x = -0.05 or the corridor |y| <= 0.15."""
+    robot = planar4()
+    wall = (HalfPlaneObstacle(np.array([-0.05, 0.0]), np.array([1.0, 0.0])),)
+    corridor = (
+        HalfPlaneObstacle(np.array([0.0, 0.15]), np.array([0.0, -1.0])),
+        HalfPlaneObstacle(np.array([0.0, -0.15]), np.array([0.0, 1.0])),
+    )
+    starts = {
+        "wall": (np.array([1.57, -0.628, -0.524, -0.524]), wall, np.array([1.0, -1.0]) / np.sqrt(2.0)),
+        "corridor": (np.array([0.393, -1.05, 1.57, -0.785]), corridor, np.array([0.0, -1.0])),
+    }
+    problems = []
+    for i in range(count):
+        start, obstacles, direction = starts["wall" if i % 2 == 0 else "corridor"]
+        theta = start + rng.normal(0.0, 0.1, 4)
+        x = robot.compute_position(theta)
+        inputs = Ch5Inputs(
+            # x_d near the contact equilibrium K_p (x - x_d) = F_d of (5.3)
+            robot,
+            theta,
+            x - 20.0 * direction / 4000.0 + rng.normal(0.0, 0.002, 2),
+            rng.normal(0.0, 0.05, 2),
+            20.0 * direction,
+            4000.0,
+            80.0,
+            JointLimits.symmetric(4, 3.0, 1.0),
+            8.0,
+            obstacles,
+            0.01,
+            ClassK("linear", 200.0),
+        )
+        problems.append(build_ch5_qp(inputs, problem_id=f"ch5-random-{i:02d}", scenario="random"))
+    return problems
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "ch5-distance",
+        "5.4.3, Fig. 5.2f",
+        "minimum distance to the wall about 0.01 m",
+        "min distance (m)",
+        "0.01",
+        ("ch5-wall",),
+        metric("ch5-wall", "min_obstacle_distance"),
+        near(0.01),
+    ),
+    Claim(
+        "ch5-force",
+        "5.4.3, Fig. 5.2c",
+        "contact force converges to 20 N with the wall",
+        "force error, t > 5 s (N)",
+        "0",
+        ("ch5-wall",),
+        steady("ch5-wall", "force_error"),
+        lambda v: v <= CHECKS["claim_force_error"],
+    ),
+    Claim(
+        "ch5-estimates",
+        "5.4.4, Fig. 5.4e",
+        "K_p_hat converges to the real K_p = 5000 (from 4000)",
+        "final K_p_hat (N/m)",
+        "5000",
+        ("ch5-wall-uncertain",),
+        final("ch5-wall-uncertain", "K_p_hat"),
+        near(5000.0),
+        note="the interaction update moves K_p_hat only to ~4100 in 10 s (little excitation)",
+    ),
+    Claim(
+        "ch5-jmpi-objective",
+        "5.4.3, Fig. 5.3f",
+        "the objective ||theta_dot||^2 differs from the JMPI one at about t = 1.2-5 s (obstacle avoidance)",
+        "share of the objective difference after 0.5 s that falls in 1.2-5 s",
+        "most",
+        ("ch5-wall", "ch5-wall-jmpi"),
+        objective_difference_share("ch5-wall", "ch5-wall-jmpi", (1.2, 5.0)),
+        lambda v: v >= 0.5,
+    ),
+    Claim(
+        "ch5-jmpi-wall",
+        "5.4.3, Fig. 5.3f",
+        "obstacle avoidance is not considered in the JMPI method",
+        "min key-point distance to the wall with JMPI (m)",
+        "< d = 0.01",
+        ("ch5-wall-jmpi",),
+        metric("ch5-wall-jmpi", "min_obstacle_distance"),
+        lambda v: v < 0.01,
+    ),
+)
+
+CHAPTER = Chapter(
+    number=5,
+    title="compliance control with obstacle avoidance (force estimate, wall and corridor)",
+    builder=build_ch5_qp,
+    scenarios=CH5_SCENARIOS,
+    sample=sample_random,
+    random_count=8,
+    harvest=(("ch5-wall", None),),
+    loop_network="rnn-ch5-corrected",
+    report_loop="ch5-wall",
+    curves=("rnn-ch5-corrected", "rnn-generic-equilibrated"),
+    claims=CLAIMS,
+)
