@@ -15,8 +15,12 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	@touch $@
 
+# The experiments write their artefacts into $(OUT); the report reads them (and runs nothing).
 run: $(BIN)/.installed
 	$(BIN)/qpbench run --suite default --out $(OUT)
+	$(BIN)/qpbench verify-rnn --out $(OUT)
+	$(BIN)/qpbench claims --out $(OUT)
+	$(BIN)/qpbench errata --demo all --fast --out $(OUT)
 	$(BIN)/qpbench report $(OUT) --out $(REPORT)
 
 test: $(BIN)/.installed

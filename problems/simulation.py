@@ -63,6 +63,17 @@ class Trajectory:
         columns.update(self.measures)
         return pd.DataFrame(columns)
 
+    @classmethod
+    def from_frame(cls, frame: pd.DataFrame) -> Trajectory:
+        """The trajectory :meth:`to_frame` wrote (harvested QPs are not kept)."""
+        n = sum(1 for column in frame.columns if column.startswith("theta_"))
+        theta = frame[[f"theta_{i + 1}" for i in range(n)]].to_numpy(dtype=float)
+        u = frame[[f"u_{i + 1}" for i in range(n)]].to_numpy(dtype=float)
+        fixed = {"t", "status", *(f"theta_{i + 1}" for i in range(n)), *(f"u_{i + 1}" for i in range(n))}
+        measures = {c: frame[c].to_numpy(dtype=float) for c in frame.columns if c not in fixed}
+        status = [SolveStatus(value) for value in frame["status"]]
+        return cls(frame["t"].to_numpy(dtype=float), theta, u, status, measures)
+
 
 def loop_solver(name: str, scenario) -> Solver:
     """The solver ``name`` as it runs in ``scenario``'s loop (an RNN in tracking mode, eps from the

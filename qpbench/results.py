@@ -164,6 +164,15 @@ def write_results(frame: pd.DataFrame, out_dir: str | Path) -> Path:
     return path
 
 
+def write_frame(frame: pd.DataFrame, path: Path) -> Path:
+    """Write ``frame`` as Parquet or CSV (by ``path``'s suffix) through a temporary file; return the path."""
+    if path.suffix == ".csv":
+        write_atomically(path, lambda temporary: frame.to_csv(temporary, index=False))
+    else:
+        write_atomically(path, lambda temporary: frame.to_parquet(temporary, index=False))
+    return path
+
+
 def load_results(path: str | Path) -> pd.DataFrame:
     """Results of a run directory (or its parquet file); ``frame.attrs["environment"]`` holds the versions.
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 import pandas as pd
 from qpbenchmark.shgeom import shgeom
@@ -157,7 +159,8 @@ def terminal_table(table: pd.DataFrame, full: str = "", width: int = TERMINAL_WI
         text = format_table(table)
     if cut or dropped:
         what = ["cells cut (~)"] * cut + ([f"columns {', '.join(dropped)} left out"] if dropped else [])
-        text += f"\n({'; '.join(what)} to fit {width} columns; full table: {full or 'write it with --out'})"
+        note = f"({'; '.join(what)} to fit {width} columns; full table: {full or 'write it with --out'})"
+        text += "\n" + textwrap.fill(note, width=width, break_on_hyphens=False)
     return text
 
 

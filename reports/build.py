@@ -1,184 +1,303 @@
-"""``qpbench report``: the sections of the report, from run results plus what the report runs itself.
+"""``qpbench report DIR...``: the report of what the experiments wrote; nothing is solved or simulated here.
 
-From the results of ``qpbench run`` (one or more directories): environment, success rates,
-shifted geometric means of time and residuals, time distributions. Run by the report: RNN
-convergence curves on one feasible problem per chapter, the RNN verdict table, the book's
-closed loops (figures) and the claims table. ``quick`` shortens the closed loops to one second,
-judges the networks on a few problems per chapter and leaves the claims out (said in the report).
+Each directory may hold any of these artefacts (later directories override earlier ones):
+
+- ``results.parquet`` or the journal ``results.jsonl``: ``qpbench run --out DIR``;
+- ``claims.csv`` and the closed loops it ran in ``loops/``: ``qpbench claims --out DIR``;
+- ``SCENARIO-SOLVER.parquet`` and ``-metrics.json``: ``qpbench simulate --out DIR``;
+- ``rnn-verdicts.parquet`` and ``rnn-curves.parquet``: ``qpbench verify-rnn --out DIR``;
+- ``errata-demos.csv``: ``qpbench errata --demo all --out DIR``.
+
+A section whose artefact is missing says which command writes it. The summary comes first:
+correct answers per solver and per chapter (colour-coded), then one line per experiment.
 """
 
 from __future__ import annotations
 
 import inspect
+import re
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
-from qpbench.problems.chapters import CHAPTERS, get_scenario
-from qpbench.problems.claims import evaluate_claims
+from qpbench.exceptions import ResultsError
+from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.errata import ERRATA
-from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.reference import compute_reference
-from qpbench.results import load_results
-from qpbench.rnn import RNNSolver
-from qpbench.rnn.verification import verify
-from qpbench.suites import load_suite
-from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, flagged, summarize
+from qpbench.problems.loop_files import LoopRun, read_loops
+from qpbench.results import JOURNAL, PARQUET, load_results
+from qpbench.rnn.verification import summarize_verdicts
+from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, classify_answers, flagged, summarize
 from qpbench.tolerances import PROFILES
 
-from .document import Code, Figure, Section, Table, Text, write_report
-from .figures import plot_closed_loop, plot_convergence, plot_time_distributions
+from .document import Figure, Formula, Section, Table, Text, write_report
+from .figures import plot_closed_loop, plot_convergence, plot_time_distributions, render_formula
+
+#: Profile of the summary and of the time distributions.
+SUMMARY_PROFILE = "mid"
+#: Columns of the claims table as shown.
+CLAIM_COLUMNS = ["claim", "section", "quantity", "book", "measured", "verdict", "reason"]
 
 
-#: The closed loops drawn, one per chapter (each also behind a claim).
-@dataclass(frozen=True)
-class ReportOptions:
-    """What the report runs: ``quick`` (short loops, few verdicts, no claims), the loop solver, the suite."""
+@dataclass
+class Artefacts:
+    """What the experiments wrote into the report's directories (``None``: not there)."""
 
-    quick: bool = False
-    loop_solver: str = "daqp"
-    suite: str = "default"
-
-
-def load_frames(results: Sequence[str | Path]) -> tuple[pd.DataFrame, dict]:
-    """The concatenated results of run directories (or parquet files) and the first one's environment."""
-    frames = [load_results(path) for path in results]
-    frame = pd.concat(frames, ignore_index=True).drop_duplicates(["problem", "solver", "profile"], keep="last")
-    return frame, frames[0].attrs.get("environment", {})
+    results: pd.DataFrame | None = None
+    environment: dict = field(default_factory=dict)
+    claims: pd.DataFrame | None = None
+    loops: dict[tuple[str, str], LoopRun] = field(default_factory=dict)
+    verdicts: pd.DataFrame | None = None
+    curves: pd.DataFrame | None = None
+    errata: pd.DataFrame | None = None
 
 
-def build_report(results: Sequence[str | Path], out_dir: str | Path, options: ReportOptions = ReportOptions()):
-    """Write ``index.html`` and ``report.md`` to ``out_dir``; return their paths."""
-    frame, environment = load_frames(results)
-    problems = load_suite(options.suite)
+def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
+    """Read every artefact of ``directories``.
+
+    Raises
+    ------
+    ResultsError
+        If a directory does not exist, holds none of the artefacts, or one of them is unreadable.
+    """
+    found = Artefacts()
+    frames = []
+    for directory in map(Path, directories):
+        if not directory.is_dir():
+            raise ResultsError(f"{directory}: no such run directory (write one with `qpbench run --out DIR`)")
+        before = _count(found) + len(frames)
+        if (directory / PARQUET).is_file() or (directory / JOURNAL).is_file():
+            frames.append(load_results(directory))
+            found.environment = found.environment or frames[-1].attrs.get("environment", {})
+        for where in (directory, directory / "loops"):
+            found.loops.update({(run.scenario.name, run.solver): run for run in read_loops(where)})
+        found.claims = _read(directory / "claims.csv", pd.read_csv, found.claims)
+        found.verdicts = _read(directory / "rnn-verdicts.parquet", pd.read_parquet, found.verdicts)
+        found.curves = _read(directory / "rnn-curves.parquet", pd.read_parquet, found.curves)
+        found.errata = _read(directory / "errata-demos.csv", pd.read_csv, found.errata)
+        if _count(found) + len(frames) == before:
+            raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
+    if frames:
+        frame = pd.concat(frames, ignore_index=True)
+        found.results = frame.drop_duplicates(["problem", "solver", "profile"], keep="last").reset_index(drop=True)
+    return found
+
+
+def _read(path: Path, reader, current):
+    if not path.is_file():
+        return current
+    try:
+        return reader(path)
+    except (OSError, ValueError) as error:
+        raise ResultsError(f"{path}: unreadable ({type(error).__name__}: {error})") from None
+
+
+def _count(found: Artefacts) -> int:
+    return len(found.loops) + sum(x is not None for x in (found.claims, found.verdicts, found.curves, found.errata))
+
+
+def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``index.html`` and ``report.md`` to ``out_dir`` from the artefacts; return their paths."""
+    found = read_artefacts(directories)
     sections = [
-        environment_section(environment, frame),
-        suite_section(problems),
-        success_section(frame),
-        sgm_section(frame),
-        Section(
-            "Time distributions per chapter",
-            [Figure("times.png", plot_time_distributions(frame), "wall time of certified answers, mid profile")],
-        ),
-        *rnn_sections(problems, options),
-        *closed_loop_sections(options),
-        errata_section(options),
+        summary_section(found),
+        environment_section(found),
+        suite_section(found.results),
+        success_section(found.results),
+        sgm_section(found.results),
+        times_section(found.results),
+        rnn_convergence_section(found.curves),
+        rnn_verdicts_section(found.verdicts),
+        closed_loops_section(found.loops),
+        claims_section(found.claims),
+        errata_section(found.errata),
     ]
     return write_report("qpbench report", sections, out_dir)
 
 
-def errata_section(options: ReportOptions) -> Section:
-    """The errata ledger; a full report also runs each row's demonstration (short closed loops)."""
-    rows = []
-    for erratum in ERRATA:
-        row = {
-            "equations": erratum.equations,
-            "as printed": erratum.printed,
-            "as used": erratum.used,
-            "why": erratum.why,
-            "printed form": erratum.outcome,
-        }
-        if not options.quick:
-            demo = erratum.demonstrate(fast=True)
-            row.update({"printed, measured": demo.printed, "used, measured": demo.used, "printed form": demo.outcome})
-        rows.append(row)
-    note = (
-        "Each row's demonstration runs the printed form beside the used one (`qpbench errata --demo KEY`; "
-        "here with the short closed loops of `--fast`)."
-        if not options.quick
-        else "Demonstrations not run in a quick report: `qpbench errata --demo all`."
-    )
-    return Section(
-        "Errata",
-        [
-            Text("The equations qpbench uses in another form than the book prints, and why. " + note),
-            Table(pd.DataFrame(rows)),
-        ],
+def _missing(command: str) -> Text:
+    return Text(f"Not in these results: `{command}` writes it (then `qpbench report DIR` again).")
+
+
+def profile_order(profiles) -> list[str]:
+    """Profiles from the least to the most accurate (``low``, ``mid``, ``high``, then the absolute forms)."""
+    base = list(PROFILES)
+    return sorted(
+        profiles,
+        key=lambda p: (
+            p.endswith("-absolute"),
+            base.index(p.split("-")[0]) if p.split("-")[0] in base else len(base),
+            p,
+        ),
     )
 
 
-def environment_section(environment: dict, frame: pd.DataFrame) -> Section:
+def summary_section(found: Artefacts) -> Section:
+    """Correct answers per solver and per chapter at the summary profile, and one line per experiment."""
+    blocks: list = []
+    frame = found.results
+    if frame is not None:
+        profile = SUMMARY_PROFILE if SUMMARY_PROFILE in set(frame["profile"]) else profile_order(frame["profile"])[0]
+        rows = summarize(frame)
+        rows = rows[rows["profile"] == profile]
+        table = rows[["solver", "problems", *OUTCOMES, "success_%"]].reset_index(drop=True)
+        shade = pd.DataFrame(float("nan"), index=table.index, columns=table.columns)
+        shade["success_%"] = table["success_%"] / 100
+        blocks += [
+            Text(f"Answers at the {profile} profile ([how they are counted](#success-rate-per-solver-and-profile)):"),
+            Table(table, "correct / wrong / no answer / unsupported per solver", shade),
+        ]
+        by_chapter, shade = _correct_per_chapter(
+            frame[frame["profile"] == profile].assign(outcome=lambda f: classify_answers(f))
+        )
+        blocks.append(Table(by_chapter, "correct answers / problems the solver applies to, per chapter", shade))
+        feasible_not_unique = frame["reference_certified"].astype(bool) & ~frame["unique_optimum"].astype(bool)
+        not_unique = frame.loc[feasible_not_unique, "problem"].nunique()
+        if not_unique:
+            blocks.append(
+                Text(
+                    f"{not_unique} feasible problems have no unique optimum (or an ill-conditioned one): "
+                    "answers there are judged by certificate and objective gap, not by distance."
+                )
+            )
+    else:
+        blocks.append(_missing("qpbench run --out DIR"))
+    lines = []
+    if found.claims is not None:
+        counts = found.claims["verdict"].value_counts()
+        lines.append(f"[Claims](#claims): {', '.join(f'{n} {v}' for v, n in counts.items())} (of {len(found.claims)}).")
+    if found.verdicts is not None and not found.verdicts.empty:
+        summary = summarize_verdicts(found.verdicts)
+        reached = int((summary["at_optimum"] == summary["problems"]).sum())
+        lines.append(
+            f"[Networks](#rnn-verdicts): {reached} of {len(summary)} (chapter, network) pairs reach the "
+            "reference optimum on every feasible problem."
+        )
+    if found.loops:
+        lines.append(f"[Closed loops](#closed-loops): {len(found.loops)} runs read.")
+    lines.append(f"[Errata](#errata): {len(ERRATA)} equations used in another form than printed.")
+    blocks += [Text(line) for line in lines]
+    return Section("Summary", blocks)
+
+
+def _correct_per_chapter(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``correct/applicable`` per solver (rows) and chapter (columns), and the shares for the colours."""
+    applicable = rows[rows["outcome"] != "unsupported"]
+    chapters = sorted(int(c) for c in rows["chapter"].dropna().unique())
+    table, shade = [], []
+    for solver, group in applicable.groupby("solver", sort=True):
+        cells, shares = {"solver": solver}, {"solver": float("nan")}
+        for chapter in chapters:
+            in_chapter = group[group["chapter"] == chapter]
+            correct = int((in_chapter["outcome"] == "correct").sum())
+            cells[f"ch{chapter}"] = f"{correct}/{len(in_chapter)}" if len(in_chapter) else "-"
+            shares[f"ch{chapter}"] = correct / len(in_chapter) if len(in_chapter) else float("nan")
+        table.append(cells)
+        shade.append(shares)
+    return pd.DataFrame(table), pd.DataFrame(shade)
+
+
+def environment_section(found: Artefacts) -> Section:
     """Machine, packages, commit, and what the results hold."""
+    environment, frame = found.environment, found.results
     packages = pd.DataFrame([{"package": k, "version": v} for k, v in environment.get("packages", {}).items() if v])
-    return Section(
-        "Environment",
-        [
-            Text(
-                f"Machine: {environment.get('cpu', '?')} ({environment.get('cores', '?')} cores), "
-                f"{environment.get('platform', '?')}; Python {environment.get('python', '?')}; qpbench commit "
-                f"{environment.get('commit', '?')}; run on {environment.get('date', '?')}."
-            ),
+    blocks = [
+        Text(
+            f"Machine: {environment.get('cpu', '?')} ({environment.get('cores', '?')} cores), "
+            f"{environment.get('platform', '?')}; Python {environment.get('python', '?')}; qpbench commit "
+            f"{environment.get('commit', '?')}; run on {environment.get('date', '?')}."
+        )
+    ]
+    if frame is not None:
+        blocks.append(
             Text(
                 f"Results: {frame['problem'].nunique()} problems x {frame['solver'].nunique()} solvers x "
                 f"{frame['profile'].nunique()} profiles = {len(frame)} answers."
-            ),
-            Table(packages, "package versions"),
-        ],
-    )
+            )
+        )
+    blocks.append(Table(packages, "package versions"))
+    return Section("Environment", blocks)
 
 
-def suite_section(problems: list) -> Section:
-    """Each chapter's formulation (its builder's docstring, with the book's equations) and its problems."""
-    blocks = [
+def suite_section(frame: pd.DataFrame | None) -> Section:
+    """Each chapter's formulation (its builder's math, with the book's equations) and its problems."""
+    blocks: list = [
         Text(
-            "Every problem is one control tick's QP `min 1/2 x'Px + q'x s.t. Gx <= h, Ax = b, "
-            "lb <= x <= ub` built from Pinocchio kinematics; `qpbench show PROBLEM` prints one."
+            "Every problem is one control tick's QP `min 1/2 x'Px + q'x s.t. Gx <= h, Ax = b, lb <= x <= ub` "
+            "built from Pinocchio kinematics; `qpbench show PROBLEM` prints one."
         )
     ]
     rows = []
-    for record in CHAPTERS:
-        chapter, module = record.number, sys.modules[record.builder.__module__]
-        in_chapter = [qp for qp in problems if qp.metadata.chapter == chapter]
-        blocks += [
-            Text(f"Chapter {chapter}, book equations {' '.join(module.EQUATIONS)}:"),
-            Code(_formulation(module.__doc__)),
-        ]
-        rows.append(
-            {
-                "chapter": chapter,
-                "problems": len(in_chapter),
-                "harvested": sum(1 for qp in in_chapter if "random" not in qp.problem_id),
-                "seeded random": sum(1 for qp in in_chapter if "random" in qp.problem_id),
-                "n": ", ".join(sorted({str(qp.n) for qp in in_chapter})),
-                "eq rows": ", ".join(sorted({str(qp.n_eq) for qp in in_chapter})),
-                "ineq rows": ", ".join(sorted({str(qp.n_ineq) for qp in in_chapter})),
-            }
-        )
-    blocks.insert(1, Table(pd.DataFrame(rows), "problems per chapter"))
+    for chapter in CHAPTERS:
+        module = sys.modules[chapter.builder.__module__]
+        blocks.append(Text(f"Chapter {chapter.number}, {chapter.title}; book equations {' '.join(module.EQUATIONS)}:"))
+        blocks += [Formula(line, render_formula(line)) for line in formulation(module.__doc__ or "")]
+        if frame is not None:
+            problems = frame.drop_duplicates("problem")
+            in_chapter = problems[problems["chapter"] == chapter.number]
+            random = in_chapter["problem"].str.contains("random")
+            rows.append(
+                {
+                    "chapter": chapter.number,
+                    "problems": len(in_chapter),
+                    "harvested": int((~random).sum()),
+                    "seeded random": int(random.sum()),
+                    **{
+                        label: ", ".join(str(v) for v in sorted(in_chapter[column].unique()))
+                        for label, column in (("n", "n"), ("eq rows", "n_eq"), ("ineq rows", "n_ineq"))
+                    },
+                }
+            )
+    if rows:
+        blocks.insert(1, Table(pd.DataFrame(rows), "problems per chapter in these results"))
     return Section("Suite", blocks)
 
 
-def _formulation(docstring: str) -> str:
-    """A builder's docstring as plain text: no reST directives, single backticks."""
-    lines = [line for line in inspect.cleandoc(docstring).splitlines() if not line.strip().startswith(".. ")]
-    return "\n".join(lines).replace("``", "`").replace("\\\\", "\\")
+def formulation(docstring: str) -> list[str]:
+    """The ``.. math::`` lines of a builder module's docstring, one constraint per line (split at ``,\\;``)."""
+    doc = inspect.cleandoc(docstring)
+    lines = []
+    for block in re.findall(r"\.\. math::\n\n((?:    .*\n?|\n)+)", doc + "\n"):
+        tex = " ".join(line.strip() for line in block.splitlines() if line.strip())
+        lines += [part.strip() for part in tex.split(r",\;") if part.strip()]
+    return lines
 
 
-def success_section(frame: pd.DataFrame) -> Section:
+def success_section(frame: pd.DataFrame | None) -> Section:
     """Success per solver (rows) and profile (columns), what each answer counted as, and the answers flagged."""
+    title = "Success rate per solver and profile"
+    if frame is None:
+        return Section(title, [_missing("qpbench run --out DIR")])
     summary = summarize(frame)
-    success = (
-        summary.pivot(index="solver", columns="profile", values="success_%").rename_axis(columns=None).reset_index()
-    )
-    outcomes = summary[["solver", "profile", "problems", *OUTCOMES]].sort_values(["profile", "solver"])
+    order = profile_order(summary["profile"].unique())
+    success = summary.pivot(index="solver", columns="profile", values="success_%")[order]
+    success = success.rename_axis(columns=None).reset_index()
+    shade = pd.DataFrame(float("nan"), index=success.index, columns=success.columns)
+    shade[order] = success[order] / 100
+    outcomes = summary[["solver", "profile", "problems", *OUTCOMES]].copy()
+    outcomes["profile"] = pd.Categorical(outcomes["profile"], order, ordered=True)
     return Section(
-        "Success rate per solver and profile",
+        title,
         [
             Text(SUMMARY_EXPLAINED),
-            Table(success, "success_%: correct answers over the problems each solver applies to"),
-            Table(outcomes, "correct / wrong / no answer / unsupported, per profile"),
+            Table(success, "success_%: correct answers over the problems each solver applies to", shade),
+            Table(
+                outcomes.sort_values(["profile", "solver"]).astype({"profile": str}),
+                "correct / wrong / no answer / unsupported, per profile",
+            ),
             Table(flagged(frame).head(40), "solved but not certified (first 40)"),
         ],
     )
 
 
-def sgm_section(frame: pd.DataFrame) -> Section:
+def sgm_section(frame: pd.DataFrame | None) -> Section:
     """qpbenchmark's shifted geometric means (shift 10) of wall time and of the residuals."""
+    title = "Shifted geometric means"
+    if frame is None:
+        return Section(title, [_missing("qpbench run --out DIR")])
     summary = summarize(frame)[["solver", "profile", "sgm_time", "median_time_us"]]
     rows = []
     for (solver, profile), group in frame[frame["status"] == "solved"].groupby(["solver", "profile"]):
@@ -193,94 +312,144 @@ def sgm_section(frame: pd.DataFrame) -> Section:
                 },
             }
         )
-    residuals = pd.DataFrame(rows)
-    merged = summary.merge(residuals, on=["solver", "profile"], how="left")
+    merged = summary.merge(pd.DataFrame(rows), on=["solver", "profile"], how="left")
+    merged["profile"] = pd.Categorical(merged["profile"], profile_order(merged["profile"].unique()), ordered=True)
     return Section(
-        "Shifted geometric means",
+        title,
         [
             Text(
                 f"Time: shifted geometric mean (shift {SHIFT:g} s, the time limit for answers not certified), "
                 "relative to the best solver of the profile, as qpbenchmark; median_time_us gives the absolute "
                 "scale. Residuals: shifted geometric mean (shift 10) over the answers each solver called solved."
             ),
-            Table(merged.sort_values(["profile", "sgm_time"])),
+            Table(merged.sort_values(["profile", "sgm_time"]).astype({"profile": str})),
         ],
     )
 
 
-def rnn_sections(problems: list, options: ReportOptions) -> list[Section]:
-    """Convergence curves on one feasible problem per chapter, and the verdict table."""
-    blocks = [
+def times_section(frame: pd.DataFrame | None) -> Section:
+    """The wall-time distribution of certified answers, per chapter."""
+    title = "Time distributions per chapter"
+    if frame is None or SUMMARY_PROFILE not in set(frame["profile"]):
+        return Section(title, [_missing(f"qpbench run --profile {SUMMARY_PROFILE} --out DIR")])
+    figure = Figure(
+        "times.png",
+        plot_time_distributions(frame, SUMMARY_PROFILE),
+        f"wall time of certified answers, {SUMMARY_PROFILE} profile (shared axis, microseconds)",
+    )
+    return Section(title, [figure])
+
+
+def rnn_convergence_section(curves: pd.DataFrame | None) -> Section:
+    """One figure per chapter: the curves networks' natural residual and distance to the optimum."""
+    title = "RNN convergence"
+    if curves is None:
+        return Section(title, [_missing("qpbench verify-rnn --out DIR")])
+    blocks: list = [
         Text(
             "Each network integrated cold (explicit Euler, stable step) at the high profile; curves "
             "show the natural residual and the distance to the reference optimum against RNN time in "
-            "units of eps."
+            "units of eps. Line styles differ so that curves drawn over each other stay visible."
         )
     ]
-    subset = []
-    for record in CHAPTERS:
-        chapter, variants = record.number, record.curves
-        feasible = [qp for qp in problems if qp.metadata.chapter == chapter and compute_reference(qp).certified]
-        if not feasible:
-            continue
-        qp = feasible[len(feasible) // 2]
-        subset += feasible[:3] if options.quick else feasible
-        x_ref = compute_reference(qp).x
-        histories = {}
-        for variant in variants:
-            result = RNNSolver(variant, history_every=25).solve(qp, PROFILES["high"])
-            history = result.extras.get("history")
-            if history is not None and len(history):
-                distance = np.max(np.abs(result.extras["history_x"] - x_ref), axis=1)
-                histories[variant] = np.column_stack([history[:, 0], history[:, 1], distance])
+    for (chapter, problem), group in curves.groupby(["chapter", "problem"], sort=True):
+        histories = {
+            variant: rows[["time_eps", "natural_residual", "distance"]].to_numpy()
+            for variant, rows in group.groupby("variant", sort=False)
+        }
         blocks.append(
-            Figure(
-                f"rnn-ch{chapter}.png",
-                plot_convergence(histories, qp.problem_id),
-                f"chapter {chapter}: {qp.problem_id}",
-            )
+            Figure(f"rnn-ch{chapter}.png", plot_convergence(histories, problem), f"chapter {chapter}: {problem}")
         )
-    _, summary = verify(subset, sorted({v for record in CHAPTERS for v in record.curves}))
-    verdicts = Section(
-        "RNN verdicts",
+    return Section(title, blocks)
+
+
+def rnn_verdicts_section(verdicts: pd.DataFrame | None) -> Section:
+    """The verdict of each network per chapter, from ``qpbench verify-rnn``'s rows."""
+    title = "RNN verdicts"
+    if verdicts is None:
+        return Section(title, [_missing("qpbench verify-rnn --out DIR")])
+    summary = summarize_verdicts(verdicts)
+    shade = pd.DataFrame(float("nan"), index=summary.index, columns=summary.columns)
+    if not summary.empty:
+        shade["at_optimum"] = summary["at_optimum"] / summary["problems"]
+    return Section(
+        title,
         [
             Text(
-                "Verdict of each network per chapter suite (Euler, high profile; `qpbench verify-rnn` for every "
-                "network)" + (" - quick report: on three problems per chapter." if options.quick else ".")
+                "Verdict of each network per chapter (Euler, high profile) on the feasible problems; "
+                "`qpbench verify-rnn` for the per-problem rows."
             ),
-            Table(summary),
+            Table(summary, "at_optimum: problems on which the network reaches the reference optimum", shade),
         ],
     )
-    return [Section("RNN convergence", blocks), verdicts]
 
 
-def closed_loop_sections(options: ReportOptions) -> list[Section]:
-    """The book's closed loops as figures, and the claims table (not in a quick report)."""
-    runs: dict = {}
-    claims = None
-    if not options.quick:
-        claims = pd.DataFrame(evaluate_claims(lambda scenario: loop_solver(options.loop_solver, scenario), runs=runs))
-    blocks = []
-    for name in (record.report_loop for record in CHAPTERS):
-        if name not in runs:
-            scenario = get_scenario(name, duration=1.0) if options.quick else get_scenario(name)
-            runs[name] = (simulate(scenario, loop_solver(options.loop_solver, scenario), PROFILES["mid"]), scenario)
-        trajectory, scenario = runs[name]
+def closed_loops_section(loops: dict[tuple[str, str], LoopRun]) -> Section:
+    """Each chapter's report loop (the runs found for it), drawn as the book's figures."""
+    title = "Closed loops"
+    if not loops:
+        return Section(title, [_missing("qpbench claims --out DIR")])
+    blocks: list = []
+    for chapter in CHAPTERS:
+        runs = [run for (name, _), run in sorted(loops.items()) if name == chapter.report_loop]
+        if not runs:
+            blocks.append(_missing(f"qpbench simulate {chapter.report_loop} --out DIR"))
+        for run in runs:
+            trajectory, scenario = run.trajectory, run.scenario
+            blocks.append(
+                Figure(
+                    f"{scenario.name}-{re.sub(r'[^A-Za-z0-9._-]', '_', run.solver)}.png",
+                    plot_closed_loop(trajectory, scenario, run.solver),
+                    f"{scenario.name}: book Sect. {scenario.section}, {scenario.duration:g} s with {run.solver} in the "
+                    f"loop ({trajectory.failures} failed ticks, marked in red)",
+                )
+            )
+    return Section(title, blocks)
+
+
+def claims_section(claims: pd.DataFrame | None) -> Section:
+    """The book's numeric claims: book value, measured value, verdict and reason."""
+    if claims is None:
+        return Section("Claims", [_missing("qpbench claims --out DIR")])
+    return Section(
+        "Claims",
+        [
+            Text(
+                "Every numeric claim of the book's numerical sections, with a solver in the loop; a claim not "
+                "reproduced is reported with the measurement and the reason."
+            ),
+            Table(claims[[c for c in CLAIM_COLUMNS if c in claims]].fillna("")),
+        ],
+    )
+
+
+def errata_section(demos: pd.DataFrame | None) -> Section:
+    """The errata ledger, with the demonstrations' measurements where ``qpbench errata --demo`` wrote them."""
+    rows = pd.DataFrame(
+        [
+            {
+                "key": e.key,
+                "equations": e.equations,
+                "as printed": e.printed,
+                "as used": e.used,
+                "why": e.why,
+                "printed form": e.outcome,
+            }
+            for e in ERRATA
+        ]
+    )
+    blocks: list = [Text("The equations qpbench uses in another form than the book prints, and why.")]
+    if demos is not None and {"key", "as printed", "as used"} <= set(demos.columns):
+        measured = demos.set_index(demos["key"].astype(str))
+        rows["printed, measured"] = rows["key"].map(measured["as printed"])
+        rows["used, measured"] = rows["key"].map(measured["as used"])
         blocks.append(
-            Figure(
-                f"{name}.png",
-                plot_closed_loop(trajectory, scenario, options.loop_solver),
-                f"{name}: book Sect. {scenario.section}, {scenario.duration:g} s with "
-                f"{options.loop_solver} in the loop ({trajectory.failures} failed ticks)",
+            Text(
+                "Measured columns: each row's demonstration, the printed form beside the used one "
+                "(`qpbench errata --demo KEY`)."
             )
         )
-    claim_blocks = [Text("Not run in a quick report (`qpbench report` without `--quick`, or `qpbench claims`).")]
-    if claims is not None:
-        claim_blocks = [
-            Text(
-                f"Every numeric claim of the book's numerical sections, with {options.loop_solver} "
-                "in the loop; a claim not reproduced is reported with the measurement and the reason."
-            ),
-            Table(claims[["claim", "section", "quantity", "book", "measured", "verdict", "reason"]]),
-        ]
-    return [Section("Closed loops", blocks), Section("Claims", claim_blocks)]
+    else:
+        blocks.append(_missing("qpbench errata --demo all --fast --out DIR"))
+    blocks.append(Table(rows.fillna("")))
+    return Section("Errata", blocks)

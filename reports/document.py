@@ -1,8 +1,10 @@
-"""A report as data (sections of text, tables and figures) and its two renderings: HTML and Markdown.
+"""A report as data (sections of text, tables, formulas and figures) and its two renderings.
 
-The HTML page is self-contained: figures are PNG data URIs, the style sheet is inline, nothing
-is fetched from the network. The Markdown file has the same sections, with the figures written
-beside it as PNG files.
+The HTML page is self-contained: figures and formulas are PNG data URIs (formulas drawn by
+matplotlib's mathtext, no MathJax), the style sheet is inline, nothing is fetched from the
+network. The Markdown file has the same sections, with the figures written beside it as PNG
+files and the formulas as ``$$ LaTeX $$``. In text, ```code``` and ``[words](#anchor)`` links
+are understood by both.
 """
 
 from __future__ import annotations
@@ -13,19 +15,28 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 STYLE = """
-body { font-family: system-ui, sans-serif; max-width: 1150px; margin: 2em auto; color: #222; line-height: 1.45; }
-h1 { border-bottom: 2px solid #446; } h2 { border-bottom: 1px solid #aab; margin-top: 2em; }
-table { border-collapse: collapse; font-size: 0.8em; margin: 0.8em 0; }
-th, td { border: 1px solid #ccd; padding: 2px 6px; text-align: right; }
+body { font-family: system-ui, sans-serif; font-size: 16px; max-width: 1200px; margin: 0 auto; padding: 0 1em 3em;
+       color: #222; line-height: 1.5; }
+h1 { border-bottom: 2px solid #446; margin-top: 0.6em; } h2 { border-bottom: 1px solid #aab; margin-top: 2em; }
+nav { position: sticky; top: 0; background: #fff; padding: 0.5em 0; border-bottom: 1px solid #ccd; z-index: 1;
+      font-size: 0.9em; }
+nav a { margin-right: 0.9em; white-space: nowrap; }
+section { scroll-margin-top: 3.5em; }
+table { border-collapse: collapse; font-size: 0.9em; margin: 0.8em 0; }
+th, td { border: 1px solid #ccd; padding: 3px 7px; text-align: right; }
 th { background: #eef; } td:first-child, th:first-child { text-align: left; }
-figure { margin: 1em 0; } figcaption { font-size: 0.85em; color: #555; }
-img { max-width: 100%; } code { background: #f3f3f7; padding: 0 3px; }
-pre { background: #f6f6fa; padding: 0.6em; font-size: 0.85em; overflow-x: auto; }
-nav a { margin-right: 1em; }
+figure { margin: 1em 0; } figcaption { font-size: 0.9em; color: #444; }
+img { max-width: 100%; } img.formula { display: block; margin: 0.3em 0 0.3em 1.5em; }
+code { background: #f3f3f7; padding: 0 3px; }
+pre { background: #f6f6fa; padding: 0.6em; font-size: 0.9em; overflow-x: auto; }
 """
+
+#: Background of a shaded cell from its fraction (0: red, 1: green).
+SHADE = "hsl({hue:.0f}, 65%, 85%)"
 
 
 @dataclass(frozen=True)
@@ -44,10 +55,23 @@ class Code:
 
 @dataclass(frozen=True)
 class Table:
-    """A table with an optional caption."""
+    """A table with an optional caption.
+
+    ``shade`` (same index and columns as ``frame``, values in [0, 1] or NaN) colours cells in
+    the HTML rendering, from red (0) to green (1): e.g. the share of correct answers.
+    """
 
     frame: pd.DataFrame
     caption: str = ""
+    shade: pd.DataFrame | None = None
+
+
+@dataclass(frozen=True)
+class Formula:
+    """A displayed formula: its LaTeX (Markdown) and its image (HTML, from mathtext)."""
+
+    tex: str
+    png: bytes
 
 
 @dataclass(frozen=True)
@@ -72,13 +96,42 @@ class Section:
 
 
 def _inline_html(text: str) -> str:
-    return re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
+    escaped = re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
+    return re.sub(r"\[([^]]+)\]\((#[a-z0-9-]+)\)", r'<a href="\2">\1</a>', escaped)
+
+
+def format_cell(value: object) -> str:
+    """A table cell as text: integers as integers, other numbers to 3 digits, missing as ``-``."""
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "-"
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return str(int(value)) if float(value).is_integer() and abs(value) < 1e15 else f"{value:.3g}"
+    return str(value)
 
 
 def _table_html(table: Table) -> str:
-    body = table.frame.to_html(index=False, float_format=lambda v: f"{v:.3g}", border=0, na_rep="-")
+    frame = table.frame
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
+    rows = []
+    for i in range(len(frame)):
+        cells = []
+        for j in range(frame.shape[1]):
+            fraction = table.shade.iat[i, j] if table.shade is not None else np.nan
+            style = f' style="background: {SHADE.format(hue=120 * fraction)}"' if np.isfinite(fraction) else ""
+            cells.append(f"<td{style}>{_inline_html(format_cell(frame.iat[i, j]))}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
     caption = f"<p><em>{_inline_html(table.caption)}</em></p>" if table.caption else ""
-    return caption + body
+    return f"{caption}<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _table_markdown(table: Table) -> str:
+    if table.frame.empty:
+        return "(none)"
+    return table.frame.map(format_cell).to_markdown(index=False, disable_numparse=True)
 
 
 def render_html(title: str, sections: list[Section]) -> str:
@@ -105,6 +158,9 @@ def render_html(title: str, sections: list[Section]) -> str:
                 parts.append(f"<pre>{html.escape(block.body)}</pre>")
             elif isinstance(block, Table):
                 parts.append(_table_html(block))
+            elif isinstance(block, Formula):
+                data = base64.b64encode(block.png).decode("ascii")
+                parts.append(f'<img class="formula" alt="{html.escape(block.tex)}" src="data:image/png;base64,{data}">')
             elif isinstance(block, Figure):
                 data = base64.b64encode(block.png).decode("ascii")
                 parts.append(
@@ -130,10 +186,9 @@ def render_markdown(title: str, sections: list[Section], figure_dir: Path) -> st
             elif isinstance(block, Table):
                 if block.caption:
                     lines += [f"*{block.caption}*", ""]
-                lines += [
-                    block.frame.to_markdown(index=False, floatfmt=".3g") if not block.frame.empty else "(none)",
-                    "",
-                ]
+                lines += [_table_markdown(block), ""]
+            elif isinstance(block, Formula):
+                lines += ["$$", block.tex, "$$", ""]
             elif isinstance(block, Figure):
                 (figure_dir / block.name).write_bytes(block.png)
                 lines += [f"![{block.caption}]({figure_dir.name}/{block.name})", "", f"*{block.caption}*", ""]

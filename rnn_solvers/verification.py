@@ -100,9 +100,14 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
             verdict = judge(variant, qp, references[scaled].x, method=method)
             rows.append({"chapter": qp.metadata.chapter, **verdict.__dict__})
     detail = pd.DataFrame(rows)
-    summary = []
+    return detail, summarize_verdicts(detail)
+
+
+def summarize_verdicts(detail: pd.DataFrame) -> pd.DataFrame:
+    """Per (chapter, network): the most common verdict and its counts, from :func:`verify`'s rows."""
+    summary: list[dict] = []
     if detail.empty:
-        return detail, pd.DataFrame(summary)
+        return pd.DataFrame(summary)
     for (chapter, variant), group in detail.groupby(["chapter", "variant"], sort=True):
         counts = Counter(group["verdict"])
         if counts["not applicable"] == len(group):
@@ -121,4 +126,4 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
                 "median_time_eps": group["time_eps"].median(),
             }
         )
-    return detail, pd.DataFrame(summary)
+    return pd.DataFrame(summary)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import re
+import shutil
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -43,25 +44,17 @@ class StrictChecker(HTMLParser):
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory) -> Path:
+    """A run, the verdicts and curves of two networks, one claim with its loop, one erratum: then the report."""
     base = tmp_path_factory.mktemp("report")
-    run = [
-        "run",
-        "--solver",
-        "daqp",
-        "--solver",
-        "osqp",
-        "--solver",
-        "rnn-generic",
-        "--profile",
-        "mid",
-        "--repeats",
-        "1",
-        "--no-progress",
-        "--out",
-        str(base / "run"),
-    ]
-    assert main(run) == 0
-    assert main(["report", str(base / "run"), "--out", str(base / "report"), "--quick"]) == 0
+    run = str(base / "run")
+    solvers = ["--solver", "daqp", "--solver", "osqp", "--solver", "rnn-generic"]
+    assert main(["run", *solvers, "--profile", "mid", "--repeats", "1", "--in-process", "-q", "--out", run]) == 0
+    variants = ["--variant", "rnn-generic", "--variant", "rnn-ch4-printed"]
+    assert main(["verify-rnn", *variants, "--no-closed-loop", "-q", "--out", run]) == 0
+    assert main(["claims", "--claim", "ch6-fixed-point-torque", "-q", "--out", run]) == 0
+    assert main(["simulate", "ch4-single-obstacle", "--duration", "0.5", "-q", "--out", run]) == 0
+    assert main(["errata", "--demo", "6.16", "-q", "--out", run]) == 0
+    assert main(["report", run, "--out", str(base / "report")]) == 0
     return base / "report"
 
 
@@ -73,7 +66,11 @@ def test_html_is_well_formed_self_contained_and_embeds_every_figure(report):
     checker.close()
     assert not checker.errors and checker.stack == []
     figures = sorted((report / "figures").glob("*.png"))
-    assert len(checker.images) == len(figures) >= 13  # times, 6 RNN curves, 6 closed loops
+    names = {path.name for path in figures}
+    assert {"times.png", "rnn-ch4.png", "ch6-fixed-point-daqp.png", "ch4-single-obstacle-daqp.png"} <= names
+    assert len(names) == 9  # times, 6 RNN curves (every chapter has one of the two networks), 2 closed loops
+    formulas = text.count('class="formula"')
+    assert len(checker.images) == len(figures) + formulas and formulas >= 6  # every chapter's formulation drawn
     for src in checker.images:
         assert src.startswith("data:image/png;base64,")
         assert base64.b64decode(src.split(",", 1)[1]).startswith(PNG)
@@ -102,6 +99,32 @@ def test_markdown_has_the_same_sections_and_its_figures_exist(report):
         assert (report / target).is_file()
 
 
+def test_report_reads_the_artefacts_and_says_which_are_missing(report):
+    html_text = (report / "index.html").read_text(encoding="utf-8")
+    assert html_text.index('id="summary"') < html_text.index('id="environment"')  # the summary comes first
+    assert "ch6-fixed-point-torque" in html_text and "reproduced" in html_text  # from claims.csv
+    missing = "Not in these results: <code>qpbench simulate ch1-circle-repeatability-corrected --out DIR</code>"
+    assert missing in html_text  # a chapter's loop that no experiment wrote
+    errata = html_text[html_text.index('id="errata"') :]
+    assert "printed, measured" in errata  # from errata-demos.csv
+    markdown = (report / "report.md").read_text(encoding="utf-8")
+    assert "$$" in markdown  # formulas as LaTeX in the Markdown rendering
+    summary = markdown.split("## Summary")[1].split("\n## ")[0]
+    assert re.search(r"\| daqp +\| 106 +\| 106 ", summary)  # solver, problems, correct: integers as integers
+
+
 def test_report_of_a_missing_run_is_one_error_line(tmp_path, capsys):
-    assert main(["report", str(tmp_path / "nothing"), "--out", str(tmp_path / "r"), "--quick"]) == 2
+    assert main(["report", str(tmp_path / "nothing"), "--out", str(tmp_path / "r")]) == 2
+    assert "no such run directory" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main(["report", str(tmp_path / "empty"), "--out", str(tmp_path / "r")]) == 2
     assert "no results file" in capsys.readouterr().err
+
+
+def test_a_damaged_artefact_is_one_error_line(report, tmp_path, capsys):
+    run = report.parent / "run"
+    damaged = tmp_path / "damaged"
+    shutil.copytree(run, damaged)
+    (damaged / "rnn-verdicts.parquet").write_bytes(b"not parquet")
+    assert main(["report", str(damaged), "--out", str(tmp_path / "r")]) == 2
+    assert "rnn-verdicts.parquet: unreadable" in capsys.readouterr().err

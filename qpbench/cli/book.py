@@ -9,12 +9,11 @@ from .common import add_command, add_profile_option, add_repeats_option, load_pr
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run a scenario closed loop; write the time series; print the book's metrics."""
-    import json
-    import re
     import time
     from pathlib import Path
 
     from ..problems.chapters import get_scenario
+    from ..problems.loop_files import write_loop
     from ..problems.metrics import compute_metrics
     from ..problems.simulation import loop_solver, simulate
     from ..solvers import get_solver
@@ -30,14 +29,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     metrics = compute_metrics(trajectory, scenario)
     metrics["wall_time_s"] = elapsed
     metrics["real_time_factor"] = scenario.duration / elapsed
-    out = Path(args.out)
-    stem = f"{scenario.name}-{re.sub(r'[^A-Za-z0-9._-]', '_', args.solver)}"  # one file per scenario and solver
-    trajectory.to_frame().to_parquet(out / f"{stem}.parquet", index=False)
-    (out / f"{stem}-metrics.json").write_text(json.dumps({"solver": solver.name, **metrics}, indent=2))
+    path = write_loop(Path(args.out), trajectory, scenario, args.solver, metrics)  # one file per scenario and solver
     print(f"{scenario.name} (book Sect. {scenario.section}) with {solver.name}, {scenario.duration} s simulated:")
     for key, value in metrics.items():
         print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
-    print(f"wrote {out / (stem + '.parquet')}")
+    print(f"wrote {path}")
     return 0
 
 
@@ -47,8 +43,11 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
 
     from ..exceptions import QPBenchError
     from ..problems.chapters import get_scenario
+    from ..problems.convergence import compute_curves
+    from ..problems.loop_files import write_loop
     from ..problems.metrics import compute_metrics
     from ..problems.simulation import loop_solver, simulate
+    from ..results import write_frame
     from ..rnn import VARIANTS
     from ..rnn.verification import verify
     from ..runner import unique
@@ -59,14 +58,18 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
         raise QPBenchError(f"unknown network(s) {unknown}, expected some of {sorted(VARIANTS)}")
-    detail, summary = verify(load_problems(args.suite)[0], list(variants), method=args.method)
+    problems = load_problems(args.suite)[0]
+    detail, summary = verify(problems, list(variants), method=args.method)
     if args.out:
-        detail.to_parquet(Path(args.out) / "rnn-verdicts.parquet", index=False)
+        write_frame(detail, Path(args.out) / "rnn-verdicts.parquet")
+        write_frame(compute_curves(problems), Path(args.out) / "rnn-curves.parquet")  # for the report's figures
     print(terminal_table(summary, full=f"{Path(args.out) / 'rnn-verdicts.parquet'} (per problem)" if args.out else ""))
     if not args.no_closed_loop:
         scenario = get_scenario("ch4-single-obstacle")
         trajectory = simulate(scenario, loop_solver("rnn-ch4-printed", scenario), PROFILES["mid"])
         metrics = compute_metrics(trajectory, scenario)
+        if args.out:
+            write_loop(Path(args.out) / "loops", trajectory, scenario, "rnn-ch4-printed", metrics)
         print(
             f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
             f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
@@ -99,18 +102,32 @@ def cmd_claims(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from ..problems.claims import evaluate_claims
+    from ..exceptions import QPBenchError
+    from ..problems.claims import CLAIMS, evaluate_claims
+    from ..problems.loop_files import write_loop
     from ..problems.simulation import loop_solver
+    from ..results import write_frame
+    from ..runner import unique
     from ..solvers import get_solver
     from ..summary import terminal_table
 
     get_solver(args.solver)  # an unknown name fails here
-    rows = evaluate_claims(lambda scenario: loop_solver(args.solver, scenario))
-    table = pd.DataFrame(rows)[["claim", "section", "quantity", "book", "measured", "verdict", "reason"]]
+    chosen = CLAIMS
+    if args.claim:
+        known = {claim.key: claim for claim in CLAIMS}
+        unknown = [key for key in args.claim if key not in known]
+        if unknown:
+            raise QPBenchError(f"unknown claim(s) {unknown}, expected some of {sorted(known)}")
+        chosen = tuple(known[key] for key in unique(args.claim))
+    runs: dict = {}
+    rows = evaluate_claims(lambda scenario: loop_solver(args.solver, scenario), chosen, runs=runs)
+    table = pd.DataFrame(rows)[["claim", "verdict", "book", "measured", "quantity", "section", "reason"]]
     full = ""
     if args.out:
         full = str(Path(args.out) / "claims.csv")
-        pd.DataFrame(rows).to_csv(full, index=False)
+        write_frame(pd.DataFrame(rows).assign(solver=args.solver), Path(full))
+        for trajectory, scenario in runs.values():  # the closed loops behind the claims, for the report
+            write_loop(Path(args.out) / "loops", trajectory, scenario, scenario.controller or args.solver)
     print(f"The book's claims with {args.solver} in the loop:\n")
     print(terminal_table(table, full=full))
     return 0
@@ -125,6 +142,7 @@ def cmd_errata(args: argparse.Namespace) -> int:
 
     from ..problems.errata import ERRATA, get_erratum
     from ..progress import progress_bar
+    from ..results import write_frame
     from ..runner import unique
     from ..summary import TERMINAL_WIDTH, terminal_table
 
@@ -157,7 +175,7 @@ def cmd_errata(args: argparse.Namespace) -> int:
                     for e in ERRATA
                 ]
             )
-            table.to_csv(Path(args.out) / "errata.csv", index=False)
+            write_frame(table, Path(args.out) / "errata.csv")
             print(f"wrote {Path(args.out) / 'errata.csv'}")
         return 0
     rows = []
@@ -173,7 +191,11 @@ def cmd_errata(args: argparse.Namespace) -> int:
                 "as in the ledger": "yes" if demo.outcome == erratum.outcome else f"no ({erratum.outcome})",
             }
         )
-    print(terminal_table(pd.DataFrame(rows)))
+    full = ""
+    if args.out:
+        full = str(Path(args.out) / "errata-demos.csv")  # the report's measured columns
+        write_frame(pd.DataFrame(rows), Path(full))
+    print(terminal_table(pd.DataFrame(rows), full=full))
     return 0
 
 
@@ -201,7 +223,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_claims,
     )
     p.add_argument("--solver", default="daqp", help="solver in the loop (RNN variants run in tracking mode)")
-    p.add_argument("--out", type=writable_dir, help="directory for claims.csv")
+    p.add_argument("--claim", action="append", metavar="KEY", help="only the claim KEY (repeat; default: all)")
+    p.add_argument("--out", type=writable_dir, help="directory for claims.csv and the closed loops behind it (loops/)")
 
     p = add_command(
         sub,
@@ -217,7 +240,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="run row KEY's printed and used forms side by side (repeat; 'all' for every row)",
     )
     p.add_argument("--fast", action="store_true", help="shorter closed loops in the demonstrations")
-    p.add_argument("--out", type=writable_dir, help="directory for errata.csv (the whole ledger)")
+    p.add_argument(
+        "--out",
+        type=writable_dir,
+        help="directory for errata.csv (the ledger); with --demo, errata-demos.csv (what the demonstrations measured)",
+    )
 
     p = add_command(
         sub,

@@ -1,4 +1,4 @@
-"""``qpbench report``: the HTML and Markdown report of one or more runs."""
+"""``qpbench report``: the HTML and Markdown report of what the experiments wrote."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ from .common import add_command, writable_dir
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Write ``index.html`` and ``report.md`` for the results of ``qpbench run``."""
-    from ..reports import ReportOptions, build_report
+    """Write ``index.html`` and ``report.md`` from the artefacts of the run directories."""
+    from ..reports import build_report
 
     start = time.perf_counter()
-    index, markdown = build_report(args.results, args.out, ReportOptions(args.quick, args.loop_solver, args.suite))
+    index, markdown = build_report(args.results, args.out)
     size = index.stat().st_size / 1e6
-    print(f"wrote {index} ({size:.1f} MB, self-contained) and {markdown} in {time.perf_counter() - start:.0f} s")
+    print(f"wrote {index} ({size:.1f} MB, self-contained) and {markdown} in {time.perf_counter() - start:.1f} s")
     return 0
 
 
@@ -24,7 +24,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "report",
-        "self-contained HTML and Markdown report of runs",
+        "self-contained HTML and Markdown report of what the experiments wrote",
         "qpbench report results/default --out results/report",
         cmd_report,
     )
@@ -32,11 +32,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "results",
         nargs="*",
         default=["results/default"],
-        help="run directories of `qpbench run` (default: results/default)",
+        help="directories written by `qpbench run / claims / verify-rnn / simulate / errata --out DIR` "
+        "(default: results/default)",
     )
     p.add_argument(
         "--out", type=writable_dir, default="results/report", help="output directory (index.html, report.md, figures/)"
     )
-    p.add_argument("--suite", default="default", help="suite the RNN curves and verdicts use")
-    p.add_argument("--loop-solver", default="daqp", help="solver in the closed loops")
-    p.add_argument("--quick", action="store_true", help="1 s closed loops, verdicts on 3 problems/chapter, no claims")
