@@ -19,3 +19,9 @@ repos:
         language: system
         pass_filenames: false
         types: [python]
+      - id: mypy
+        name: mypy (qpbench)
+        entry: mypy
+        language: system
+        pass_filenames: false
+        types: [python]

@@ -1,4 +1,9 @@
-"""What the chapter examples share: where figures go, the fast switch, solve-and-certify printing."""
+"""What the chapter examples share: where figures go, the fast switch, solve-and-certify printing.
+
+The examples are jupytext percent scripts: ``python examples/ch4_obstacle.py`` runs one, and
+Jupyter (with jupytext) opens it as a notebook, where the figures show inline. Figures are drawn
+without pyplot, so no matplotlib backend is forced on anyone.
+"""
 
 from __future__ import annotations
 
@@ -61,9 +66,23 @@ def qp_after(scenario_name: str, seconds: float) -> QP:
 
 
 def save_figure(name: str, png: bytes) -> Path:
-    """Write a PNG figure to :data:`OUT` and say where."""
+    """Write a PNG figure to :data:`OUT`, say where, and show it inline when run as a notebook."""
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / name
     path.write_bytes(png)
     print(f"figure: {path}")
+    if _in_notebook():
+        from IPython.display import Image, display
+
+        display(Image(data=png))
     return path
+
+
+def _in_notebook() -> bool:
+    """Whether this runs in a Jupyter kernel (where figures are shown inline)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and hasattr(shell, "kernel")

@@ -11,30 +11,40 @@ import time
 import pandas as pd
 
 from qpbench.certificate import compute_certificate
-from qpbench.problems.chapters import CHAPTERS
-from qpbench.problems.simulation import simulate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
+from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.tracking import TrackingRNN
+from qpbench.rnn.variants import VARIANTS
 from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
 
-from .batch import solve_batch
-from .tracking import TrackingRNN
-from .variants import VARIANTS
+from .chapters import CHAPTERS
+from .simulation import simulate
 
 REFERENCES = ("daqp", "osqp", "proxqp")
 
 
-#: Network run in the loop of each chapter's scenarios: the chapter's own (corrected where the
-#: printed one does not converge); chapter 1 (q != 0) and 6 (stiff, PSD) run generic networks.
+#: The benchmark's tables: title and the file ``qpbench bench rnn --out DIR`` writes each to.
+BENCH_FILES = {
+    "cold": (
+        "Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run)",
+        "bench-cold.csv",
+    ),
+    "batch": ("Batch mode on chapter 4 (one compiled call for the largest same-shape group)", "bench-batch.csv"),
+    "loops": ("Closed loop with the chapter's RNN tracking (simulated seconds per wall second)", "bench-loops.csv"),
+}
+
+
 def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
     profile = PROFILES["mid"]
-    solver.solve(qp, profile)
-    times, result = [], None
+    result = solver.solve(qp, profile)  # the warm-up
+    times = []
     for _ in range(repeats):
         result = solver.solve(qp, profile)
         times.append(result.wall_time)
-    certified = result.found and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(profile)
+    certified = result.x is not None and result.found
+    certified = certified and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(profile)
     return statistics.median(times), certified
 
 
@@ -45,7 +55,7 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     """
     feasible = [qp for qp in problems if compute_reference(qp).certified]
     rows = []
-    for chapter in sorted({qp.metadata.chapter for qp in feasible}):
+    for chapter in sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None}):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
         for name in (*REFERENCES, *VARIANTS):
             if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
@@ -68,7 +78,7 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     return frame
 
 
-def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, float]:
+def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, float | int | str]:
     """Per-problem time of the batch mode on the largest same-shape group of a suite."""
     groups: dict[tuple, list[QP]] = {}
     for qp in problems:

@@ -24,7 +24,7 @@ from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
 
 from .ch6_motion_force import compute_task_matrix
-from .chapters import get_scenario
+from .chapters import Ch5Compliance, get_scenario
 from .limits import JointLimits, compute_escape_velocity_box
 from .simulation import simulate
 
@@ -104,7 +104,7 @@ def _suite_problem(chapter: int) -> tuple[QP, np.ndarray]:
 
     for qp in load_suite("default"):
         reference = compute_reference(qp)
-        if qp.metadata.chapter == chapter and reference.certified:
+        if qp.metadata.chapter == chapter and reference.certified and reference.x is not None:
             return qp, reference.x
     raise ScenarioError(f"no certified chapter-{chapter} problem in the default suite")
 
@@ -152,6 +152,8 @@ def _objective_scale(fast: bool) -> Demonstration:
     doubled = QP(2.0 * qp.P, 2.0 * qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub)
     solver = get_solver("daqp")
     a, b = solver.solve(doubled, PROFILES["high"]), solver.solve(qp, PROFILES["high"])
+    if a.x is None or b.x is None or a.y is None or b.y is None:
+        raise ScenarioError(f"daqp found no solution on {qp.problem_id}: {a.reason or b.reason}")
     distance = float(np.max(np.abs(a.x - b.x)))
     ratio = float(np.max(np.abs(a.y)) / np.max(np.abs(b.y)))
     outcome = "no difference" if distance < 1e-9 else "wrong sign of the effect"
@@ -251,11 +253,13 @@ def _ch3_projection(fast: bool) -> Demonstration:
 def _ch5_rows(fast: bool) -> Demonstration:
     settle = 1.0
     scenario = get_scenario("ch5-wall")
+    assert isinstance(scenario, Ch5Compliance)  # the wall scenario of chapter 5
     state = {**scenario.initial_state(), "theta": _simulate("ch5-wall", settle).theta[-1]}
     qp = scenario.build_qp(state, settle, "ch5-wall-settled")
     key_points, _ = scenario.robot.compute_key_points(state["theta"])
     D = key_points @ scenario.obstacles[0].normal - scenario.obstacles[0].point @ scenario.obstacles[0].normal
     k = scenario.g.gain
+    assert qp.h is not None  # the wall is an inequality block
     h = qp.h.copy()
     rows = qp.block("obstacle").rows
     h[rows] = -k * (D**2 - scenario.d)  # (5.10): n^T J theta_dot >= k (||AB||^2 - d), static wall
@@ -315,6 +319,7 @@ def _ch6_half_gradient(fast: bool) -> Demonstration:
 
     qp, _ = _suite_problem(6)
     reference = compute_reference(qp)
+    assert reference.x is not None and reference.y is not None and reference.z is not None  # certified
     residuals = []
     for build in (build_ch6_corrected, build_generic):
         network = build(qp)

@@ -43,8 +43,9 @@ def classify_active_set(qp: QP) -> str:
     x = compute_reference(qp).x
     if x is None:
         return "infeasible"
-    bounds = qp.lb is not None and bool(np.isclose(x, qp.lb, atol=1e-8).any() or np.isclose(x, qp.ub, atol=1e-8).any())
-    rows = qp.G is not None and bool(np.isclose(qp.G @ x, qp.h, atol=1e-8).any())
+    box, inequalities = qp.bounds, qp.inequalities
+    bounds = box is not None and any(bool(np.isclose(x, bound, atol=1e-8).any()) for bound in box)
+    rows = inequalities is not None and bool(np.isclose(inequalities[0] @ x, inequalities[1], atol=1e-8).any())
     return {(True, True): "rows+bounds", (True, False): "rows", (False, True): "bounds"}.get((rows, bounds), "interior")
 
 

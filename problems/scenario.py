@@ -9,14 +9,15 @@ joint velocity (:meth:`Scenario.advance`) and reports what the book plots
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from qpbench.qp import QP
 
-#: A scenario's state between ticks: named arrays (``theta`` in rad, estimates, forces in N).
-State = dict[str, np.ndarray]
+#: A scenario's state between ticks: named arrays and numbers (``theta`` in rad, estimates, a
+#: contact force in N).
+State = dict[str, Any]
 
 
 @runtime_checkable

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
+from qpbench.capture import captured_output
 from qpbench.certificate import compute_certificate
 from qpbench.exceptions import ScenarioError
 from qpbench.progress import progress_bar
@@ -18,6 +20,8 @@ from qpbench.tolerances import Profile
 
 #: Most ticks one closed loop may run (an hour at 1 ms).
 MAX_TICKS = 3_600_000
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -56,7 +60,7 @@ class Trajectory:
 
     def to_frame(self) -> pd.DataFrame:
         """One row per tick: ``t``, ``theta_i``, ``u_i``, ``status`` and every measure."""
-        columns = {"t": self.t}
+        columns: dict[str, object] = {"t": self.t}
         columns.update({f"theta_{i + 1}": self.theta[:, i] for i in range(self.theta.shape[1])})
         columns.update({f"u_{i + 1}": self.u[:, i] for i in range(self.u.shape[1])})
         columns["status"] = [s.value for s in self.status]
@@ -114,28 +118,31 @@ def simulate(
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
     measures: dict[str, list[float]] = {}
     harvested = []
-    solver.start_episode(scenario.dt)
-    for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
-        problem_id = f"{scenario.name}-t{t:06.3f}"
-        qp = scenario.build_qp(state, t, problem_id)
-        result = solver.solve(qp, profile)
-        u = result.x if result.found else _fallback(qp, solver, profile)
-        if harvest_every and tick % harvest_every == 0:
-            harvested.append(qp)
-        thetas[tick], commands[tick] = state["theta"], u
-        statuses.append(result.status)
-        tick_measures = scenario.measure(state, t)
-        if reference is not None:
-            tick_measures.update(_compare(qp, u, reference, profile))
-        for key, value in tick_measures.items():
-            measures.setdefault(key, []).append(value)
-        state = scenario.advance(state, u, t, scenario.dt)
+    with captured_output(stderr=False) as output:  # what solvers print (HiGHS's banner); bars stay
+        solver.start_episode(scenario.dt)
+        for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
+            problem_id = f"{scenario.name}-t{t:06.3f}"
+            qp = scenario.build_qp(state, t, problem_id)
+            result = solver.solve(qp, profile)
+            u = result.x if result.found and result.x is not None else _fallback(qp, solver, profile)
+            if harvest_every and tick % harvest_every == 0:
+                harvested.append(qp)
+            thetas[tick], commands[tick] = state["theta"], u
+            statuses.append(result.status)
+            tick_measures = scenario.measure(state, t)
+            if reference is not None:
+                tick_measures.update(_compare(qp, u, reference, profile))
+            for key, value in tick_measures.items():
+                measures.setdefault(key, []).append(value)
+            state = scenario.advance(state, u, t, scenario.dt)
+    if output[0].strip():
+        log.debug("%s with %s printed:\n%s", scenario.name, getattr(solver, "name", solver), output[0].rstrip())
     return Trajectory(times, thetas, commands, statuses, {k: np.array(v) for k, v in measures.items()}, harvested)
 
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
     relaxed = solver.solve(relax_equalities(qp), profile)
-    return relaxed.x if relaxed.found else np.zeros(qp.n)
+    return relaxed.x if relaxed.found and relaxed.x is not None else np.zeros(qp.n)
 
 
 def _compare(qp: QP, u: np.ndarray, reference: Solver, profile: Profile) -> dict[str, float]:

@@ -14,7 +14,7 @@ import os
 import sys
 import tempfile
 from collections.abc import Iterator
-from contextlib import contextmanager, redirect_stderr, redirect_stdout
+from contextlib import ExitStack, contextmanager, redirect_stderr, redirect_stdout
 
 _LIBC = ctypes.CDLL(None)
 
@@ -30,31 +30,33 @@ def _flush() -> None:
 
 
 @contextmanager
-def captured_output() -> Iterator[list[str]]:
-    """Capture descriptors 1 and 2 in the block; the yielded list then holds the text written.
+def captured_output(stderr: bool = True) -> Iterator[list[str]]:
+    """Capture descriptor 1 (and 2 unless ``stderr=False``) in the block; the yielded list then
+    holds the text written.
 
-    Where a descriptor cannot be duplicated (closed), nothing is captured and the list stays
-    empty.
+    ``stderr=False`` leaves progress bars and warnings on the terminal (a closed loop). Where a
+    descriptor cannot be duplicated (closed), the text written to it is not captured.
     """
     text: list[str] = []
+    fds = (1, 2) if stderr else (1,)
     python = io.StringIO()  # sys.stdout may not be descriptor 1 (pytest, notebooks)
+    redirects = [redirect_stdout(python), *([redirect_stderr(python)] if stderr else [])]
     try:
-        saved = [os.dup(1), os.dup(2)]
+        saved = [os.dup(fd) for fd in fds]
     except OSError:
-        with redirect_stdout(python), redirect_stderr(python):
-            yield text
-        text.append(python.getvalue())
-        return
-    with tempfile.TemporaryFile() as sink:
+        saved = []
+    with tempfile.TemporaryFile() as sink, ExitStack() as stack:
         _flush()
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
+        for fd in fds[: len(saved)]:
+            os.dup2(sink.fileno(), fd)
         try:
-            with redirect_stdout(python), redirect_stderr(python):
-                yield text
+            for redirect in redirects:
+                stack.enter_context(redirect)
+            yield text
         finally:
+            stack.close()
             _flush()
-            for fd, copy in zip((1, 2), saved):
+            for fd, copy in zip(fds, saved):
                 os.dup2(copy, fd)
                 os.close(copy)
             sink.seek(0)

@@ -176,37 +176,38 @@ def compute_certificate(
     z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
     primal_blocks, primal_scales, complementarity_blocks = {}, {}, {}
 
-    Ax = qp.A @ x if qp.A is not None else np.zeros(0)
-    Gx = qp.G @ x if qp.G is not None else np.zeros(0)
-    eq_res = np.abs(Ax - qp.b) if qp.A is not None else np.zeros(0)
-    ineq_slack = qp.h - Gx if qp.G is not None else np.zeros(0)
+    A, b = qp.equalities or (np.zeros((0, qp.n)), np.zeros(0))
+    G, h = qp.inequalities or (np.zeros((0, qp.n)), np.zeros(0))
+    Ax, Gx = A @ x, G @ x
+    eq_res, ineq_slack = np.abs(Ax - b), h - Gx
     for block in qp.eq_blocks:
         rows = block.rows
         primal_blocks[block.name] = _max(eq_res[rows])
-        primal_scales[block.name] = max(_max(np.abs(Ax[rows])), _max(np.abs(qp.b[rows]))) if block.size else 0.0
+        primal_scales[block.name] = max(_max(np.abs(Ax[rows])), _max(np.abs(b[rows]))) if block.size else 0.0
     for block in qp.ineq_blocks:
         rows = block.rows
         primal_blocks[block.name] = _max(np.maximum(-ineq_slack[rows], 0.0))
         primal_scales[block.name] = (
-            max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], qp.h[rows])))) if block.size else 0.0
+            max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], h[rows])))) if block.size else 0.0
         )
         complementarity_blocks[block.name] = (
             _max(np.abs(z[rows]) * np.maximum(ineq_slack[rows], 0.0)) if z is not None else np.nan
         )
-    if qp.lb is not None:
-        primal_blocks[qp.box_name] = _max(np.maximum(np.maximum(qp.lb - x, x - qp.ub), 0.0))
-        primal_scales[qp.box_name] = max(_max(np.abs(x)), _max(np.abs(np.clip(x, qp.lb, qp.ub))))
-        complementarity_blocks[qp.box_name] = _box_complementarity(qp, x, z_box)
+    if (bounds := qp.bounds) is not None:
+        lb, ub = bounds
+        primal_blocks[qp.box_name] = _max(np.maximum(np.maximum(lb - x, x - ub), 0.0))
+        primal_scales[qp.box_name] = max(_max(np.abs(x)), _max(np.abs(np.clip(x, lb, ub))))
+        complementarity_blocks[qp.box_name] = _box_complementarity(bounds, x, z_box)
 
-    has_duals = all(v is not None for v in (y, z, z_box))
+    has_duals = y is not None and z is not None and z_box is not None
     dual_residual = dual_infeasibility = duality_gap = np.nan
     scales = {"primal_residual": max(primal_scales.values(), default=0.0)}
-    if has_duals:
+    if y is not None and z is not None and z_box is not None:
         terms = [qp.P @ x, qp.q]
         if qp.A is not None:
-            terms.append(qp.A.T @ y)
+            terms.append(A.T @ y)
         if qp.G is not None:
-            terms.append(qp.G.T @ z)
+            terms.append(G.T @ z)
         if qp.lb is not None:
             terms.append(z_box)
         dual_residual = _max(np.abs(np.sum(terms, axis=0)))
@@ -218,7 +219,7 @@ def compute_certificate(
             {
                 "dual_residual": dual_scale,
                 "dual_infeasibility": dual_scale,
-                "complementarity": _complementarity_scale(qp, x, Gx, z, z_box),
+                "complementarity": _complementarity_scale(qp, x, Gx, h, z, z_box),
                 "duality_gap": max(abs(t) for t in gap_terms),
             }
         )
@@ -256,24 +257,25 @@ def _max(v: np.ndarray) -> float:
     return float(v.max()) if v.size else 0.0  # the method: np.max's dispatch costs more than the work here
 
 
-def _box_complementarity(qp: QP, x: np.ndarray, z_box: np.ndarray | None) -> float:
+def _box_complementarity(bounds: tuple[np.ndarray, np.ndarray], x: np.ndarray, z_box: np.ndarray | None) -> float:
     if z_box is None:
         return np.nan
-    lower, upper = np.isfinite(qp.lb), np.isfinite(qp.ub)
+    lb, ub = bounds
+    lower, upper = np.isfinite(lb), np.isfinite(ub)
     z_lower, z_upper = np.maximum(-z_box, 0.0), np.maximum(z_box, 0.0)
     return max(
-        _max(z_lower[lower] * np.maximum(x[lower] - qp.lb[lower], 0.0)),
-        _max(z_upper[upper] * np.maximum(qp.ub[upper] - x[upper], 0.0)),
+        _max(z_lower[lower] * np.maximum(x[lower] - lb[lower], 0.0)),
+        _max(z_upper[upper] * np.maximum(ub[upper] - x[upper], 0.0)),
     )
 
 
 def _dual_infeasibility(qp: QP, z: np.ndarray, z_box: np.ndarray) -> float:
     violation = _max(np.maximum(-z, 0.0))
-    if qp.lb is not None:
+    if (bounds := qp.bounds) is not None:
         violation = max(
             violation,
-            _max(np.maximum(-z_box, 0.0)[~np.isfinite(qp.lb)]),
-            _max(np.maximum(z_box, 0.0)[~np.isfinite(qp.ub)]),
+            _max(np.maximum(-z_box, 0.0)[~np.isfinite(bounds[0])]),
+            _max(np.maximum(z_box, 0.0)[~np.isfinite(bounds[1])]),
         )
     return violation
 
@@ -281,22 +283,23 @@ def _dual_infeasibility(qp: QP, z: np.ndarray, z_box: np.ndarray) -> float:
 def _duality_gap_terms(qp: QP, x, y, z, z_box) -> list[float]:
     """The terms whose sum is the duality gap: ``x^T P x, q^T x, b^T y, h^T z, lb^T z_box^-, ub^T z_box^+``."""
     terms = [float(x @ qp.P @ x), float(qp.q @ x)]
-    if qp.A is not None:
-        terms.append(float(qp.b @ y))
-    if qp.G is not None:
-        terms.append(float(qp.h @ z))
-    if qp.lb is not None:
-        lower, upper = np.isfinite(qp.lb), np.isfinite(qp.ub)
-        terms.append(float(qp.lb[lower] @ np.minimum(z_box, 0.0)[lower]))
-        terms.append(float(qp.ub[upper] @ np.maximum(z_box, 0.0)[upper]))
+    if (equalities := qp.equalities) is not None:
+        terms.append(float(equalities[1] @ y))
+    if (inequalities := qp.inequalities) is not None:
+        terms.append(float(inequalities[1] @ z))
+    if (bounds := qp.bounds) is not None:
+        lb, ub = bounds
+        lower, upper = np.isfinite(lb), np.isfinite(ub)
+        terms.append(float(lb[lower] @ np.minimum(z_box, 0.0)[lower]))
+        terms.append(float(ub[upper] @ np.maximum(z_box, 0.0)[upper]))
     return terms
 
 
-def _complementarity_scale(qp: QP, x, Gx, z, z_box) -> float:
+def _complementarity_scale(qp: QP, x, Gx, h, z, z_box) -> float:
     """``max_i |z_i| max(|G_i x|, |h_i|)`` over rows, and the same with ``x_i`` and finite bounds."""
-    scale = _max(np.abs(z) * np.maximum(np.abs(Gx), np.abs(qp.h))) if qp.G is not None else 0.0
-    if qp.lb is not None:
-        for bound in (qp.lb, qp.ub):
+    scale = _max(np.abs(z) * np.maximum(np.abs(Gx), np.abs(h))) if qp.G is not None else 0.0
+    if (bounds := qp.bounds) is not None:
+        for bound in bounds:
             finite = np.isfinite(bound)
             scale = max(scale, _max(np.abs(z_box[finite]) * np.maximum(np.abs(x[finite]), np.abs(bound[finite]))))
     return scale

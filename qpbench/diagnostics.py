@@ -124,10 +124,10 @@ def compute_feasibility(qp: QP) -> bool | None:
 
     Returns ``True`` (feasible), ``False`` (infeasible) or ``None`` (the LP did not conclude).
     """
-    if qp.lb is None:
+    if qp.bounds is None:
         bounds = [(None, None)] * qp.n
     else:
-        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi) for lo, hi in zip(qp.lb, qp.ub)]
+        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi) for lo, hi in zip(*qp.bounds)]
     result = linprog(np.zeros(qp.n), A_ub=qp.G, b_ub=qp.h, A_eq=qp.A, b_eq=qp.b, bounds=bounds, method="highs")
     if result.status == 0:
         return True

@@ -56,7 +56,7 @@ def _commit() -> str:
 
 def describe_environment() -> dict:
     """Machine (CPU, cores, OS, Python), package versions and the qpbench commit."""
-    versions = {}
+    versions: dict[str, str | None] = {}
     for name in PACKAGES:
         try:
             versions[name] = metadata.version(name)

@@ -46,13 +46,8 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
     """
 
     def error(what: str) -> SolveResult:
-        return SolveResult(
-            qp,
-            solver.name,
-            solver.version,
-            profile.name,
-            SolveStatus.SOLVER_ERROR,
-            reason=f"solver '{solver.name}' on {qp.problem_id}: {what}",
+        return failed(
+            solver, qp, profile, SolveStatus.SOLVER_ERROR, f"solver '{solver.name}' on {qp.problem_id}: {what}"
         )
 
     if not isinstance(value, SolveResult):
@@ -60,7 +55,7 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
     if not isinstance(value.status, SolveStatus):
         return error(f"field 'status' is {value.status!r}, expected a SolveStatus")
     sizes = {"x": qp.n, "y": qp.n_eq, "z": qp.n_ineq, "z_box": qp.n if qp.lb is not None else 0}
-    fields = {}
+    fields: dict[str, np.ndarray] = {}
     for name, size in sizes.items():
         v = getattr(value, name)
         if v is None:
@@ -74,7 +69,9 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
         fields[name] = array
     if value.status is SolveStatus.SOLVED and "x" not in fields:
         return error("status 'solved' without an answer x")
-    return replace(value, problem=qp, **fields)
+    return replace(
+        value, problem=qp, x=fields.get("x"), y=fields.get("y"), z=fields.get("z"), z_box=fields.get("z_box")
+    )
 
 
 def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
@@ -86,24 +83,15 @@ def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
     try:
         value = solver.solve(qp, profile)
     except SystemExit as error:  # the solver tried to end the process
-        return SolveResult(
-            qp,
-            solver.name,
-            solver.version,
-            profile.name,
-            SolveStatus.CRASHED,
-            reason=f"the solver called sys.exit({error.code!r})",
-        )
+        return failed(solver, qp, profile, SolveStatus.CRASHED, f"the solver called sys.exit({error.code!r})")
     except Exception as error:  # noqa: BLE001 - a solver's bug costs one result, never the run
-        return SolveResult(
-            qp,
-            solver.name,
-            solver.version,
-            profile.name,
-            SolveStatus.SOLVER_ERROR,
-            reason=f"{type(error).__name__}: {error}",
-        )
+        return failed(solver, qp, profile, SolveStatus.SOLVER_ERROR, f"{type(error).__name__}: {error}")
     return checked_result(value, qp, solver, profile)
+
+
+def failed(solver: Solver, qp: QP, profile: Profile, status: SolveStatus, reason: str) -> SolveResult:
+    """The result of ``solver`` on ``qp`` that is a failure, with its reason (no answer)."""
+    return SolveResult(qp, solver.name, solver.version, profile.name, status, reason=reason)
 
 
 def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[SolveResult, list[float]]:
@@ -114,9 +102,10 @@ def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[
     the solver printed meanwhile is kept in ``result.extras[OUTPUT_KEY]``, not on the terminal.
     """
     with captured_output() as output:
-        if solve_safely(solver, qp, profile).status in (SolveStatus.SOLVER_ERROR, SolveStatus.CRASHED):
+        result = solve_safely(solver, qp, profile)  # the warm-up
+        if result.status in (SolveStatus.SOLVER_ERROR, SolveStatus.CRASHED):
             repeats = 1  # a solver that raised is not timed again
-        times, result = [], None
+        times: list[float] = []
         for _ in range(max(repeats, 1)):
             start = time.perf_counter()
             result = solve_safely(solver, qp, profile)
@@ -218,12 +207,9 @@ class IsolatedExecutor:
                     status, reason = SolveStatus.CRASHED, f"worker died: {_exit_codes(outcome)}"
                 else:  # raised in the worker outside the solve (unpickling the solver, ...)
                     status, reason = SolveStatus.CRASHED, f"{type(outcome).__name__}: {outcome}"
-                yield (
-                    SolveResult(
-                        qp, solver.name, solver.version, profile.name, status, reason=reason, wall_time=elapsed
-                    ),
-                    [elapsed],
-                )
+                result = failed(solver, qp, profile, status, reason)
+                result.wall_time = elapsed
+                yield result, [elapsed]
                 done += 1
                 break  # the rest of the batch goes to a fresh worker
 

@@ -76,6 +76,7 @@ def export_suite(problems: Sequence[QP], fmt: str, out_dir: str | Path, suite: s
     if fmt == "parquet":
         parquet = write_parquet(problems, out / f"qpbench_{_identifier(suite)}.parquet")
         return [parquet, write_test_set(parquet, problems, suite)]
+    raise AssertionError(f"format {fmt} is in FORMATS but not written")  # unreachable: FORMATS is checked above
 
 
 def write_parquet(problems: Sequence[QP], path: Path) -> Path:

@@ -18,8 +18,10 @@ import json
 import math
 import os
 import zipfile
+from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.io
@@ -72,7 +74,7 @@ def qp_meta(qp: QP) -> str:
     )
 
 
-def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: object, source: str) -> QP:
+def qp_from_arrays(arrays: Mapping[str, np.ndarray | None], meta: object, source: str) -> QP:
     """Rebuild a QP from stored arrays (``None`` or empty for absent parts) and its metadata.
 
     Raises
@@ -87,13 +89,16 @@ def qp_from_arrays(arrays: dict[str, np.ndarray | None], meta: object, source: s
     lb, ub = arrays["lb"], arrays["ub"]
     if lb is not None and ub is not None and np.all(np.isneginf(lb)) and np.all(np.isposinf(ub)):
         arrays["lb"] = arrays["ub"] = None  # an infinite box is no box (how qp_arrays writes "none")
-    for key in ("P", "q"):
-        if arrays[key] is None:
-            raise ProblemFileError(f"{source}: missing key '{key}' (expected qpsolvers keys {KEYS})")
+    P, q = arrays["P"], arrays["q"]
+    if P is None or q is None:
+        key = "P" if P is None else "q"
+        raise ProblemFileError(f"{source}: missing key '{key}' (expected qpsolvers keys {KEYS})")
     try:
         metadata = meta.get("metadata", {"problem_id": Path(source).stem})
         return QP(
-            **arrays,
+            P,
+            q,
+            *(arrays[key] for key in ("G", "h", "A", "b", "lb", "ub")),
             eq_blocks=[Block(**b) for b in meta["eq_blocks"]] if "eq_blocks" in meta else None,
             ineq_blocks=[Block(**b) for b in meta["ineq_blocks"]] if "ineq_blocks" in meta else None,
             box_name=meta.get("box_name", "box"),
@@ -154,7 +159,8 @@ def _checked_meta(meta: object, source: str) -> dict:
 def save_qp(qp: QP, path: str | Path) -> Path:
     """Write ``qp`` to ``path`` (``.npz`` appended if missing) and return the path."""
     path = _with_suffix(path, ".npz")
-    np.savez(path, **qp_arrays(qp), **{META_KEY: np.array(qp_meta(qp))})
+    arrays: dict[str, Any] = {**qp_arrays(qp), META_KEY: np.array(qp_meta(qp))}
+    np.savez(path, **arrays)
     return path
 
 

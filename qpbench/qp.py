@@ -91,7 +91,7 @@ class Metadata:
     problem_id: str = "qp"
     chapter: int | None = None
     scenario: str = ""
-    theta: tuple[float, ...] | None = None
+    theta: tuple[float, ...] | Sequence[float] | np.ndarray | None = None  # stored as a tuple
     t: float | None = None
     equations: tuple[str, ...] = ()
     description: str = ""
@@ -278,6 +278,21 @@ class QP:
         return 0 if self.G is None else self.G.shape[0]
 
     @property
+    def equalities(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(A, b)``, or ``None`` without equality rows (``A`` and ``b`` are given together)."""
+        return None if self.A is None or self.b is None else (self.A, self.b)
+
+    @property
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(G, h)``, or ``None`` without inequality rows (``G`` and ``h`` are given together)."""
+        return None if self.G is None or self.h is None else (self.G, self.h)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(lb, ub)``, or ``None`` without a box (a box has both, possibly infinite)."""
+        return None if self.lb is None or self.ub is None else (self.lb, self.ub)
+
+    @property
     def problem_id(self) -> str:
         """Identifier of the problem (from its metadata)."""
         return self.metadata.problem_id
@@ -346,10 +361,20 @@ class QP:
 
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """Return the same QP as a :class:`qpsolvers.Problem` (dense, writable copies of the arrays)."""
-        copies = [
-            None if v is None else v.copy() for v in (self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
-        ]
-        return qpsolvers.Problem(*copies)
+
+        def copy(v: np.ndarray | None) -> np.ndarray | None:
+            return None if v is None else v.copy()
+
+        return qpsolvers.Problem(
+            self.P.copy(),
+            self.q.copy(),
+            copy(self.G),
+            copy(self.h),
+            copy(self.A),
+            copy(self.b),
+            copy(self.lb),
+            copy(self.ub),
+        )
 
     def __repr__(self) -> str:
         blocks = ", ".join(f"{b.name}[{b.kind}:{b.size}]" for b in self.blocks)

@@ -173,35 +173,38 @@ def polish(qp: QP, answer: _Answer) -> _Answer | None:
     A row or bound is active where its multiplier exceeds its slack (the partition an
     interior-point answer converges to; an active-set answer has zero slack there).
     """
-    rows, rhs, kinds = [], [], []
-    if qp.A is not None:
-        rows.append(qp.A)
-        rhs.append(qp.b)
+    rows: list[np.ndarray] = []
+    rhs: list[np.ndarray] = []
+    kinds: list[tuple[str, int]] = []
+    if (equalities := qp.equalities) is not None:
+        rows.append(equalities[0])
+        rhs.append(equalities[1])
         kinds += [("y", i) for i in range(qp.n_eq)]
-    if qp.G is not None and answer.z is not None:
-        slack = qp.h - qp.G @ answer.x
-        active = np.flatnonzero(answer.z > slack)
-        rows.append(qp.G[active])
-        rhs.append(qp.h[active])
-        kinds += [("z", i) for i in active]
-    if qp.lb is not None and answer.z_box is not None:
-        for bound, sign in ((qp.lb, -1.0), (qp.ub, 1.0)):
+    if (inequalities := qp.inequalities) is not None and answer.z is not None:
+        G, h = inequalities
+        active = np.flatnonzero(answer.z > h - G @ answer.x)
+        rows.append(G[active])
+        rhs.append(h[active])
+        kinds += [("z", int(i)) for i in active]
+    if (bounds := qp.bounds) is not None and answer.z_box is not None:
+        for bound, sign in zip(bounds, (-1.0, 1.0)):
             slack = sign * (bound - answer.x)
             active = np.flatnonzero(np.isfinite(bound) & (sign * answer.z_box > slack))
             rows.append(np.eye(qp.n)[active])
             rhs.append(bound[active])
-            kinds += [("z_box", i) for i in active]
+            kinds += [("z_box", int(i)) for i in active]
     C = np.vstack(rows) if rows else np.zeros((0, qp.n))
     d = np.concatenate(rhs) if rhs else np.zeros(0)
     m = C.shape[0]
     kkt = np.block([[qp.P, C.T], [C, np.zeros((m, m))]])
     solution = np.linalg.lstsq(kkt, np.concatenate([-qp.q, d]), rcond=None)[0]
     x, multipliers = solution[: qp.n], solution[qp.n :]
-    y = np.zeros(qp.n_eq) if qp.A is not None else None
-    z = np.zeros(qp.n_ineq) if qp.G is not None else None
-    z_box = np.zeros(qp.n) if qp.lb is not None else None
+    duals = {"y": np.zeros(qp.n_eq), "z": np.zeros(qp.n_ineq), "z_box": np.zeros(qp.n)}
     for (kind, i), value in zip(kinds, multipliers):
-        {"y": y, "z": z, "z_box": z_box}[kind][i] += value
+        duals[kind][i] += value
+    y = duals["y"] if qp.A is not None else None
+    z = duals["z"] if qp.G is not None else None
+    z_box = duals["z_box"] if qp.lb is not None else None
     polished = _certify(qp, answer.solver + "+polish", x, y, z, z_box)
     return polished if polished.certified and polished.error <= answer.error else None
 

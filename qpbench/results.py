@@ -76,7 +76,7 @@ class Journal:
             lines = self.path.read_text(encoding="utf-8").splitlines()
         except (OSError, UnicodeDecodeError) as error:
             raise ResultsError(f"{self.path}: not a readable journal ({error})") from None
-        rows = []
+        rows: list[dict] = []
         for number, line in enumerate(lines, start=1):
             if not line.strip():
                 continue

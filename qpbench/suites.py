@@ -3,7 +3,9 @@
 Builders are registered with :func:`register_suite`, by the plug-ins of the ``qpbench.suites``
 entry-point group (this project's book suites, ``qpbench.problems``, register ``default`` that
 way; see :mod:`qpbench.plugins`). A built suite is cached as ``.npz`` files under
-``$QPBENCH_CACHE/suites/``, keyed by a hash of the code of qpbench and of the builder's package.
+``$QPBENCH_CACHE/suites/``, keyed by a hash of the code of qpbench and of the builder's package,
+and the reference optimum of each of its problems is computed then and cached with it (keyed by
+the problem's content, so that the same problem in two suites shares one reference).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from .exceptions import ProblemFileError, ProblemNotFound, QPBenchError, SuiteEr
 from .io import load_qp, save_qp
 from .plugins import load_plugins
 from .qp import QP
+from .reference import compute_reference
 
 SuiteBuilder = Callable[[], list[QP]]
 
@@ -121,6 +124,7 @@ def _cache(problems: list[QP], directory: Path) -> None:
     try:
         for qp in problems:
             save_qp(qp, staging / f"{qp.problem_id}.npz")
+            compute_reference(qp)  # cached under $QPBENCH_CACHE/references, keyed by the problem's content
         (staging / "index.txt").write_text("\n".join(qp.problem_id for qp in problems))
         if (directory / "index.txt").is_file():
             return  # another process cached it meanwhile

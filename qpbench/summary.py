@@ -152,7 +152,7 @@ def terminal_table(table: pd.DataFrame, full: str = "", width: int = TERMINAL_WI
                 v[: limit - 1] + "~" if isinstance(v, str) and len(v) > limit else v for v in table[column]
             ]
         text, cut = format_table(table), True
-    dropped = []
+    dropped: list[str] = []
     while _width(text) > width and table.shape[1] > 2:
         dropped.insert(0, str(table.columns[-1]))
         table = table.iloc[:, :-1]

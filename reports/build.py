@@ -6,7 +6,8 @@ Each directory may hold any of these artefacts (later directories override earli
 - ``claims.csv`` and the closed loops it ran in ``loops/``: ``qpbench claims --out DIR``;
 - ``SCENARIO-SOLVER.parquet`` and ``-metrics.json``: ``qpbench simulate --out DIR``;
 - ``rnn-verdicts.parquet`` and ``rnn-curves.parquet``: ``qpbench verify-rnn --out DIR``;
-- ``errata-demos.csv``: ``qpbench errata --demo all --out DIR``.
+- ``errata-demos.csv``: ``qpbench errata --demo all --out DIR``;
+- ``bench-*.csv``: ``qpbench bench rnn --out DIR``.
 
 A section whose artefact is missing says which command writes it. The summary comes first:
 correct answers per solver and per chapter (colour-coded), then one line per experiment.
@@ -25,6 +26,7 @@ import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
 from qpbench.exceptions import ResultsError
+from qpbench.problems.benchmark import BENCH_FILES
 from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.errata import ERRATA
 from qpbench.problems.loop_files import LoopRun, read_loops
@@ -53,6 +55,7 @@ class Artefacts:
     verdicts: pd.DataFrame | None = None
     curves: pd.DataFrame | None = None
     errata: pd.DataFrame | None = None
+    bench: dict[str, pd.DataFrame] = field(default_factory=dict)
 
 
 def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
@@ -64,7 +67,7 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
         If a directory does not exist, holds none of the artefacts, or one of them is unreadable.
     """
     found = Artefacts()
-    frames = []
+    frames: list[pd.DataFrame] = []
     for directory in map(Path, directories):
         if not directory.is_dir():
             raise ResultsError(f"{directory}: no such run directory (write one with `qpbench run --out DIR`)")
@@ -78,6 +81,9 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
         found.verdicts = _read(directory / "rnn-verdicts.parquet", pd.read_parquet, found.verdicts)
         found.curves = _read(directory / "rnn-curves.parquet", pd.read_parquet, found.curves)
         found.errata = _read(directory / "errata-demos.csv", pd.read_csv, found.errata)
+        for key, (_, name) in BENCH_FILES.items():
+            if (table := _read(directory / name, pd.read_csv, None)) is not None:
+                found.bench[key] = table
         if _count(found) + len(frames) == before:
             raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
     if frames:
@@ -96,7 +102,8 @@ def _read(path: Path, reader, current):
 
 
 def _count(found: Artefacts) -> int:
-    return len(found.loops) + sum(x is not None for x in (found.claims, found.verdicts, found.curves, found.errata))
+    tables = (found.claims, found.verdicts, found.curves, found.errata)
+    return len(found.loops) + len(found.bench) + sum(x is not None for x in tables)
 
 
 def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tuple[Path, Path]:
@@ -113,6 +120,7 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         rnn_verdicts_section(found.verdicts),
         closed_loops_section(found.loops),
         claims_section(found.claims),
+        bench_section(found.bench),
         errata_section(found.errata),
     ]
     return write_report("qpbench report", sections, out_dir)
@@ -204,7 +212,7 @@ def environment_section(found: Artefacts) -> Section:
     """Machine, packages, commit, and what the results hold."""
     environment, frame = found.environment, found.results
     packages = pd.DataFrame([{"package": k, "version": v} for k, v in environment.get("packages", {}).items() if v])
-    blocks = [
+    blocks: list = [
         Text(
             f"Machine: {environment.get('cpu', '?')} ({environment.get('cores', '?')} cores), "
             f"{environment.get('platform', '?')}; Python {environment.get('python', '?')}; qpbench commit "
@@ -453,3 +461,18 @@ def errata_section(demos: pd.DataFrame | None) -> Section:
         blocks.append(_missing("qpbench errata --demo all --fast --out DIR"))
     blocks.append(Table(rows.fillna("")))
     return Section("Errata", blocks)
+
+
+def bench_section(tables: dict[str, pd.DataFrame]) -> Section:
+    """The tables of ``qpbench bench rnn``: every ratio measured in one run on one machine."""
+    if not tables:
+        return Section("Benchmarks", [_missing("qpbench bench rnn --out DIR")])
+    blocks: list = [
+        Text(
+            "Measured in one run of `qpbench bench rnn` on the machine of that run; ratios are to DAQP in the same run."
+        )
+    ]
+    for key, (title, _) in BENCH_FILES.items():
+        if key in tables:
+            blocks.append(Table(tables[key], title))
+    return Section("Benchmarks", blocks)

@@ -28,7 +28,7 @@ nav a { margin-right: 0.9em; white-space: nowrap; }
 section { scroll-margin-top: 3.5em; }
 table { border-collapse: collapse; font-size: 0.9em; margin: 0.8em 0; }
 th, td { border: 1px solid #ccd; padding: 3px 7px; text-align: right; }
-th { background: #eef; } td:first-child, th:first-child { text-align: left; }
+th { background: #eef; } td:first-child, th:first-child, td.text { text-align: left; }
 figure { margin: 1em 0; } figcaption { font-size: 0.9em; color: #444; }
 img { max-width: 100%; } img.formula { display: block; margin: 0.3em 0 0.3em 1.5em; }
 code { background: #f3f3f7; padding: 0 3px; }
@@ -109,7 +109,8 @@ def format_cell(value: object) -> str:
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):
-        return str(int(value)) if float(value).is_integer() and abs(value) < 1e15 else f"{value:.3g}"
+        number = float(value)
+        return str(int(number)) if number.is_integer() and abs(number) < 1e15 else f"{number:.3g}"
     return str(value)
 
 
@@ -121,11 +122,18 @@ def _table_html(table: Table) -> str:
         cells = []
         for j in range(frame.shape[1]):
             fraction = table.shade.iat[i, j] if table.shade is not None else np.nan
+            value = frame.iat[i, j]
             style = f' style="background: {SHADE.format(hue=120 * fraction)}"' if np.isfinite(fraction) else ""
-            cells.append(f"<td{style}>{_inline_html(format_cell(frame.iat[i, j]))}</td>")
+            kind = ' class="text"' if isinstance(value, str) and not _numeric(value) else ""
+            cells.append(f"<td{kind}{style}>{_inline_html(format_cell(value))}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     caption = f"<p><em>{_inline_html(table.caption)}</em></p>" if table.caption else ""
     return f"{caption}<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _numeric(text: str) -> bool:
+    """Whether a text cell reads as a number or a count (``12/12``), which is right-aligned."""
+    return bool(re.fullmatch(r"[-+<>~ ]*[0-9.eE+-]+(/[0-9]+)?", text.strip()))
 
 
 def _table_markdown(table: Table) -> str:

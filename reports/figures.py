@@ -13,6 +13,7 @@ import functools
 import io
 import re
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,7 +26,7 @@ from qpbench.result import SolveStatus
 
 DPI = 120
 #: Font sizes (points): readable at 100 % zoom with the figure at the page's width.
-FONT = {
+FONT: dict[str, Any] = {
     "font.size": 10,
     "axes.titlesize": 10,
     "axes.labelsize": 10,
@@ -42,7 +43,7 @@ def with_fonts(plot: Callable[..., bytes]) -> Callable[..., bytes]:
 
     @functools.wraps(plot)
     def draw(*args, **kwargs) -> bytes:
-        with rc_context(FONT):
+        with rc_context(FONT):  # type: ignore[arg-type]  # the stubs type rc keys as literals
             return plot(*args, **kwargs)
 
     return draw
@@ -171,7 +172,7 @@ def _arm(ax, trajectory, scenario) -> None:
 def _draw_obstacle(ax, obstacle, d: float) -> None:
     if isinstance(obstacle, PointObstacle):
         ax.plot(*obstacle.position[:2], "kx")
-        ax.add_patch(Circle(obstacle.position[:2], d, fill=False, ls=":", color="k"))
+        ax.add_patch(Circle((obstacle.position[0], obstacle.position[1]), d, fill=False, ls=":", color="k"))
     elif isinstance(obstacle, HalfPlaneObstacle):
         direction = np.array([-obstacle.normal[1], obstacle.normal[0]])
         ends = np.array([obstacle.point - direction, obstacle.point + direction])

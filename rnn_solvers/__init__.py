@@ -7,6 +7,8 @@ default ``qpbench run`` (name them with ``--solver``): ``rnn-generic-rk4``, ``rn
 (SciPy) and ``rnn-generic-euler-python`` (pure NumPy).
 """
 
+from functools import partial
+
 from qpbench.solvers.registry import register_solver
 
 from .static import Budget, RNNSolver
@@ -14,7 +16,7 @@ from .tracking import TrackingRNN
 from .variants import VARIANTS
 
 for _name in VARIANTS:
-    register_solver(_name, lambda _name=_name: RNNSolver(_name))
+    register_solver(_name, partial(RNNSolver, _name))
 register_solver("rnn-generic-rk4", lambda: RNNSolver("rnn-generic", method="rk4"), default=False)
 register_solver("rnn-generic-lsoda", lambda: RNNSolver("rnn-generic", method="lsoda"), default=False)
 register_solver("rnn-generic-euler-python", lambda: RNNSolver("rnn-generic", backend="python"), default=False)

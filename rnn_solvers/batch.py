@@ -31,7 +31,7 @@ def solve_batch(
         raise ProblemError("problems", f"batch mode needs same-shape problems, got shapes {sorted(shapes)}")
     has_W = networks[0].W is not None
     N, B = networks[0].size, len(networks)
-    W = np.stack([net.W for net in networks]) if has_W else np.zeros((B, 0, 0))
+    W = np.stack([net.W for net in networks if net.W is not None]) if has_W else np.zeros((B, 0, 0))
     xi = np.stack([net.initial_state() for net in networks])
     tau = np.array([stable_step(net) for net in networks])
     outcome, steps, residual = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64), np.zeros(B)

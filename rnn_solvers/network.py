@@ -92,7 +92,7 @@ class AffineNetwork:
         rate = self.K - np.eye(self.size)
         return rate if self.W is None else self.W @ rate
 
-    def split(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def split(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
         """qpsolvers' ``(x, y, z, z_box)`` of the state ``xi``.
 
         With ``g = P x + q + A^T y + G^T z`` the box multipliers are those of the projected
@@ -108,15 +108,12 @@ class AffineNetwork:
         y = self.y_sign * xi[n : n + m]
         z = self.z_sign * xi[n + m :]
         z_box = None
-        if qp.lb is not None:
-            gradient = qp.P @ x + qp.q
-            if qp.A is not None:
-                gradient = gradient + qp.A.T @ y
-            if qp.G is not None:
-                gradient = gradient + qp.G.T @ z
+        if (bounds := qp.bounds) is not None:
+            A, _, G, _, _, _ = qp_blocks(qp)
+            gradient = qp.P @ x + qp.q + A.T @ y + G.T @ z
             L = qp.P_norm
             step = x - gradient / L
-            z_box = L * (step - np.clip(step, qp.lb, qp.ub))
+            z_box = L * (step - np.clip(step, *bounds))
         return x, y, z, z_box
 
     def initial_state(self, x0: np.ndarray | None = None) -> np.ndarray:

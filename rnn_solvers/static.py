@@ -19,7 +19,7 @@ from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
 from qpbench.tolerances import Profile
 
-from .integrators import integrate
+from .integrators import Integration, integrate
 from .network import stable_step
 from .variants import VARIANTS
 
@@ -100,7 +100,10 @@ class RNNSolver(Solver):
             tau = self.tau if self.tau is not None else stable_step(network)
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
-        steps, time_eps, integration, history, states = 0, 0.0, None, [], []
+        steps, time_eps = 0, 0.0
+        integration: Integration | None = None
+        history: list[tuple[float, float, float]] = []
+        states: list[np.ndarray] = []
         violations = None  # of the last state certified
         for fraction in TIGHTENING:
             while True:  # one chunk, or many when a residual history is recorded
@@ -119,6 +122,7 @@ class RNNSolver(Solver):
             violations = compute_certificate(qp, *network.split(xi)).violations(profile)
             if not violations:
                 break
+        assert integration is not None  # TIGHTENING is not empty: the loop ran
         result.wall_time = time.perf_counter() - start
         result.iterations = steps
         result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}

@@ -83,11 +83,12 @@ def build_ch2_printed(qp: QP) -> AffineNetwork:
     """
     _require_mvn(qp, 2, ("task",))
     n, m = qp.n, qp.n_eq
+    A, b, *_ = qp_blocks(qp)
     K = np.zeros((n + m, n + m))
-    K[:n, n:] = -qp.A.T
-    K[n:, :n] = qp.A
+    K[:n, n:] = -A.T
+    K[n:, :n] = A
     K[n:, n:] = np.eye(m)
-    c = np.concatenate([np.zeros(n), -qp.b])
+    c = np.concatenate([np.zeros(n), -b])
     return _network(qp, K, c, None, y_sign=1.0, z_sign=1.0)
 
 
@@ -95,12 +96,13 @@ def _ch3_matrix(qp: QP, couple: bool) -> AffineNetwork:
     """(3.8)/(3.11a-b): ``eps w' = -w + P(-J^T l)``, ``eps l' = [J w] - x_r'`` (``y = l``)."""
     _require_mvn(qp, 3, ("admittance",))
     n, m = qp.n, qp.n_eq
+    A, b, *_ = qp_blocks(qp)
     K = np.zeros((n + m, n + m))
-    K[:n, n:] = -qp.A.T
+    K[:n, n:] = -A.T
     if couple:
-        K[n:, :n] = qp.A
+        K[n:, :n] = A
     K[n:, n:] = np.eye(m)
-    c = np.concatenate([np.zeros(n), -qp.b])
+    c = np.concatenate([np.zeros(n), -b])
     return _network(qp, K, c, None, y_sign=1.0, z_sign=1.0)
 
 

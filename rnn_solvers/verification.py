@@ -63,13 +63,13 @@ def judge(
         verdict = "not applicable"
     elif result.status is SolveStatus.DIVERGED:
         verdict = "undefined at the start" if (steps or 0) <= 1 else "diverges"
-    elif result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE):  # an equilibrium was reached
+    elif result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE) and result.x is not None:  # an equilibrium
         distance = float(np.max(np.abs(result.x - x_ref)))
         cert = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=x_ref)
         certified = cert.passes(PROFILES["high"])
         if distance <= tolerance:
             verdict = VERDICTS[0]
-        elif certified and abs(cert.objective_gap) <= tolerance:
+        elif certified and cert.objective_gap is not None and abs(cert.objective_gap) <= tolerance:
             verdict = "converges to another optimum"
         else:
             verdict = "converges elsewhere"
@@ -95,9 +95,10 @@ def verify(problems: list[QP], variants: list[str], method: str = "euler") -> tu
             qp = copies[scaled]
             if scaled not in references:
                 references[scaled] = compute_reference(qp)
-            if not references[scaled].certified:
+            x_ref = references[scaled].x
+            if not references[scaled].certified or x_ref is None:
                 continue  # infeasible (or uncertifiable) instances have no optimum to reach
-            verdict = judge(variant, qp, references[scaled].x, method=method)
+            verdict = judge(variant, qp, x_ref, method=method)
             rows.append({"chapter": qp.metadata.chapter, **verdict.__dict__})
     detail = pd.DataFrame(rows)
     return detail, summarize_verdicts(detail)

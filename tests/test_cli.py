@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from qpbench.cli import main
@@ -108,3 +109,23 @@ def test_simulate_keeps_one_file_per_solver_and_python_m_qpbench_runs(tmp_path, 
     }
     version = subprocess.run([sys.executable, "-m", "qpbench", "--version"], capture_output=True, text=True)
     assert version.returncode == 0 and version.stdout.startswith("qpbench ")
+
+
+def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default_suite):
+    from qpbench.io import save_qp
+
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    for qp in [qp for qp in default_suite if qp.metadata.chapter == 4][:2]:
+        save_qp(qp, suite / f"{qp.problem_id}.npz")
+    out = tmp_path / "bench"
+    assert (
+        main(["bench", "rnn", "--suite", str(suite), "--repeats", "1", "--duration", "0.02", "--out", str(out), "-q"])
+        == 0
+    )
+    cold = pd.read_csv(out / "bench-cold.csv")
+    assert {"daqp", "rnn-generic"} <= set(cold["solver"])
+    assert len(pd.read_csv(out / "bench-loops.csv")) > 20  # every scenario with its chapter's network
+    assert main(["report", str(out), "--out", str(tmp_path / "report"), "-q"]) == 0
+    html = (tmp_path / "report" / "index.html").read_text(encoding="utf-8")
+    assert "Cold solve to the mid profile" in html and "Not in these results: <code>qpbench run --out DIR" in html

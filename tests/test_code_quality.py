@@ -1,4 +1,4 @@
-"""The code habits, checked: ruff's lint rules and format (configured in pyproject.toml)."""
+"""The code habits, checked: ruff's lint rules and format, and mypy on qpbench (configured in pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -17,3 +17,8 @@ def test_ruff(command):
         [sys.executable, "-m", "ruff", *command], capture_output=True, text=True, cwd=ROOT, timeout=120
     )
     assert ruff.returncode == 0, ruff.stdout + ruff.stderr
+
+
+def test_mypy():
+    mypy = subprocess.run([sys.executable, "-m", "mypy"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert mypy.returncode == 0, mypy.stdout + mypy.stderr

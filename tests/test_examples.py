@@ -1,4 +1,5 @@
-"""The teaching examples (one per chapter) run end to end with short closed loops, so they never rot."""
+"""The teaching examples (one per chapter) run end to end with short closed loops, so they never rot:
+as scripts, and as the notebooks that Jupyter opens them as (jupytext, executed by nbclient)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jupytext
 import pytest
+from nbclient import NotebookClient
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 CHAPTERS = sorted(EXAMPLES.glob("ch*_*.py"))
@@ -27,3 +30,21 @@ def test_example_runs_and_draws_its_figure(script, tmp_path):
     assert "daqp: solved, certified at" in done.stdout  # a reference solver certified on the chapter's QP
     figures = list(tmp_path.glob("*.png"))
     assert len(figures) == 1 and figures[0].read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize("script", CHAPTERS, ids=lambda p: p.stem)
+def test_example_executes_as_a_notebook_with_its_figure_inline(script, tmp_path, monkeypatch):
+    monkeypatch.setenv("QPBENCH_EXAMPLES_FAST", "1")
+    monkeypatch.setenv("QPBENCH_EXAMPLES_OUT", str(tmp_path))
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the notebook must not need one
+    notebook = jupytext.read(script)
+    assert notebook.metadata["kernelspec"]["name"] == "python3"
+    NotebookClient(
+        notebook, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(EXAMPLES)}}
+    ).execute()
+    outputs = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs]
+    text = "".join(output.get("text", "") for output in outputs if output.output_type == "stream")
+    assert "daqp: solved, certified at" in text
+    images = [output for output in outputs if "image/png" in output.get("data", {})]
+    assert len(images) == 1  # the chapter's figure, shown inline
+    assert not [output for output in outputs if output.output_type == "error"]

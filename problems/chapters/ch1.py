@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -176,8 +177,8 @@ class Ch1Adaptive:
 
 
 #: "-corrected": the filter-only adaptation law, and (1.26b)'s damping on theta_dot_j.
-CORRECTED = {"adaptation": "filter-only", "damp_theta_dot_j": True}
-CH1_SCENARIOS = {
+CORRECTED: dict[str, Any] = {"adaptation": "filter-only", "damp_theta_dot_j": True}
+CH1_SCENARIOS: dict[str, Callable[..., Ch1Adaptive]] = {
     "ch1-circle-nominal": partial(Ch1Adaptive, name="ch1-circle-nominal", section="1.4.2", estimate=False),
     "ch1-circle-estimation": partial(Ch1Adaptive),
     "ch1-circle-estimation-sign-corrected": partial(
@@ -187,10 +188,11 @@ CH1_SCENARIOS = {
         Ch1Adaptive, name="ch1-circle-estimation-filter-only", adaptation="filter-only"
     ),
 }
-for _name, _section, _fields in (
+_REPEATABILITY: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("ch1-circle-repeatability", "1.4.3", {"repeatability": True}),
     ("ch1-cardioid", "1.4.4", {"path": cardioid, "repeatability": True}),
-):
+)
+for _name, _section, _fields in _REPEATABILITY:
     CH1_SCENARIOS[_name] = partial(Ch1Adaptive, name=_name, section=_section, **_fields)
     CH1_SCENARIOS[_name + "-corrected"] = partial(
         Ch1Adaptive, name=_name + "-corrected", section=_section, **_fields, **CORRECTED

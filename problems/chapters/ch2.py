@@ -9,6 +9,7 @@ corners are not coplanar, so it is a closed quadrilateral, run at constant speed
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -52,7 +53,7 @@ class Ch2Circle:
     robot: Robot = field(default_factory=jaco2)
     theta0: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.0, 1.5, 0.0, 0.0, 0.0]))
     a_hat0: np.ndarray = field(default_factory=lambda: NOMINAL_PARAMETERS.copy())
-    path: CirclePath = field(
+    path: CirclePath | PolygonPath = field(
         default_factory=lambda: CirclePath(np.array([0.3, 0.3, 0.3]), 0.1732, 0.5, tilted_basis(np.pi / 4))
     )
     k: float = 8.0
@@ -88,7 +89,7 @@ class Ch2Circle:
 
 
 #: Sect. 2.4.2: regulation to the fixed point [0.3, 0.4, 0.4] m (same start and gains).
-CH2_SCENARIOS = {
+CH2_SCENARIOS: dict[str, Callable[..., Ch2Circle]] = {
     "ch2-circle": Ch2Circle,
     "ch2-fixed-point": partial(
         Ch2Circle,

@@ -193,7 +193,7 @@ class Ch3Admittance:
         }
 
 
-CH3_SCENARIOS = {
+CH3_SCENARIOS: dict[str, Callable[..., Ch3Admittance]] = {
     "ch3-fixed-points": Ch3Admittance,
     "ch3-circle": partial(Ch3Admittance, name="ch3-circle", section="3.4.3 (2)", path=circle, duration=15.0),
     "ch3-rhodonea": partial(

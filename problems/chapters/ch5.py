@@ -152,7 +152,7 @@ class Ch5Compliance:
         return measures
 
 
-CH5_SCENARIOS = {
+CH5_SCENARIOS: dict[str, Callable[..., Ch5Compliance]] = {
     "ch5-no-obstacle": partial(Ch5Compliance),
     "ch5-wall": partial(Ch5Compliance, name="ch5-wall", section="5.4.3", obstacles=WALL),
     "ch5-wall-jmpi": partial(

@@ -21,7 +21,7 @@ Choices where the book is silent or inconsistent, kept here:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -48,7 +48,7 @@ Signal = Callable[[float], tuple[np.ndarray, np.ndarray]]
 START = np.array([1.57, -1.26, -0.52, -0.52])
 
 
-def _constant(value: np.ndarray) -> Signal:
+def _constant(value: Sequence[float]) -> Signal:
     return lambda t: (np.asarray(value, dtype=float), np.zeros(len(value)))
 
 
@@ -90,7 +90,7 @@ class Ch6MotionForce:
     eps: float = 0.005
     robot: Robot = field(default_factory=planar4)
     theta0: np.ndarray = field(default_factory=lambda: START.copy())
-    surface: object = field(default_factory=PlaneSurface)
+    surface: PlaneSurface | ArcSurface = field(default_factory=PlaneSurface)
     path: Signal = field(default_factory=lambda: _constant([0.3, 0.0]))
     force: Signal = field(default_factory=lambda: _constant([0.0, -10.0]))
     k_f: float = 1e3

@@ -7,6 +7,7 @@ revolute joint about the z axis of frame ``i - 1``; the fixed part
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -35,7 +36,7 @@ class DHTable:
         """Number of joints."""
         return len(self.a)
 
-    def with_lengths(self, a: np.ndarray, d: np.ndarray) -> DHTable:
+    def with_lengths(self, a: Sequence[float] | np.ndarray, d: Sequence[float] | np.ndarray) -> DHTable:
         """Same table with other link lengths ``a`` and offsets ``d``."""
         return replace(self, a=tuple(float(v) for v in a), d=tuple(float(v) for v in d))
 

@@ -80,19 +80,29 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Benchmarks with ratios measured in this run (never timed assertions)."""
+    from pathlib import Path
+
     import pandas as pd
 
-    from ..problems.benchmark import bench_batch, bench_closed_loop, bench_cold
+    from ..problems.benchmark import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold
+    from ..results import write_frame
     from ..summary import terminal_table
 
     problems = load_problems(args.suite)[0]
-    print("Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run):\n")
-    print(terminal_table(bench_cold(problems, args.repeats)))
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
-    print("\nBatch mode on chapter 4 (one compiled call for the largest same-shape group):\n")
-    print(terminal_table(pd.DataFrame([bench_batch(ch4)])))
-    print("\nClosed loop with the chapter's RNN tracking (simulated seconds per wall second):\n")
-    print(terminal_table(bench_closed_loop(args.duration)))
+    tables = {
+        "cold": lambda: bench_cold(problems, args.repeats),
+        "batch": lambda: pd.DataFrame([bench_batch(ch4)]),
+        "loops": lambda: bench_closed_loop(args.duration),
+    }
+    for key, measure in tables.items():
+        title, name = BENCH_FILES[key]
+        table = measure()
+        full = ""
+        if args.out:
+            full = str(write_frame(table, Path(args.out) / name))
+        print(f"{title}:\n")
+        print(terminal_table(table, full=full) + "\n")
     return 0
 
 
@@ -274,3 +284,4 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         type=positive_float,
         help="simulated time of each closed loop (s; default: each scenario's full duration)",
     )
+    p.add_argument("--out", type=writable_dir, help="directory for the tables (bench-*.csv), which the report shows")

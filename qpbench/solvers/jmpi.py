@@ -39,9 +39,9 @@ class JmpiSolver(Solver):
         n, m = qp.n, qp.n_eq
         kkt = np.zeros((n + m, n + m))
         kkt[:n, :n] = qp.P
-        rhs = np.concatenate([-qp.q, qp.b if m else np.zeros(0)])
-        if m:
-            kkt[:n, n:], kkt[n:, :n] = qp.A.T, qp.A
+        A, b = qp.equalities or (np.zeros((0, n)), np.zeros(0))
+        rhs = np.concatenate([-qp.q, b])
+        kkt[:n, n:], kkt[n:, :n] = A.T, A
         solution = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
         wall_time = time.perf_counter() - start
         return SolveResult(
