@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_command, add_profile_option, add_repeats_option, load_problems, positive_float, writable_dir
+from .common import (
+    add_command,
+    add_profile_option,
+    add_repeats_option,
+    load_problems,
+    positive_float,
+    say,
+    writable_dir,
+)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -70,8 +78,9 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
         metrics = compute_metrics(trajectory, scenario)
         if args.out:
             write_loop(Path(args.out) / "loops", trajectory, scenario, "rnn-ch4-printed", metrics)
-        print(
-            f"\nclosed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
+        print()
+        say(
+            f"closed loop {scenario.name} with rnn-ch4-printed tracking (eps = {scenario.eps} s): "
             f"steady tracking error {metrics['steady_tracking_error_max']:.3g} m (book: < 1e-4), "
             f"min distance {metrics['min_obstacle_distance']:.4f} m (book: held at 0.1)"
         )
