@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import socket
 import statistics
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -12,6 +13,7 @@ from pathlib import Path
 from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
+from .distributed import DaskExecutor
 from .execution import OUTPUT_KEY, make_executor
 from .progress import progress_bar
 from .qp import QP
@@ -22,6 +24,8 @@ from .solvers import Solver, get_solver
 from .tolerances import Profile, get_profile
 
 log = logging.getLogger(__name__)
+#: This machine's name, the host of results timed here.
+HOST = socket.gethostname()
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,9 @@ class RunConfig:
         Solve in this process instead of an isolated worker (:mod:`qpbench.execution`).
     time_limit :
         Time limit of one solve (s), instead of the profile's.
+    workers, scheduler :
+        Solve on a Dask cluster (:mod:`qpbench.distributed`): a local one of ``workers``
+        processes, or the scheduler at ``scheduler`` (an address).
     """
 
     solvers: tuple[str, ...]
@@ -47,6 +54,8 @@ class RunConfig:
     repeats: int = DEFAULT_REPEATS
     in_process: bool = False
     time_limit: float | None = None
+    workers: int | None = None
+    scheduler: str | None = None
 
     def profile(self, name: str) -> Profile:
         """The profile ``name`` with this run's time limit."""
@@ -97,6 +106,7 @@ def result_row(
         "wall_time_min": min(times),
         "wall_time_max": max(times),
         "repeats": len(times),
+        "host": result.extras.get("host") or HOST,  # where it was timed (a cluster's worker)
         "reference_solver": reference.solver,
         "reference_certified": reference.certified,
         "reference_status": reference.status,
@@ -126,15 +136,18 @@ def collect(
     progress: bool = True,
     label: str = "qpbench run",
     in_process: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> Iterator[dict]:
     """Time and certify each ``(problem, solver name, profile)`` of ``todo``; yield its row.
 
     Solves run in an isolated worker (:class:`~qpbench.execution.IsolatedExecutor`) unless
-    ``in_process``, one solver's items after another; certificates are computed here, on the
-    problem as stated.
+    ``in_process``, or on a Dask cluster with ``workers`` or ``scheduler``
+    (:class:`~qpbench.distributed.DaskExecutor`), one solver's items after another;
+    certificates are computed here, on the problem as stated.
     """
     known: dict[str, tuple[Reference, Diagnostics]] = {}
-    executor = make_executor(in_process)
+    executor = DaskExecutor(workers, scheduler) if workers or scheduler else make_executor(in_process)
     by_solver: dict[str, list[tuple[QP, Profile]]] = {}
     for qp, name, profile in todo:
         by_solver.setdefault(name, []).append((qp, profile))
@@ -184,7 +197,16 @@ def run(
                     }
                     if not journal.has(key):
                         todo.append((qp, name, profile))
-        for row in collect(todo, solvers, config.repeats, progress, in_process=config.in_process):
+        rows = collect(
+            todo,
+            solvers,
+            config.repeats,
+            progress,
+            in_process=config.in_process,
+            workers=config.workers,
+            scheduler=config.scheduler,
+        )
+        for row in rows:
             journal.append(row)
     return journal
 

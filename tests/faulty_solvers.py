@@ -10,9 +10,11 @@ import ctypes
 import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
+from qpbench.qp import QP
 from qpbench.solvers import QpsolversSolver
 
 
@@ -111,3 +113,24 @@ class Chatty(Faulty):
         os.write(1, b"chatty banner on fd 1\n")
         os.write(2, b"chatty banner on fd 2\n")
         return result
+
+
+def fault_problems(problems: list[QP], count: int = 3) -> list[QP]:
+    """The first ``count`` of ``problems`` renamed ``fault-0``, ``fault-1``, ...: apart from the suite's rows."""
+    return [
+        QP(
+            qp.P,
+            qp.q,
+            qp.G,
+            qp.h,
+            qp.A,
+            qp.b,
+            qp.lb,
+            qp.ub,
+            eq_blocks=qp.eq_blocks,
+            ineq_blocks=qp.ineq_blocks,
+            box_name=qp.box_name,
+            metadata=replace(qp.metadata, problem_id=f"fault-{i}"),
+        )
+        for i, qp in enumerate(problems[:count])
+    ]

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import faulty_solvers as faulty
 import pytest
 
@@ -45,24 +43,7 @@ COMPARED = ["problem", "status", "certified", "x_norm"]
 @pytest.fixture(scope="module")
 def fault_suite(default_suite) -> list[QP]:
     """Three feasible chapter-4 problems, ids ``fault-0`` .. ``fault-2``."""
-    chosen = [qp for qp in default_suite if qp.metadata.scenario == "ch4-single-obstacle"][:3]
-    return [
-        QP(
-            qp.P,
-            qp.q,
-            qp.G,
-            qp.h,
-            qp.A,
-            qp.b,
-            qp.lb,
-            qp.ub,
-            eq_blocks=qp.eq_blocks,
-            ineq_blocks=qp.ineq_blocks,
-            box_name=qp.box_name,
-            metadata=replace(qp.metadata, problem_id=f"fault-{i}"),
-        )
-        for i, qp in enumerate(chosen)
-    ]
+    return faulty.fault_problems([qp for qp in default_suite if qp.metadata.scenario == "ch4-single-obstacle"])
 
 
 def _run(problems, solver, tmp_path, in_process=False):

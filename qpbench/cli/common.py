@@ -190,6 +190,37 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def check_engine(args: argparse.Namespace) -> None:
+    """Refuse ``--workers``/``--scheduler``/``--in-process`` together, and more workers than cores.
+
+    Raises
+    ------
+    QPBenchError
+        Naming the options that conflict, or the number of cores.
+    """
+    import os
+
+    from ..exceptions import QPBenchError
+
+    chosen = [
+        flag
+        for flag, value in (
+            ("--in-process", args.in_process),
+            ("--workers", args.workers),
+            ("--scheduler", args.scheduler),
+        )
+        if value
+    ]
+    if len(chosen) > 1:
+        raise QPBenchError(f"{' and '.join(chosen)} exclude each other: solve in one place")
+    cores = os.cpu_count() or 1
+    if args.workers and args.workers > cores:
+        raise QPBenchError(
+            f"--workers {args.workers}: this machine has {cores} cores, and a time is honest only "
+            "with at most one busy worker per core"
+        )
+
+
 def profile_from_args(args: argparse.Namespace, name: str):
     """The profile ``name`` with ``--absolute`` and ``--time-limit`` applied."""
     from ..tolerances import get_profile

@@ -13,7 +13,9 @@ from .common import (
     add_execution_options,
     add_repeats_option,
     add_selection_options,
+    check_engine,
     load_problems,
+    positive_int,
     selected_problems,
     writable_dir,
 )
@@ -131,7 +133,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     for name in solvers:
         get_solver(name)  # unknown names fail here, before any work
     profiles = [get_profile(name, absolute=args.absolute).name for name in unique(args.profile or list(PROFILES))]
-    config = RunConfig(solvers, tuple(profiles), args.repeats, in_process=args.in_process, time_limit=args.time_limit)
+    check_engine(args)
+    config = RunConfig(
+        solvers,
+        tuple(profiles),
+        args.repeats,
+        in_process=args.in_process,
+        time_limit=args.time_limit,
+        workers=args.workers,
+        scheduler=args.scheduler,
+    )
     start = time.perf_counter()
     problems, invalid = selected_problems(args)
     try:
@@ -147,7 +158,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     environment = json.loads((path.parent / "environment.json").read_text())
     markdown = render_markdown(frame, environment, elapsed, invalid)
     write_atomically(path.parent / "summary.md", lambda temporary: Path(temporary).write_text(markdown))
-    print(terminal_table(summarize(frame), full=str(path.parent / "summary.md")))
+    summary = summarize(frame)
+    shown = {
+        "solver": "solver",
+        "profile": "profile",
+        "success_%": "success %",
+        "correct": "correct",
+        "wrong": "wrong",
+        "no_answer": "no answer",
+        "unsupported": "unsupp.",
+        "median_time_us": "median us",
+    }
+    table = summary[[c for c in shown if c in summary]].rename(columns=shown)
+    print(terminal_table(table, full=str(path.parent / "summary.md")))
     print(
         f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
         f"wrote {path}, {path.parent / 'summary.md'}"
@@ -215,6 +238,17 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     add_repeats_option(p)
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     add_execution_options(p)
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        metavar="N",
+        help="solve on a local Dask cluster of N single-threaded worker processes (at most one per core)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="solve on the Dask cluster of this scheduler (tcp://host:8786); see the README",
+    )
 
     p = add_command(
         sub,

@@ -1,0 +1,165 @@
+"""Solves on a Dask cluster: ``qpbench run --workers N`` (a local cluster) or ``--scheduler ADDRESS``.
+
+One task per (solver, problem): every profile of the problem asked of that solver, each timed
+as :func:`~qpbench.execution.time_solve` times it (a warm-up, then the repeats), in a worker
+process that runs one task at a time with one BLAS/OpenMP thread, so that a time measured on a
+cluster is a time measured alone on a core. The results come back to this process, which
+certifies them and writes the journal as for any other executor; a resumed run works the same
+whichever executor ran the tasks.
+
+A misbehaving solver costs its own results, as in :class:`~qpbench.execution.IsolatedExecutor`:
+
+- a task that runs past its hard limit (its profiles' ``(1 + repeats) * time_limit`` plus
+  :data:`~qpbench.execution.GRACE`) becomes ``timeout`` results, and the worker running it is
+  restarted (Dask's nanny starts a fresh one);
+- a task whose worker dies (a segfault, ``os._exit``) becomes ``crashed`` results: with
+  ``allowed-failures = 0`` Dask reports it instead of retrying it on another worker.
+
+Scheduling, worker restarts and the cluster itself are Dask's; nothing here re-implements them.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+import uuid
+from collections.abc import Iterator
+
+from .exceptions import QPBenchError
+from .execution import GRACE, failed, time_solve
+from .result import SolveResult, SolveStatus
+from .solvers import Solver
+from .tolerances import Profile
+
+Item = tuple  # (QP, Profile), as in qpbench.execution
+
+#: Environment of every worker process: one thread for every numerical library.
+SINGLE_THREAD = {
+    name: "1"
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS", "BLIS_NUM_THREADS")
+}
+#: Dask settings of a qpbench run: no retry of a task whose worker died (that is the result),
+#: and no task queued on a worker behind a running one (a restart costs only the overdue task).
+DASK_CONFIG = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+#: Seconds between two looks at an overdue task.
+POLL = 0.2
+
+
+def solve_problem(solver: Solver, qp, profiles: list[Profile], repeats: int) -> tuple[str, list[tuple[dict, list]]]:
+    """In a worker: :func:`time_solve` of ``qp`` at each profile; the host and each result's fields."""
+    host = socket.gethostname()
+    outcomes = []
+    for profile in profiles:
+        result, times = time_solve(solver, qp, profile, repeats)
+        fields = {k: v for k, v in result.__dict__.items() if k != "problem"}
+        fields["extras"] = {**fields["extras"], "host": host}
+        outcomes.append((fields, times))
+    return host, outcomes
+
+
+class DaskExecutor:
+    """Solves on a Dask cluster (module docstring): a local one of ``workers`` processes, or the
+    scheduler at ``scheduler``."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
+        import dask
+        from distributed import Client, LocalCluster
+
+        dask.config.set(DASK_CONFIG)
+        self._cluster = None
+        if scheduler:
+            try:
+                self.client = Client(scheduler, timeout=5)
+            except (OSError, TimeoutError, ValueError) as error:
+                raise QPBenchError(
+                    f"--scheduler {scheduler}: cannot reach it ({type(error).__name__}: {error})"
+                ) from None
+        else:
+            self._cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                env=SINGLE_THREAD,
+                silence_logs=50,  # logging.CRITICAL: a worker killed on purpose is not news
+            )
+            self.client = Client(self._cluster)
+
+    @property
+    def workers(self) -> int:
+        """Worker processes of the cluster now."""
+        return len(self.client.scheduler_info()["workers"])
+
+    def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
+        """:func:`time_solve` of each ``(problem, profile)`` of ``items`` on the cluster, yielded in order."""
+        from distributed.client import FutureCancelledError
+
+        order: list[str] = []
+        groups: dict[str, tuple] = {}
+        for qp, profile in items:
+            if qp.problem_id not in groups:
+                order.append(qp.problem_id)
+                groups[qp.problem_id] = (qp, [])
+            groups[qp.problem_id][1].append(profile)
+        run = uuid.uuid4().hex[:8]
+        futures = {
+            pid: self.client.submit(
+                solve_problem, solver, qp, profiles, repeats, key=f"qpbench-{run}-{solver.name}-{pid}"
+            )
+            for pid, (qp, profiles) in groups.items()
+        }
+        for pid in order:
+            qp, profiles = groups[pid]
+            limit = sum((1 + max(repeats, 1)) * p.time_limit for p in profiles) + GRACE
+            future = futures[pid]
+            status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker restarted"
+            outcomes = None
+            try:
+                if self._finished(future, limit):
+                    outcomes = future.result()[1]
+            except FutureCancelledError:
+                status, reason = SolveStatus.CRASHED, "the task was cancelled"
+            except Exception as error:  # noqa: BLE001 - a worker's death or the solver's unpicklable state
+                status, reason = SolveStatus.CRASHED, _describe(error)
+            if outcomes is not None:
+                for fields, times in outcomes:
+                    yield SolveResult(problem=qp, **fields), times
+                continue
+            for profile in profiles:
+                result = failed(solver, qp, profile, status, reason)
+                result.wall_time = limit if status is SolveStatus.TIMEOUT else float("nan")
+                yield result, [result.wall_time]
+
+    def _finished(self, future, limit: float) -> bool:
+        """Whether ``future`` finished within ``limit`` seconds of a worker starting it; if not,
+        the task is cancelled and its worker restarted."""
+        from distributed import wait
+
+        started = None
+        while True:
+            try:
+                wait([future], timeout=POLL)  # returns as soon as it is done
+                return True
+            except TimeoutError:
+                pass
+            worker = next((w for w, keys in self.client.processing().items() if future.key in keys), None)
+            if worker is not None and started is None:
+                started = time.perf_counter()
+            if worker is not None and started is not None and time.perf_counter() - started > limit:
+                future.cancel()
+                self.client.restart_workers([worker], raise_for_error=False)
+                return False
+
+    def close(self) -> None:
+        """Close the client, and the local cluster if this executor started one."""
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _describe(error: BaseException) -> str:
+    """What ended a task: ``KilledWorker`` (its worker died) or the exception it raised."""
+    if type(error).__name__ == "KilledWorker":
+        return "worker died (Dask KilledWorker): the solver ended its process"
+    return f"{type(error).__name__}: {error}"

@@ -1,0 +1,91 @@
+"""Runs on a real Dask LocalCluster (2 workers): the serial run's answers, a misbehaving solver
+costing only its own results, the journal shared with serial runs, and bad engine options."""
+
+from __future__ import annotations
+
+import faulty_solvers as faulty
+import pytest
+
+from qpbench.cli import main
+from qpbench.qp import QP
+from qpbench.reference import compute_reference
+from qpbench.runner import RunConfig, run
+
+COMPARED = ["problem", "solver", "profile", "status", "certified", "reference_status"]
+
+
+@pytest.fixture(scope="module")
+def problems(default_suite) -> list[QP]:
+    """Five problems of chapters 2 and 4 (an infeasible one among them)."""
+    chosen = [qp for qp in default_suite if qp.metadata.chapter == 2][:2]
+    chosen += [qp for qp in default_suite if qp.metadata.chapter == 4][:3]
+    return chosen
+
+
+def _frame(problems, tmp_path, **engine):
+    config = RunConfig(("daqp", "rnn-generic"), ("low", "mid"), repeats=1, **engine)
+    return run(problems, config, tmp_path, progress=False).frame().sort_values(COMPARED[:3]).reset_index(drop=True)
+
+
+def test_a_distributed_run_gives_the_serial_answers(problems, tmp_path):
+    serial = _frame(problems, tmp_path / "serial", in_process=True)
+    distributed = _frame(problems, tmp_path / "dask", workers=2)
+    assert distributed[COMPARED].equals(serial[COMPARED])
+    assert (distributed["objective"].round(9).fillna(0) == serial["objective"].round(9).fillna(0)).all()
+    assert distributed["host"].notna().all() and set(distributed["host"]) == set(serial["host"])
+
+
+def test_the_journal_is_the_same_whichever_engine_ran(problems, tmp_path):
+    first = _frame(problems[:3], tmp_path, workers=2)
+    resumed = _frame(problems, tmp_path, in_process=True)  # the first three problems are not redone
+    again = resumed[resumed["problem"].isin(first["problem"])].reset_index(drop=True)
+    assert again["wall_time"].equals(first["wall_time"])
+    assert len(resumed) == 2 * 2 * len(problems)
+
+
+@pytest.mark.parametrize(
+    "cls, status, reason",
+    [
+        (faulty.SleepsForever, "timeout", "worker restarted"),
+        (faulty.Segfaults, "crashed", "worker died"),
+        (faulty.Raises, "solver_error", "RuntimeError: solver bug"),
+    ],
+    ids=["sleeps", "segfaults", "raises"],
+)
+def test_a_faulty_solver_on_the_cluster_costs_its_own_results(problems, tmp_path, cls, status, reason):
+    solver = cls()
+    config = RunConfig((solver.name, "daqp"), ("mid",), repeats=1, time_limit=0.5, workers=2)
+    feasible = [qp for qp in problems if compute_reference(qp).certified]
+    frame = run(
+        faulty.fault_problems(feasible, 2), config, tmp_path, progress=False, solvers={solver.name: solver}
+    ).frame()
+    mine, daqp = frame[frame["solver"] == solver.name], frame[frame["solver"] == "daqp"]
+    assert list(mine["status"]) == [status] * 2
+    assert mine["reason"].str.contains(reason, regex=False).all(), list(mine["reason"])
+    assert len(daqp) == 2 and daqp["certified"].all()  # the run went on, on restarted workers
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--workers", "4096"], "cores, and a time is honest only with at most one busy worker per core"),
+        (["--workers", "2", "--in-process"], "--in-process and --workers exclude each other"),
+        (["--workers", "0"], "expected a positive integer"),
+        (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9: cannot reach it"),
+    ],
+    ids=["more-than-cores", "two-engines", "zero", "unreachable"],
+)
+def test_bad_engine_options_are_one_error_line(tmp_path, capsys, options, message, default_suite):
+    with pytest.raises(SystemExit) if "0" in options else _no_exit():
+        status = main(["run", "--solver", "daqp", "--chapter", "2", "--out", str(tmp_path), "-q", *options])
+        assert status == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "results.parquet").exists()
+
+
+class _no_exit:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
