@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Literal
 
@@ -358,6 +358,24 @@ class QP:
                 digest.update(np.ascontiguousarray(value).tobytes())
         digest.update(repr((self.eq_blocks, self.ineq_blocks, self.box_name)).encode())
         return digest.hexdigest()[:16]
+
+    def with_metadata(self, **changes: object) -> QP:
+        """The same problem with some fields of its metadata changed (``problem_id="..."``)."""
+        return QP(
+            self.P,
+            self.q,
+            self.G,
+            self.h,
+            self.A,
+            self.b,
+            self.lb,
+            self.ub,
+            eq_blocks=self.eq_blocks,
+            ineq_blocks=self.ineq_blocks,
+            box_name=self.box_name,
+            box_equation=self.box_equation,
+            metadata=replace(self.metadata, **changes),  # type: ignore[arg-type]
+        )
 
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """Return the same QP as a :class:`qpsolvers.Problem` (dense, writable copies of the arrays)."""

@@ -10,7 +10,6 @@ import ctypes
 import os
 import sys
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -117,20 +116,4 @@ class Chatty(Faulty):
 
 def fault_problems(problems: list[QP], count: int = 3) -> list[QP]:
     """The first ``count`` of ``problems`` renamed ``fault-0``, ``fault-1``, ...: apart from the suite's rows."""
-    return [
-        QP(
-            qp.P,
-            qp.q,
-            qp.G,
-            qp.h,
-            qp.A,
-            qp.b,
-            qp.lb,
-            qp.ub,
-            eq_blocks=qp.eq_blocks,
-            ineq_blocks=qp.ineq_blocks,
-            box_name=qp.box_name,
-            metadata=replace(qp.metadata, problem_id=f"fault-{i}"),
-        )
-        for i, qp in enumerate(problems[:count])
-    ]
+    return [qp.with_metadata(problem_id=f"fault-{i}") for i, qp in enumerate(problems[:count])]

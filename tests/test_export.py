@@ -85,29 +85,13 @@ def test_reading_a_parquet_that_is_not_a_problem_list_fails_clearly(tmp_path):
 
 
 def test_hostile_problem_ids_and_suite_names_stay_inside_out(tmp_path, sample, monkeypatch):
-    from dataclasses import replace
-
     from qpbench.export import export_suite
-    from qpbench.qp import QP
-
-    def renamed(qp, problem_id):
-        return QP(
-            qp.P,
-            qp.q,
-            qp.G,
-            qp.h,
-            qp.A,
-            qp.b,
-            qp.lb,
-            qp.ub,
-            eq_blocks=qp.eq_blocks,
-            ineq_blocks=qp.ineq_blocks,
-            box_name=qp.box_name,
-            metadata=replace(qp.metadata, problem_id=problem_id),
-        )
 
     out = tmp_path / "out"
-    hostile = [renamed(sample[0], "../escaped"), renamed(sample[1], str(tmp_path / "absolute"))]
+    hostile = [
+        sample[0].with_metadata(problem_id="../escaped"),
+        sample[1].with_metadata(problem_id=str(tmp_path / "absolute")),
+    ]
     for fmt in ("npz", "mat"):
         files = export_suite(hostile, fmt, out)
         assert all(path.resolve().parent == out.resolve() for path in files)

@@ -69,3 +69,12 @@ def test_to_qpsolvers_solves_the_same_problem(small_qp):
     solution = qpsolvers.solve_problem(problem, solver="quadprog")
     assert solution.found
     assert np.allclose(problem.P, small_qp.P) and np.allclose(problem.A, small_qp.A)
+
+
+def test_with_metadata_is_the_same_problem_under_another_id(small_qp):
+    renamed = small_qp.with_metadata(problem_id="renamed", chapter=4)
+    assert renamed.problem_id == "renamed" and renamed.metadata.chapter == 4
+    assert small_qp.problem_id == "small"  # the original is untouched (immutable)
+    assert [b.name for b in renamed.blocks] == [b.name for b in small_qp.blocks]
+    for name in ("P", "q", "G", "h", "A", "b", "lb", "ub"):
+        assert np.array_equal(getattr(renamed, name), getattr(small_qp, name))
