@@ -58,11 +58,13 @@ def test_run_writes_results_summary_and_resumes(capsys, suite_dir, tmp_path):
     ]
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert "success_%" in printed and "sgm_time" in printed
+    assert "success %" in printed and "median us" in printed  # the terminal's table: what matters, in 100 columns
+    assert max(len(line) for line in printed.splitlines() if line.startswith("|")) <= 100
     frame = load_results(out_dir)
     assert len(frame) == 4 and set(frame["solver"]) == {"daqp", "osqp"}
     summary = (out_dir / "summary.md").read_text()
     assert "# qpbench run summary" in summary and "Solved but not certified" in summary
+    assert "success_%" in summary and "sgm_time" in summary  # the full table
     assert main(args) == 0  # resumed: nothing left to do, same results
     assert len(load_results(out_dir)) == 4
 
