@@ -27,12 +27,11 @@ import uuid
 from collections.abc import Iterator
 
 from .exceptions import QPBenchError
-from .execution import GRACE, failed, time_solve
+from .execution import GRACE, Item, failed, time_solve
+from .qp import QP
 from .result import SolveResult, SolveStatus
 from .solvers import Solver
 from .tolerances import Profile
-
-Item = tuple  # (QP, Profile), as in qpbench.execution
 
 #: Environment of every worker process: one thread for every numerical library.
 SINGLE_THREAD = {
@@ -46,7 +45,9 @@ DASK_CONFIG = {"distributed.scheduler.allowed-failures": 0, "distributed.schedul
 POLL = 0.2
 
 
-def solve_problem(solver: Solver, qp, profiles: list[Profile], repeats: int) -> tuple[str, list[tuple[dict, list]]]:
+def solve_problem(
+    solver: Solver, qp: QP, profiles: list[Profile], repeats: int
+) -> tuple[str, list[tuple[dict, list[float]]]]:
     """In a worker: :func:`time_solve` of ``qp`` at each profile; the host and each result's fields."""
     host = socket.gethostname()
     outcomes = []
@@ -96,7 +97,7 @@ class DaskExecutor:
         from distributed.client import FutureCancelledError
 
         order: list[str] = []
-        groups: dict[str, tuple] = {}
+        groups: dict[str, tuple[QP, list[Profile]]] = {}
         for qp, profile in items:
             if qp.problem_id not in groups:
                 order.append(qp.problem_id)
