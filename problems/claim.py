@@ -69,6 +69,12 @@ def metric(scenario: str, name: str) -> Callable[[dict], float]:
     return measure
 
 
+def limit_violation(scenario: str) -> Callable[[dict], float]:
+    """The largest joint-angle (rad) or joint-velocity (rad/s) limit violation of ``scenario``'s run."""
+    angle, velocity = metric(scenario, "theta_limit_violation"), metric(scenario, "dtheta_limit_violation")
+    return lambda runs: max(angle(runs), velocity(runs))
+
+
 def steady(scenario: str, measure_name: str, after: float = STEADY_AFTER) -> Callable[[dict], float]:
     """Largest value of a per-tick measure after the steady time (default t > 5 s)."""
 

@@ -41,6 +41,7 @@ from ..chapter import Chapter
 from ..claim import (
     Claim,
     final,
+    limit_violation,
     metric,
     near,
     settling_time,
@@ -259,10 +260,7 @@ CLAIMS: tuple[Claim, ...] = (
         "largest angle or velocity limit violation (rad, rad/s)",
         "0",
         ("ch3-fixed-points",),
-        lambda runs: max(
-            metric("ch3-fixed-points", "theta_limit_violation")(runs),
-            metric("ch3-fixed-points", "dtheta_limit_violation")(runs),
-        ),
+        limit_violation("ch3-fixed-points"),
         lambda v: v <= 1e-9,
     ),
     Claim(
@@ -319,10 +317,7 @@ CLAIMS: tuple[Claim, ...] = (
         "largest angle or velocity limit violation (rad, rad/s)",
         "0",
         ("ch3-comparison",),
-        lambda runs: max(
-            metric("ch3-comparison", "theta_limit_violation")(runs),
-            metric("ch3-comparison", "dtheta_limit_violation")(runs),
-        ),
+        limit_violation("ch3-comparison"),
         lambda v: v <= 1e-9,
     ),
 )
