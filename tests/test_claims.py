@@ -65,3 +65,10 @@ def test_each_chapter_owns_its_claims_and_their_scenarios():
         for claim in chapter.claims:
             assert claim.key.startswith(f"ch{chapter.number}-")
             assert set(claim.scenarios) <= set(chapter.scenarios), claim.key  # one chapter file holds it all
+
+
+def test_an_unknown_claim_is_one_error_line(capsys):
+    from qpbench.cli import main
+
+    assert main(["claims", "--claim", "ch9-nothing", "-q"]) == 2
+    assert "unknown claim(s) ['ch9-nothing'], expected some of ['ch1-error'" in capsys.readouterr().err

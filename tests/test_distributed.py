@@ -72,8 +72,9 @@ def test_a_faulty_solver_on_the_cluster_costs_its_own_results(problems, tmp_path
         (["--workers", "2", "--in-process"], "--in-process and --workers exclude each other"),
         (["--workers", "0"], "expected a positive integer"),
         (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9: cannot reach it"),
+        (["--scheduler", "not-an-address"], "--scheduler not-an-address: cannot reach it"),
     ],
-    ids=["more-than-cores", "two-engines", "zero", "unreachable"],
+    ids=["more-than-cores", "two-engines", "zero", "unreachable", "malformed"],
 )
 def test_bad_engine_options_are_one_error_line(tmp_path, capsys, options, message, default_suite):
     with pytest.raises(SystemExit) if "0" in options else _no_exit():
