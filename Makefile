@@ -5,8 +5,9 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= results/default
 REPORT ?= results/report
+STUDIES ?= results/studies
 
-.PHONY: run test clean
+.PHONY: run test studies clean
 
 $(BIN)/.installed: pyproject.toml
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python >= 3.11 needed; set PYTHON=...)"; exit 1; }
@@ -22,6 +23,11 @@ run: $(BIN)/.installed
 	$(BIN)/qpbench claims --out $(OUT)
 	$(BIN)/qpbench errata --demo all --fast --out $(OUT)
 	$(BIN)/qpbench report $(OUT) --out $(REPORT)
+
+# The shipped studies (studies/*.toml) on a local Dask cluster, then the report with them.
+studies: $(BIN)/.installed
+	for study in studies/*.toml; do $(BIN)/qpbench sweep $$study --out $(STUDIES) || exit 1; done
+	$(BIN)/qpbench report $$(ls -d $(OUT) 2>/dev/null) $(STUDIES) --out $(REPORT)
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -n 2

@@ -16,7 +16,7 @@ from qpbench.reference import compute_reference
 from qpbench.rnn.batch import solve_batch
 from qpbench.rnn.tracking import TrackingRNN
 from qpbench.rnn.variants import VARIANTS
-from qpbench.solvers import get_solver
+from qpbench.solvers import Solver, get_solver
 from qpbench.tolerances import PROFILES
 
 from .chapters import CHAPTERS
@@ -32,7 +32,15 @@ BENCH_FILES = {
         "bench-cold.csv",
     ),
     "batch": ("Batch mode on chapter 4 (one compiled call for the largest same-shape group)", "bench-batch.csv"),
-    "loops": ("Closed loop with the chapter's RNN tracking (simulated seconds per wall second)", "bench-loops.csv"),
+    "loops": (
+        "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
+        "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
+        "bench-loops.csv",
+    ),
+    "sweep": (
+        "A chapter-4 sweep in this process and on 1 and 2 Dask workers (episodes per second)",
+        "bench-sweep.csv",
+    ),
 }
 
 
@@ -98,7 +106,8 @@ def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, f
 
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
-    """Real-time factor (simulated s per wall s) of every scenario with its chapter's network in the loop.
+    """Real-time factor (simulated s per wall s) of every scenario with DAQP and with its chapter's
+    network in the loop, and the cost of a tick outside the solver (us).
 
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
@@ -107,18 +116,36 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
         scenario = make() if duration is None else make(duration=min(duration, make().duration))
         if scenario.controller:
             continue
-        variant = chapter.loop_network
-        start = time.perf_counter()
-        trajectory = simulate(scenario, TrackingRNN(variant, eps=scenario.eps), PROFILES["mid"])
-        elapsed = time.perf_counter() - start
-        rows.append(
-            {
-                "scenario": name,
-                "solver": f"{variant}-tracking",
-                "simulated_s": scenario.duration,
-                "wall_s": elapsed,
-                "real_time_factor": scenario.duration / elapsed,
-                "failed_ticks": trajectory.failures,
-            }
-        )
+        row: dict[str, object] = {"scenario": name, "network": chapter.loop_network, "simulated_s": scenario.duration}
+        for label, solver in (
+            ("daqp", get_solver("daqp")),
+            ("network", TrackingRNN(chapter.loop_network, scenario.eps)),
+        ):
+            watch = _Stopwatch(solver)
+            start = time.perf_counter()
+            trajectory = simulate(scenario, watch, PROFILES["mid"])
+            elapsed = time.perf_counter() - start
+            ticks = len(trajectory.t)
+            row[f"real_time_factor_{label}"] = scenario.duration / elapsed
+            row[f"outside_solver_us_{label}"] = 1e6 * (elapsed - watch.seconds) / ticks
+            row[f"failed_ticks_{label}"] = trajectory.failures
+        rows.append(row)
     return pd.DataFrame(rows)
+
+
+class _Stopwatch(Solver):
+    """``solver``, with the wall time spent in its :meth:`solve` calls summed (``seconds``)."""
+
+    def __init__(self, solver: Solver) -> None:
+        self.solver, self.seconds = solver, 0.0
+        self.name, self.version = solver.name, solver.version
+
+    def start_episode(self, dt: float) -> None:
+        self.solver.start_episode(dt)
+
+    def solve(self, qp: QP, profile):
+        start = time.perf_counter()
+        try:
+            return self.solver.solve(qp, profile)
+        finally:
+            self.seconds += time.perf_counter() - start

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from dataclasses import dataclass, field
 
@@ -12,7 +13,7 @@ from qpbench.capture import captured_output
 from qpbench.certificate import compute_certificate
 from qpbench.exceptions import ScenarioError
 from qpbench.progress import progress_bar
-from qpbench.qp import QP
+from qpbench.qp import QP, same_layout
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
 from qpbench.solvers import Solver, get_solver
@@ -106,6 +107,9 @@ def simulate(
     the same solver): the joint velocity inside the inequalities and box that comes closest to
     the task velocity. If that fails too, the arm holds still (zero velocity). ``progress``
     draws a bar over the ticks (on a terminal).
+
+    The first tick's QP is validated in full; the next ones are built in
+    :func:`~qpbench.qp.same_layout` (shapes not checked again, values still are).
     """
     steps = int(round(scenario.duration / scenario.dt))
     if not 1 <= steps <= MAX_TICKS:
@@ -118,11 +122,15 @@ def simulate(
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
     measures: dict[str, list[float]] = {}
     harvested = []
+    # The first tick's QP is checked in full; the next ones have its layout, and only their values are.
+    layout: contextlib.AbstractContextManager = contextlib.nullcontext()
     with captured_output(stderr=False) as output:  # what solvers print (HiGHS's banner); bars stay
         solver.start_episode(scenario.dt)
         for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
             problem_id = f"{scenario.name}-t{t:06.3f}"
-            qp = scenario.build_qp(state, t, problem_id)
+            with layout:
+                qp = scenario.build_qp(state, t, problem_id)
+            layout = same_layout()
             result = solver.solve(qp, profile)
             u = result.x if result.found and result.x is not None else _fallback(qp, solver, profile)
             if harvest_every and tick % harvest_every == 0:

@@ -20,11 +20,13 @@ Scheduling, worker restarts and the cluster itself are Dask's; nothing here re-i
 
 from __future__ import annotations
 
+import logging
 import os
 import socket
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from typing import cast
 
 from .exceptions import QPBenchError
 from .execution import GRACE, Item, failed, time_solve
@@ -32,6 +34,8 @@ from .qp import QP
 from .result import SolveResult, SolveStatus
 from .solvers import Solver
 from .tolerances import Profile
+
+log = logging.getLogger(__name__)
 
 #: Environment of every worker process: one thread for every numerical library.
 SINGLE_THREAD = {
@@ -41,6 +45,8 @@ SINGLE_THREAD = {
 #: Dask settings of a qpbench run: no retry of a task whose worker died (that is the result),
 #: and no task queued on a worker behind a running one (a restart costs only the overdue task).
 DASK_CONFIG = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+#: One task of :meth:`DaskExecutor.map`: a key (unique in the call), the arguments, the hard limit (s).
+Task = tuple[str, tuple, float]
 #: Seconds between two looks at an overdue task.
 POLL = 0.2
 
@@ -68,6 +74,9 @@ class DaskExecutor:
         from distributed import Client, LocalCluster
 
         dask.config.set(DASK_CONFIG)
+        if not log.isEnabledFor(logging.DEBUG):  # Dask's own news (scheduler start, workers) only at -vv
+            for name in ("distributed", "bokeh", "tornado"):
+                logging.getLogger(name).setLevel(logging.ERROR)
         self._cluster = None
         if scheduler:
             try:
@@ -81,49 +90,63 @@ class DaskExecutor:
                 n_workers=workers or os.cpu_count() or 1,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # a free port: two clusters on one machine do not collide
                 env=SINGLE_THREAD,
                 silence_logs=50,  # logging.CRITICAL: a worker killed on purpose is not news
             )
             self.client = Client(self._cluster)
+        log.info("Dask cluster: %s (dashboard %s)", self.client.scheduler.address, self.client.dashboard_link)
 
     @property
     def workers(self) -> int:
         """Worker processes of the cluster now."""
         return len(self.client.scheduler_info()["workers"])
 
-    def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
-        """:func:`time_solve` of each ``(problem, profile)`` of ``items`` on the cluster, yielded in order."""
+    def map(self, function: Callable, tasks: Sequence[Task]) -> Iterator[tuple[str, object, SolveStatus, str]]:
+        """Run ``function(*args)`` for each ``(key, args, limit)`` of ``tasks``; yield, in order,
+        ``(key, value, status, reason)``.
+
+        ``status`` is ``solved`` with the value returned, ``timeout`` when the task ran past
+        ``limit`` seconds on its worker (the worker is restarted), ``crashed`` when its worker died
+        or the function raised (the reason says which); ``value`` is then None. All tasks are
+        submitted at once; Dask schedules them.
+        """
         from distributed.client import FutureCancelledError
 
-        order: list[str] = []
-        groups: dict[str, tuple[QP, list[Profile]]] = {}
-        for qp, profile in items:
-            if qp.problem_id not in groups:
-                order.append(qp.problem_id)
-                groups[qp.problem_id] = (qp, [])
-            groups[qp.problem_id][1].append(profile)
         run = uuid.uuid4().hex[:8]
-        futures = {
-            pid: self.client.submit(
-                solve_problem, solver, qp, profiles, repeats, key=f"qpbench-{run}-{solver.name}-{pid}"
-            )
-            for pid, (qp, profiles) in groups.items()
-        }
-        for pid in order:
-            qp, profiles = groups[pid]
-            limit = sum((1 + max(repeats, 1)) * p.time_limit for p in profiles) + GRACE
-            future = futures[pid]
-            status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker restarted"
-            outcomes = None
+        futures = [
+            (key, self.client.submit(function, *args, key=f"qpbench-{run}-{key}", pure=False), limit)
+            for key, args, limit in tasks
+        ]
+        for key, future, limit in futures:
             try:
                 if self._finished(future, limit):
-                    outcomes = future.result()[1]
+                    yield key, future.result(), SolveStatus.SOLVED, ""
+                else:
+                    reason = f"no answer within the hard limit of {limit:.3g} s: worker restarted"
+                    yield key, None, SolveStatus.TIMEOUT, reason
             except FutureCancelledError:
-                status, reason = SolveStatus.CRASHED, "the task was cancelled"
-            except Exception as error:  # noqa: BLE001 - a worker's death or the solver's unpicklable state
-                status, reason = SolveStatus.CRASHED, _describe(error)
-            if outcomes is not None:
+                yield key, None, SolveStatus.CRASHED, "the task was cancelled"
+            except Exception as error:  # noqa: BLE001 - a worker's death, or what the task raised
+                yield key, None, SolveStatus.CRASHED, _describe(error)
+
+    def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
+        """:func:`time_solve` of each ``(problem, profile)`` of ``items`` on the cluster, yielded in order."""
+        groups: dict[str, tuple[QP, list[Profile]]] = {}
+        for qp, profile in items:
+            groups.setdefault(qp.problem_id, (qp, []))[1].append(profile)
+        limits = [
+            sum((1 + max(repeats, 1)) * p.time_limit for p in profiles) + GRACE for _, profiles in groups.values()
+        ]
+        tasks = [
+            (f"{solver.name}-{pid}", (solver, qp, profiles, repeats), limit)
+            for (pid, (qp, profiles)), limit in zip(groups.items(), limits)
+        ]
+        for (qp, profiles), limit, (_, value, status, reason) in zip(
+            groups.values(), limits, self.map(solve_problem, tasks)
+        ):
+            if value is not None:
+                _, outcomes = cast(tuple[str, list[tuple[dict, list[float]]]], value)  # solve_problem's return
                 for fields, times in outcomes:
                     yield SolveResult(problem=qp, **fields), times
                 continue

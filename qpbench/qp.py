@@ -18,7 +18,9 @@ certificate and the next solver see.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Literal
@@ -28,9 +30,24 @@ import qpsolvers
 
 from .exceptions import ProblemError
 from .tolerances import CHECKS
-from .validation import as_matrix, as_vector, check_bounds, check_finite
+from .validation import MAX_MAGNITUDE, as_matrix, as_vector, check_bounds, check_finite
 
 BlockKind = Literal["eq", "ineq"]
+
+_SAME_LAYOUT: ContextVar[bool] = ContextVar("qpbench_same_layout", default=False)
+
+
+@contextmanager
+def same_layout() -> Iterator[None]:
+    """Build QPs of an already validated layout: inside the block, :meth:`QP.from_blocks` does not
+    re-check shapes and block layout (a closed loop validates its first tick's QP, then builds the
+    same structure every tick). Values are still checked: a NaN, an infinity or a crossed box
+    goes through the full checks and raises their :class:`~qpbench.exceptions.ProblemError`."""
+    token = _SAME_LAYOUT.set(True)
+    try:
+        yield
+    finally:
+        _SAME_LAYOUT.reset(token)
 
 
 @dataclass(frozen=True)
@@ -185,6 +202,16 @@ class QP:
         box_equation: str = "",
         metadata: Metadata | None = None,
     ) -> None:
+        if (
+            _SAME_LAYOUT.get()
+            and eq_blocks is not None
+            and ineq_blocks is not None
+            and _plain_values(P, q, G, h, A, b, lb, ub)
+        ):
+            self._set_fields(
+                P, q, G, h, A, b, lb, ub, tuple(eq_blocks), tuple(ineq_blocks), box_name, box_equation, metadata
+            )
+            return
         q = as_vector(q, "q")
         n = q.shape[0]
         if n == 0:
@@ -196,8 +223,13 @@ class QP:
             if value is not None:
                 check_finite(value, name)
         lb, ub = _box(lb, ub, n)
+        eq_blocks, ineq_blocks = _blocks(eq_blocks, "eq", A), _blocks(ineq_blocks, "ineq", G)
+        self._set_fields(P, q, G, h, A, b, lb, ub, eq_blocks, ineq_blocks, box_name, box_equation, metadata)
+
+    def _set_fields(self, P, q, G, h, A, b, lb, ub, eq_blocks, ineq_blocks, box_name, box_equation, metadata) -> None:
+        """Store the checked fields: ``P`` symmetrized, every array a read-only copy."""
         fields = {
-            "P_asymmetry": float(np.max(np.abs(P - P.T))),
+            "P_asymmetry": float(np.abs(P - P.T).max()),
             "P": 0.5 * (P + P.T),
             "q": q,
             "G": G,
@@ -206,8 +238,8 @@ class QP:
             "b": b,
             "lb": lb,
             "ub": ub,
-            "eq_blocks": _blocks(eq_blocks, "eq", A),
-            "ineq_blocks": _blocks(ineq_blocks, "ineq", G),
+            "eq_blocks": eq_blocks,
+            "ineq_blocks": ineq_blocks,
             "box_name": box_name,
             "box_equation": box_equation,
             "metadata": metadata if metadata is not None else Metadata(),
@@ -244,8 +276,9 @@ class QP:
     ) -> QP:
         """Stack named constraint blocks into a QP (empty blocks are kept, with zero rows)."""
         n = np.asarray(q).shape[0]
-        A, b, eq_blocks = _stack(equalities, "eq", n)
-        G, h, ineq_blocks = _stack(inequalities, "ineq", n)
+        stack = _stack_same_layout if _SAME_LAYOUT.get() else _stack
+        A, b, eq_blocks = stack(equalities, "eq", n)
+        G, h, ineq_blocks = stack(inequalities, "ineq", n)
         return cls(
             P,
             q,
@@ -442,6 +475,31 @@ def _blocks(blocks: Sequence[Block] | None, kind: BlockKind, M: np.ndarray | Non
     if start != rows:
         raise ProblemError(field_name, f"blocks cover {start} rows, the matrix has {rows}")
     return blocks
+
+
+def _plain_values(P, q, G, h, A, b, lb, ub) -> bool:
+    """Whether the arrays of a same-layout build need none of the value checks: finite entries
+    within :data:`~qpbench.validation.MAX_MAGNITUDE`, a box without NaN and not crossed."""
+    for value in (P, q, G, h, A, b):
+        if value is not None and not np.abs(value).max(initial=0.0) <= MAX_MAGNITUDE:
+            return False
+    if lb is None or ub is None:
+        return lb is None and ub is None
+    return bool((lb <= ub).all() and (lb < np.inf).all() and (ub > -np.inf).all())
+
+
+def _stack_same_layout(constraints: Sequence[Constraint], kind: BlockKind, n: int):
+    """:func:`_stack` for a layout already validated (:func:`same_layout`): no shape checks."""
+    blocks, start = [], 0
+    for c in constraints:
+        rows = np.size(c.v)
+        blocks.append(Block(c.name, kind, start, start + rows, c.equation))
+        start += rows
+    if start == 0:
+        return None, None, tuple(blocks)
+    M = np.vstack([np.reshape(c.M, (-1, n)) for c in constraints])
+    v = np.concatenate([np.atleast_1d(c.v) for c in constraints]).astype(float, copy=False)
+    return M, v, tuple(blocks)
 
 
 def _stack(constraints: Sequence[Constraint], kind: BlockKind, n: int):

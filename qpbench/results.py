@@ -60,14 +60,22 @@ def locked(out_dir: str | Path) -> Iterator[Path]:
 
 
 class Journal:
-    """Append-only record of finished results in ``out_dir/results.jsonl``."""
+    """Append-only record of finished results in ``out_dir/results.jsonl``.
 
-    def __init__(self, out_dir: str | Path) -> None:
+    ``filename`` and ``key_fields`` serve other records (a sweep's episodes): the first three
+    key fields name a record, the others must match for it to be resumed.
+    """
+
+    def __init__(self, out_dir: str | Path, filename: str = JOURNAL, key_fields: tuple[str, ...] = KEY_FIELDS) -> None:
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        self.path = self.out_dir / JOURNAL
+        self.path = self.out_dir / filename
+        self.key_fields = key_fields
         self.rows: list[dict] = self._read()
-        self._keys = {_short_key(r): r for r in self.rows}
+        self._keys = {self._short_key(r): r for r in self.rows}
+
+    def _short_key(self, row: dict) -> tuple:
+        return tuple(row.get(field) for field in self.key_fields[:3])
 
     def _read(self) -> list[dict]:
         if not self.path.exists():
@@ -91,33 +99,36 @@ class Journal:
                 text = "".join(json.dumps(row) + "\n" for row in rows)
                 write_atomically(self.path, partial(_write_synced, text=text))
                 continue
-            if not isinstance(row, dict) or not all(isinstance(row.get(k), str) for k in KEY_FIELDS[:3]):
-                raise ResultsError(f"{self.path}: line {number} is not a qpbench result record")
+            if not isinstance(row, dict) or not all(isinstance(row.get(k), str) for k in self.key_fields[:3]):
+                raise ResultsError(
+                    f"{self.path}: line {number} is not a qpbench record (no {', '.join(self.key_fields[:3])})"
+                )
             rows.append(row)
         return rows
 
     def has(self, key: dict) -> bool:
-        """Whether the result of ``key`` (the :data:`KEY_FIELDS`) is already recorded.
+        """Whether the record of ``key`` (the key fields, :data:`KEY_FIELDS` for results) is already recorded.
 
         Raises
         ------
         ResultsError
-            If a result of the same problem, solver and profile is recorded with another problem
-            content, solver version or number of repeats: resuming would mix incomparable results.
+            If a record of the same name (for a result: problem, solver and profile) is recorded with
+            other comparable fields (problem content, solver version, repeats): resuming would mix
+            incomparable results.
         """
-        row = self._keys.get(_short_key(key))
+        row = self._keys.get(self._short_key(key))
         if row is None:
             return False
         differing = [
             f"{field} {row.get(field)!r} (asked {key[field]!r})"
-            for field in KEY_FIELDS[3:]
+            for field in self.key_fields[3:]
             if row.get(field) != key[field]
         ]
         if differing:
+            name = " / ".join(str(key[field]) for field in self.key_fields[:3])
             raise ResultsError(
-                f"{self.path}: the recorded result of {key['solver']} on {key['problem']} at {key['profile']} "
-                f"differs in {', '.join(differing)}; resume with the same suite, solver version and --repeats, "
-                "or choose another --out"
+                f"{self.path}: the recorded result of {name} differs in {', '.join(differing)}; "
+                "resume with the same inputs, solver versions and settings, or choose another --out"
             )
         return True
 
@@ -127,15 +138,11 @@ class Journal:
         with self.path.open("a") as stream:
             stream.write(json.dumps(clean) + "\n")
         self.rows.append(clean)
-        self._keys[_short_key(clean)] = clean
+        self._keys[self._short_key(clean)] = clean
 
     def frame(self) -> pd.DataFrame:
         """All recorded results as a DataFrame."""
         return pd.DataFrame(self.rows)
-
-
-def _short_key(row: dict) -> tuple:
-    return row.get("problem"), row.get("solver"), row.get("profile")
 
 
 def _write_synced(path: str, text: str) -> None:

@@ -43,6 +43,8 @@ MAX_MAGNITUDE = 1e150
 
 def check_magnitude(array: np.ndarray, field: str) -> None:
     """Raise if a finite entry of ``array`` exceeds :data:`MAX_MAGNITUDE` in magnitude."""
+    if array.size == 0 or np.abs(array).max() <= MAX_MAGNITUDE:  # the usual case, one pass
+        return
     finite = np.abs(array[np.isfinite(array)])
     if finite.size and finite.max() > MAX_MAGNITUDE:
         raise ProblemError(
@@ -54,6 +56,8 @@ def check_magnitude(array: np.ndarray, field: str) -> None:
 
 def check_finite(array: np.ndarray, field: str) -> None:
     """Raise if ``array`` holds a NaN, an infinity, or an entry beyond :data:`MAX_MAGNITUDE`."""
+    if array.size == 0 or np.abs(array).max() <= MAX_MAGNITUDE:  # NaN and inf fail this test
+        return
     if np.isnan(array).any():
         index = tuple(int(i) for i in np.argwhere(np.isnan(array))[0])
         raise ProblemError(field, f"contains NaN (first at index {index})")
@@ -65,6 +69,8 @@ def check_finite(array: np.ndarray, field: str) -> None:
 
 def check_bounds(lb: np.ndarray, ub: np.ndarray) -> None:
     """Raise if the box has NaN, ``lb = +inf``, ``ub = -inf`` or ``lb > ub``."""
+    if np.abs(lb).max() <= MAX_MAGNITUDE and np.abs(ub).max() <= MAX_MAGNITUDE and (lb <= ub).all():
+        return  # the usual case: a finite box (NaN and infinities take the checks below)
     for field, v in (("lb", lb), ("ub", ub)):
         if np.isnan(v).any():
             raise ProblemError(field, f"contains NaN at indices {np.flatnonzero(np.isnan(v)).tolist()}")

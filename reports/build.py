@@ -7,7 +7,8 @@ Each directory may hold any of these artefacts (later directories override earli
 - ``SCENARIO-SOLVER.parquet`` and ``-metrics.json``: ``qpbench simulate --out DIR``;
 - ``rnn-verdicts.parquet`` and ``rnn-curves.parquet``: ``qpbench verify-rnn --out DIR``;
 - ``errata-demos.csv``: ``qpbench errata --demo all --out DIR``;
-- ``bench-*.csv``: ``qpbench bench rnn --out DIR``.
+- ``bench-*.csv``: ``qpbench bench rnn --out DIR``;
+- ``sweeps/NAME.parquet`` and ``NAME.json``: ``qpbench sweep STUDY --out DIR``.
 
 A section whose artefact is missing says which command writes it. The summary comes first:
 correct answers per solver and per chapter (colour-coded), then one line per experiment.
@@ -30,6 +31,8 @@ from qpbench.problems.benchmark import BENCH_FILES
 from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.errata import ERRATA
 from qpbench.problems.loop_files import LoopRun, read_loops
+from qpbench.problems.study import Study
+from qpbench.problems.sweep import SWEEPS, read_sweep, summarize_sweep
 from qpbench.results import JOURNAL, PARQUET, load_results
 from qpbench.rnn.verification import summarize_verdicts
 from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, classify_answers, flagged, summarize
@@ -37,6 +40,7 @@ from qpbench.tolerances import PROFILES
 
 from .document import Figure, Formula, Section, Table, Text, write_report
 from .figures import plot_closed_loop, plot_convergence, plot_time_distributions, render_formula
+from .sweep_figures import plot_sweep
 
 #: Profile of the summary and of the time distributions.
 SUMMARY_PROFILE = "mid"
@@ -56,6 +60,7 @@ class Artefacts:
     curves: pd.DataFrame | None = None
     errata: pd.DataFrame | None = None
     bench: dict[str, pd.DataFrame] = field(default_factory=dict)
+    sweeps: dict[str, tuple[Study, pd.DataFrame]] = field(default_factory=dict)
 
 
 def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
@@ -84,6 +89,9 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
         for key, (_, name) in BENCH_FILES.items():
             if (table := _read(directory / name, pd.read_csv, None)) is not None:
                 found.bench[key] = table
+        for path in sorted((directory / SWEEPS).glob("*.parquet")):
+            study, episodes = read_sweep(path)
+            found.sweeps[study.name] = study, episodes
         if _count(found) + len(frames) == before:
             raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
     if frames:
@@ -103,7 +111,7 @@ def _read(path: Path, reader, current):
 
 def _count(found: Artefacts) -> int:
     tables = (found.claims, found.verdicts, found.curves, found.errata)
-    return len(found.loops) + len(found.bench) + sum(x is not None for x in tables)
+    return len(found.loops) + len(found.bench) + len(found.sweeps) + sum(x is not None for x in tables)
 
 
 def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tuple[Path, Path]:
@@ -120,6 +128,7 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         rnn_verdicts_section(found.verdicts),
         closed_loops_section(found.loops),
         claims_section(found.claims),
+        studies_section(found.sweeps),
         bench_section(found.bench),
         errata_section(found.errata),
     ]
@@ -186,6 +195,9 @@ def summary_section(found: Artefacts) -> Section:
         )
     if found.loops:
         lines.append(f"[Closed loops](#closed-loops): {len(found.loops)} runs read.")
+    if found.sweeps:
+        episodes = sum(len(frame) for _, frame in found.sweeps.values())
+        lines.append(f"[Studies](#studies): {len(found.sweeps)} studies, {episodes} closed-loop episodes.")
     lines.append(f"[Errata](#errata): {len(ERRATA)} equations used in another form than printed.")
     blocks += [Text(line) for line in lines]
     return Section("Summary", blocks)
@@ -461,6 +473,34 @@ def errata_section(demos: pd.DataFrame | None) -> Section:
         blocks.append(_missing("qpbench errata --demo all --fast --out DIR"))
     blocks.append(Table(rows.fillna("")))
     return Section("Errata", blocks)
+
+
+def studies_section(sweeps: dict[str, tuple[Study, pd.DataFrame]]) -> Section:
+    """Each study: what it asks, one row per scenario and solver (successes with a 95 % interval,
+    for a one-parameter grid the largest value up to which every episode succeeds), its figure."""
+    if not sweeps:
+        return Section("Studies", [_missing("qpbench sweep studies/ch4_monte_carlo.toml --out DIR")])
+    blocks: list = [
+        Text(
+            "Closed-loop episodes over a grid or random draws of scenario parameters (`qpbench sweep`). An "
+            "episode succeeds when every claim and criterion of its study holds (no failed tick when it has none)."
+        )
+    ]
+    for name, (study, frame) in sweeps.items():
+        unfinished = int((frame["status"] != "done").sum())
+        judged = ", ".join([*study.claims, *(c.text for c in study.criteria)]) or "no failed tick"
+        blocks.append(
+            Text(
+                f"`{name}`: {study.description or 'a study'}. {len(frame)} episodes"
+                f"{f' ({unfinished} did not finish)' if unfinished else ''}; judged by: {judged}."
+            )
+        )
+        summary = summarize_sweep(study, frame)
+        shade = pd.DataFrame(float("nan"), index=summary.index, columns=summary.columns)
+        shade["success_fraction"] = summary["success_fraction"]
+        blocks.append(Table(summary, f"{name}: successes per scenario and solver", shade))
+        blocks.append(Figure(f"study-{name}.png", plot_sweep(study, frame), f"{name}: {study.description}"))
+    return Section("Studies", blocks)
 
 
 def bench_section(tables: dict[str, pd.DataFrame]) -> Section:

@@ -114,6 +114,7 @@ def test_broken_plugin_is_reported_and_costs_only_itself(monkeypatch, caplog):
     monkeypatch.setattr(plugins, "_loaded", set())
     monkeypatch.setattr(plugins, "_errors", {})
     monkeypatch.setattr(logging.getLogger("qpbench"), "propagate", True)  # the CLI, run earlier, may own it
+    caplog.set_level(logging.WARNING, logger="qpbench")  # and may have set it to -q's level
     monkeypatch.setattr(plugins.metadata, "entry_points", lambda group: [_BrokenEntryPoint(), *real(group=group)])
     solvers = list_solvers()
     assert "rnn-generic" in solvers  # the working plug-in still registers

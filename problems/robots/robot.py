@@ -63,6 +63,13 @@ class Robot:
         self.data = self.model.createData()
         self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
+        self._frame_ids = {frame.name: i for i, frame in enumerate(self.model.frames)}
+        # The joint angles at which self.data holds frame placements (and, if _jacobians_at
+        # is them too, joint Jacobians): a closed-loop tick asks for several quantities at one
+        # theta, and Pinocchio runs once.
+        self._placed_at: np.ndarray | None = None
+        self._jacobians_at: np.ndarray | None = None
+        self._key_points: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n(self) -> int:
@@ -90,15 +97,28 @@ class Robot:
             raise ModelError(f"{self.name}: theta must have shape ({self.n},), got {theta.shape}")
         return theta
 
+    def _place(self, theta: np.ndarray) -> None:
+        """Frame placements at ``theta`` (forward kinematics), unless ``self.data`` holds them."""
+        if self._placed_at is None or not np.array_equal(theta, self._placed_at):
+            pin.forwardKinematics(self.model, self.data, theta)
+            pin.updateFramePlacements(self.model, self.data)
+            self._placed_at, self._jacobians_at, self._key_points = theta.copy(), None, None
+
     def _update(self, theta: np.ndarray) -> None:
-        pin.forwardKinematics(self.model, self.data, theta)
-        pin.updateFramePlacements(self.model, self.data)
-        pin.computeJointJacobians(self.model, self.data, theta)
+        """Frame placements and joint Jacobians at ``theta``, unless ``self.data`` holds them."""
+        self._place(theta)
+        if self._jacobians_at is None:
+            pin.computeJointJacobians(self.model, self.data, theta)
+            self._jacobians_at = self._placed_at
+
+    def _forget(self) -> None:
+        """``self.data`` was changed by a computation at another state: recompute next time."""
+        self._placed_at = self._jacobians_at = self._key_points = None
 
     def _frame_id(self, frame: str) -> int:
-        if not self.model.existFrame(frame):
+        if frame not in self._frame_ids:
             raise ModelError(f"{self.name}: no frame '{frame}' (have ee, {', '.join(self.key_point_names)})")
-        return self.model.getFrameId(frame)
+        return self._frame_ids[frame]
 
     def _task_position(self, frame_id: int) -> np.ndarray:
         return self.data.oMf[frame_id].translation[self._axes]
@@ -110,8 +130,7 @@ class Robot:
     def compute_position(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
         """Task-space position ``f(theta)`` of ``frame`` (m), book (2.1)/(4.1)."""
         theta = self._check_theta(theta)
-        pin.forwardKinematics(self.model, self.data, theta)
-        pin.updateFramePlacements(self.model, self.data)
+        self._place(theta)
         return self._task_position(self._frame_id(frame))
 
     def compute_joint_positions(self, theta: np.ndarray) -> np.ndarray:
@@ -120,16 +139,14 @@ class Robot:
         The polyline through them draws the arm (report snapshots).
         """
         theta = self._check_theta(theta)
-        pin.forwardKinematics(self.model, self.data, theta)
-        pin.updateFramePlacements(self.model, self.data)
+        self._place(theta)
         joints = [self.data.oMi[j].translation[self._axes] for j in range(1, self.model.njoints)]
         return np.array([*joints, self._task_position(self._frame_id("ee"))])
 
     def compute_placement(self, theta: np.ndarray, frame: str = "ee") -> pin.SE3:
         """World placement (rotation and translation) of ``frame``."""
         theta = self._check_theta(theta)
-        pin.forwardKinematics(self.model, self.data, theta)
-        pin.updateFramePlacements(self.model, self.data)
+        self._place(theta)
         return pin.SE3(self.data.oMf[self._frame_id(frame)])
 
     def compute_jacobian(self, theta: np.ndarray, frame: str = "ee") -> np.ndarray:
@@ -142,9 +159,12 @@ class Robot:
         """Key-point positions ``(a, m)`` and Jacobians ``J_Ai`` ``(a, m, n)``, book (4.6)."""
         theta = self._check_theta(theta)
         self._update(theta)
-        positions = np.array([self._task_position(i) for i in self._key_ids]).reshape(-1, self.m)
-        jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
-        return positions, jacobians
+        if self._key_points is None:
+            positions = np.array([self._task_position(i) for i in self._key_ids]).reshape(-1, self.m)
+            jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
+            positions.flags.writeable = jacobians.flags.writeable = False  # shared by the calls at this theta
+            self._key_points = positions, jacobians
+        return self._key_points
 
     def compute_spatial_jacobian(self, theta: np.ndarray, a_hat: np.ndarray | None = None) -> np.ndarray:
         """End-effector Jacobian of ``[linear; angular]`` velocity in world axes, shape ``(6, n)``.
@@ -172,6 +192,7 @@ class Robot:
         """
         theta = self._check_theta(theta)
         frame_id = self._frame_id(frame)
+        self._forget()
         derivatives = np.empty((self.n, self.m, self.n))
         for i in range(self.n):
             velocity = np.zeros(self.n)
@@ -228,6 +249,7 @@ class Robot:
             return dJ0 + sum(
                 a_i * (unit.compute_jacobian_time_variation(theta, v) - dJ0) for a_i, unit in zip(a_hat, units)
             )
+        self._forget()
         pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, v)
         pin.updateFramePlacements(self.model, self.data)
         dJ = pin.getFrameJacobianTimeVariation(

@@ -1,5 +1,5 @@
 """Command line: ``qpbench list | show | run | export | check | baseline | report | simulate | claims |
-errata | verify-rnn | bench``.
+errata | verify-rnn | bench | sweep``.
 
 One module per group of commands; each declares its commands with
 :func:`~qpbench.cli.common.add_command` in ``add_parsers`` and imports what a command needs
@@ -15,13 +15,14 @@ from collections.abc import Sequence
 from importlib import metadata
 
 from ..exceptions import QPBenchError
-from . import book, regression, report, suite
+from . import book, regression, report, study, suite
 from .common import HelpFormatter, add_output_options, configure_output
 
 EXAMPLES = """examples:
   qpbench run --suite default --out results/default      # every solver, every profile
   qpbench report results/default --out results/report    # HTML and Markdown report
   qpbench check --solver daqp --chapter 4                 # exit 1 on an uncertified answer
+  qpbench sweep studies/ch4_monte_carlo.toml              # closed loops over random obstacles
   qpbench COMMAND --help                                  # options, defaults and an example"""
 
 
@@ -36,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"qpbench {metadata.version('qpbench')}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (suite, regression, report, book):
+    for module in (suite, regression, report, book, study):
         module.add_parsers(sub)
     for command in sub.choices.values():
         add_output_options(command)

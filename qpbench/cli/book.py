@@ -10,6 +10,7 @@ from .common import (
     add_repeats_option,
     load_problems,
     positive_float,
+    positive_int,
     say,
     writable_dir,
 )
@@ -88,7 +89,7 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """Benchmarks with ratios measured in this run (never timed assertions)."""
+    """Benchmarks with ratios measured in one run (never timed assertions)."""
     from pathlib import Path
 
     import pandas as pd
@@ -97,6 +98,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ..results import write_frame
     from ..summary import terminal_table
 
+    if args.what == "sweep":
+        return _bench_sweep(args)
     problems = load_problems(args.suite)[0]
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
     tables = {
@@ -112,6 +115,36 @@ def cmd_bench(args: argparse.Namespace) -> int:
             full = str(write_frame(table, Path(args.out) / name))
         print(f"{title}:\n")
         print(terminal_table(table, full=full) + "\n")
+    return 0
+
+
+def _bench_sweep(args: argparse.Namespace) -> int:
+    """``qpbench bench sweep``: episodes per second on 1 and 2 workers, serial fraction, per-task overhead."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from ..problems.bench_sweep import bench_sweep
+    from ..problems.benchmark import BENCH_FILES
+    from ..results import write_frame
+    from ..summary import terminal_table
+
+    table, figures = bench_sweep(args.episodes, args.duration or 0.5)
+    title, name = BENCH_FILES["sweep"]
+    full = (
+        str(write_frame(pd.concat([table, pd.DataFrame([figures])], axis=1), Path(args.out) / name)) if args.out else ""
+    )
+    print(f"{title}:\n")
+    print(terminal_table(table, full=full) + "\n")
+    say(
+        f"2 workers / 1 worker: {figures['speedup_2_over_1']:.2f}x; serial fraction (Amdahl) "
+        f"{figures['serial_fraction']:.3f}; Dask's cost per task {figures['task_overhead_ms']:.2f} ms; one episode "
+        f"{figures['episode_s']:.2f} s in this process."
+    )
+    say(
+        f"At 100 workers: Amdahl's speed-up {figures['speedup_at_100_workers']:.0f}x, and the scheduler busy "
+        f"{100 * figures['scheduler_share_at_100_workers']:.1f} % of the time with episodes of this length."
+    )
     return 0
 
 
@@ -281,16 +314,21 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "bench",
-        "benchmarks with ratios measured in one run: `qpbench bench rnn`",
+        "benchmarks with ratios measured in one run: `qpbench bench rnn`, `qpbench bench sweep`",
         "qpbench bench rnn --repeats 5 --duration 2",
         cmd_bench,
     )
-    p.add_argument("what", choices=("rnn",), help="which benchmark")
+    p.add_argument(
+        "what",
+        choices=("rnn", "sweep"),
+        help="rnn: neural solvers against DAQP; sweep: a sweep on 1 and 2 Dask workers",
+    )
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
     add_repeats_option(p)
     p.add_argument(
         "--duration",
         type=positive_float,
-        help="simulated time of each closed loop (s; default: each scenario's full duration)",
+        help="simulated time of each closed loop (s; default: each scenario's full duration, 0.5 s for sweep)",
     )
+    p.add_argument("--episodes", type=positive_int, default=16, help="episodes of `bench sweep` per engine")
     p.add_argument("--out", type=writable_dir, help="directory for the tables (bench-*.csv), which the report shows")

@@ -174,6 +174,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def nonnegative_int(text: str) -> int:
+    """An integer >= 0 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text}")
+    return value
+
+
 def add_execution_options(p: argparse.ArgumentParser) -> None:
     """``--in-process`` and ``--time-limit`` (run, check, baseline save)."""
     p.add_argument(
@@ -187,6 +198,23 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="time limit of one solve in seconds (default: the profile's, 10 s); the isolated worker "
         "is killed after (1 + repeats) x this + 2 s",
+    )
+
+
+def add_cluster_options(p: argparse.ArgumentParser, what: str = "solve", serial: str = "") -> None:
+    """``--workers N`` and ``--scheduler ADDRESS`` (:mod:`qpbench.distributed`); ``serial`` (a help
+    text) lets ``--workers 0`` mean: in this process."""
+    p.add_argument(
+        "--workers",
+        type=nonnegative_int if serial else positive_int,
+        metavar="N",
+        help=f"{what} on a local Dask cluster of N single-threaded worker processes (at most one per core)"
+        + (f"; 0: {serial}" if serial else ""),
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help=f"{what} on the Dask cluster of this scheduler (tcp://host:8786); see the README",
     )
 
 
@@ -205,8 +233,8 @@ def check_engine(args: argparse.Namespace) -> None:
     chosen = [
         flag
         for flag, value in (
-            ("--in-process", args.in_process),
-            ("--workers", args.workers),
+            ("--in-process", getattr(args, "in_process", False)),
+            ("--workers", args.workers is not None),
             ("--scheduler", args.scheduler),
         )
         if value

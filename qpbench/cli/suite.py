@@ -9,13 +9,13 @@ from ..defaults import EXPORT_FORMATS
 from ..tolerances import PROFILES
 from .common import (
     ABSOLUTE_HELP,
+    add_cluster_options,
     add_command,
     add_execution_options,
     add_repeats_option,
     add_selection_options,
     check_engine,
     load_problems,
-    positive_int,
     selected_problems,
     writable_dir,
 )
@@ -238,17 +238,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     add_repeats_option(p)
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     add_execution_options(p)
-    p.add_argument(
-        "--workers",
-        type=positive_int,
-        metavar="N",
-        help="solve on a local Dask cluster of N single-threaded worker processes (at most one per core)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="solve on the Dask cluster of this scheduler (tcp://host:8786); see the README",
-    )
+    add_cluster_options(p)
 
     p = add_command(
         sub,

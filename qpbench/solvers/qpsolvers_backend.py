@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 from importlib import metadata
@@ -95,6 +96,12 @@ def profile_settings(profile: Profile) -> SolverSettings:
     return settings
 
 
+@functools.lru_cache(maxsize=256)
+def _settings(profile: Profile, backend: str) -> tuple[tuple[str, object], ...]:
+    """``backend``'s settings at ``profile``, built once (a closed loop asks every tick)."""
+    return tuple(profile_settings(profile)[backend].items())
+
+
 class QpsolversSolver(Solver):
     """A qpsolvers backend (``osqp``, ``proxqp``, ``daqp``, ...).
 
@@ -112,7 +119,7 @@ class QpsolversSolver(Solver):
 
     def settings(self, profile: Profile) -> dict:
         """Keyword settings passed to :func:`qpsolvers.solve_problem` at ``profile``."""
-        return dict(profile_settings(profile)[self.backend]) if self.tuned else {}
+        return dict(_settings(profile, self.backend)) if self.tuned else {}
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve through :func:`qpsolvers.solve_problem`; exceptions become results."""

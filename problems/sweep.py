@@ -1,0 +1,272 @@
+"""Run a study's episodes (``qpbench sweep``): serially here, or on a Dask cluster; resumable.
+
+Each episode (:class:`~qpbench.problems.study.Episode`) is one closed loop
+(:func:`~qpbench.problems.simulation.simulate`) and gives one row: the parameter point, the
+book's metrics (:func:`~qpbench.problems.metrics.compute_metrics`), the wall time and real-time
+factor, and a verdict per claim and criterion. Rows are appended to ``sweeps/NAME.jsonl`` as
+they finish, so a sweep interrupted resumes where it stopped (whichever engine ran it), and
+written to ``sweeps/NAME.parquet`` at the end, with the study beside it (``NAME.json``).
+
+A misbehaving episode costs its own row: an exception is an ``error`` row with its reason; on a
+cluster, an episode past its hard limit is a ``timeout`` row and one whose worker died a
+``crashed`` row (:meth:`~qpbench.distributed.DaskExecutor.map`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import time
+import traceback
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from qpbench.cache import write_atomically
+from qpbench.distributed import DaskExecutor
+from qpbench.progress import progress_bar
+from qpbench.results import Journal, locked, write_frame
+from qpbench.solvers import get_solver
+from qpbench.tolerances import get_profile
+
+from .claims import CLAIMS
+from .metrics import compute_metrics
+from .simulation import loop_solver, simulate
+from .study import Episode, Study, StudyError, scenario_at, solver_for
+
+#: Where a sweep writes, under ``--out``.
+SWEEPS = "sweeps"
+#: What names an episode's row, then what must match for it to be resumed.
+EPISODE_KEY = ("study", "episode", "solver", "fingerprint", "solver_version")
+#: Hard limit of one episode on a cluster: this many wall seconds per simulated second, at least
+#: :data:`MIN_EPISODE_LIMIT` (a loop 100 times slower than real time is not worth waiting for).
+LIMIT_PER_SIMULATED_SECOND = 100.0
+MIN_EPISODE_LIMIT = 120.0
+#: Episode statuses: finished (whatever its metrics say), raised, overran, lost its worker.
+DONE, ERROR = "done", "error"
+
+
+def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
+    """Run ``episode`` of ``study`` closed loop; its row (module docstring). Never raises for the
+    episode's own failures: they are an ``error`` row with the reason."""
+    row = episode_row(study, episode)
+    try:
+        scenario = scenario_at(episode.scenario, episode.params, study.duration)
+        solver = loop_solver(row["solver_run"], scenario)
+        reference = get_solver(study.reference) if study.reference else None
+        start = time.perf_counter()
+        trajectory = simulate(scenario, solver, get_profile(study.profile), reference=reference)
+        elapsed = time.perf_counter() - start
+        metrics = compute_metrics(trajectory, scenario)
+        metrics.update(wall_time_s=elapsed, real_time_factor=scenario.duration / elapsed, duration=scenario.duration)
+        verdicts = judge(study, episode.scenario, metrics, {episode.scenario: (trajectory, scenario)})
+    except Exception as error:  # noqa: BLE001 - a failing episode is a result
+        return {
+            **row,
+            "status": ERROR,
+            "reason": f"{type(error).__name__}: {error}",
+            "traceback": traceback.format_exc(),
+        }
+    return {
+        **row,
+        **metrics,
+        **verdicts,
+        "status": DONE,
+        "reason": verdicts.pop("reason"),
+        "host": socket.gethostname(),
+    }
+
+
+def episode_row(study: Study, episode: Episode) -> dict[str, Any]:
+    """The columns every row of ``episode`` has, whatever became of it."""
+    solver_run = solver_for(episode.solver, episode.scenario)
+    return {
+        "study": study.name,
+        "episode": episode.key,
+        "solver": episode.solver,
+        "fingerprint": study.fingerprint,
+        "solver_version": get_solver(solver_run).version,
+        "scenario": episode.scenario,
+        "solver_run": solver_run,
+        "index": episode.index,
+        "params": json.dumps(episode.params, sort_keys=True),
+        **{f"param:{path}": _scalar(value) for path, value in episode.params.items()},
+    }
+
+
+def judge(study: Study, scenario: str, metrics: dict[str, float], runs: dict) -> dict[str, Any]:
+    """``claim:KEY`` (holds?) and ``value:KEY`` for the study's claims on ``scenario``,
+    ``criterion:TEXT`` for its criteria, ``success``: all of them hold (no failed tick when
+    there are none), and ``reason``: the claims that could not be measured on this episode (a
+    claim over periods on a run shorter than one), which do not hold."""
+    verdicts: dict[str, Any] = {}
+    unmeasured = []
+    for claim in (c for c in CLAIMS if c.key in study.claims and c.scenarios == (scenario,)):
+        assert claim.measure is not None and claim.holds is not None  # a study's claims are measurable
+        try:
+            value = float(claim.measure(runs))
+        except (ValueError, IndexError, KeyError) as error:
+            value = math.nan
+            unmeasured.append(f"{claim.key} not measurable on this run ({type(error).__name__}: {error})")
+        verdicts[f"value:{claim.key}"] = value
+        verdicts[f"claim:{claim.key}"] = bool(np.isfinite(value) and claim.holds(value))
+    for criterion in study.criteria:
+        if criterion.scenario in ("", scenario):
+            verdicts[f"criterion:{criterion.text}"] = criterion.holds(metrics)
+    judged = [v for k, v in verdicts.items() if not k.startswith("value:")]
+    verdicts["success"] = all(judged) if judged else metrics["failed_ticks"] == 0
+    verdicts["reason"] = "; ".join(unmeasured)
+    return verdicts
+
+
+def run_sweep(
+    study: Study,
+    out_dir: str | Path,
+    workers: int = 0,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Run every episode of ``study`` not yet in ``out_dir/sweeps/NAME.jsonl``; return all its rows.
+
+    ``workers = 0`` runs the episodes here, one after the other; otherwise on a local Dask
+    cluster of ``workers`` processes, or on the cluster at ``scheduler``.
+
+    Raises
+    ------
+    QPBenchError
+        Before anything runs, if a solver is unknown; if the journal holds this study's episodes
+        run with other settings or solver versions.
+    """
+    directory = Path(out_dir) / SWEEPS
+    episodes = study.episodes()
+    for episode in episodes:  # unknown solvers end the sweep before it starts
+        get_solver(solver_for(episode.solver, episode.scenario))
+    with locked(directory):
+        journal = Journal(directory, f"{study.name}.jsonl", EPISODE_KEY)
+        todo = [e for e in episodes if not journal.has(_key(study, e))]
+        write_atomically(
+            directory / f"{study.name}.json",
+            lambda path: Path(path).write_text(json.dumps(study.as_dict(), indent=2, default=str)),
+        )
+        with progress_bar(total=len(todo), desc=f"qpbench sweep {study.name}", unit="episode", enabled=progress) as bar:
+            for row in _rows(study, todo, workers, scheduler):
+                journal.append(row)
+                bar.update()
+        frame = _study_rows(journal.frame(), study, episodes)
+        write_frame(frame, directory / f"{study.name}.parquet")
+    return frame
+
+
+def _rows(study: Study, episodes: list[Episode], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+    if not episodes:
+        return
+    if not workers and not scheduler:
+        for episode in episodes:
+            yield run_episode(study, episode)
+        return
+    executor = DaskExecutor(workers or None, scheduler)
+    try:
+        tasks = [(e.key.replace("/", "-"), (study, e), _limit(study, e)) for e in episodes]
+        for episode, (_, value, status, reason) in zip(episodes, executor.map(run_episode, tasks)):
+            yield (
+                value
+                if isinstance(value, dict)
+                else {**episode_row(study, episode), "status": status.value, "reason": reason}
+            )
+    finally:
+        executor.close()
+
+
+def _limit(study: Study, episode: Episode) -> float:
+    duration = study.duration or scenario_at(episode.scenario, {}).duration
+    return max(MIN_EPISODE_LIMIT, LIMIT_PER_SIMULATED_SECOND * duration)
+
+
+def _key(study: Study, episode: Episode) -> dict[str, str]:
+    row = episode_row(study, episode)
+    return {field: row[field] for field in EPISODE_KEY}
+
+
+def _study_rows(frame: pd.DataFrame, study: Study, episodes: list[Episode]) -> pd.DataFrame:
+    """The journal's rows of ``episodes``, in their order."""
+    order = {(e.key, e.solver): i for i, e in enumerate(episodes)}
+    if frame.empty:
+        raise StudyError(f"study '{study.name}' has no episode")
+    position = [order.get((k, s), -1) for k, s in zip(frame["episode"], frame["solver"])]
+    frame = frame.assign(_order=position)
+    return frame[frame["_order"] >= 0].sort_values("_order").drop(columns="_order").reset_index(drop=True)
+
+
+def read_sweep(path: str | Path) -> tuple[Study, pd.DataFrame]:
+    """A sweep written by :func:`run_sweep`: its study and rows, from ``sweeps/NAME.parquet``.
+
+    Raises
+    ------
+    ResultsError
+        If the parquet file or the study beside it is missing or damaged.
+    """
+    from qpbench.exceptions import ResultsError
+
+    from .study import study_from_dict
+
+    path = Path(path)
+    try:
+        frame = pd.read_parquet(path)
+        study = study_from_dict(json.loads(path.with_suffix(".json").read_text(encoding="utf-8")))
+    except (OSError, ValueError, StudyError) as error:
+        raise ResultsError(f"{path}: not a readable sweep ({error})") from None
+    missing = {"episode", "solver", "scenario", "status"} - set(frame.columns)
+    if missing:
+        raise ResultsError(f"{path}: not a sweep (no column {sorted(missing)})")
+    return study, frame
+
+
+def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
+    """One row per scenario and solver: episodes, finished, successes with a 95% Wilson interval,
+    median real-time factor, and for a one-parameter grid ``holds_up_to``: the largest grid value
+    up to which every episode succeeds (NaN if it fails at the smallest)."""
+    from scipy.stats import binomtest
+
+    rows = []
+    for (scenario, solver), group in frame.groupby(["scenario", "solver"], sort=False):
+        done = group[group["status"] == DONE]
+        successes = int(done["success"].astype(bool).sum()) if "success" in done else 0
+        low, high = binomtest(successes, len(group)).proportion_ci(method="wilson") if len(group) else (np.nan, np.nan)
+        row = {
+            "scenario": scenario,
+            "solver": solver,
+            "network": group["solver_run"].iloc[0],
+            "episodes": len(group),
+            "finished": len(done),
+            "successes": successes,
+            "success_fraction": successes / len(group),
+            "ci_low": low,
+            "ci_high": high,
+            "median_real_time_factor": float(done["real_time_factor"].median()) if len(done) else np.nan,
+        }
+        if len(study.grid) == 1:
+            row["holds_up_to"] = holds_up_to(group, f"param:{next(iter(study.grid))}")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def holds_up_to(group: pd.DataFrame, column: str) -> float:
+    """Largest value of ``column`` such that every episode at it and at every smaller value succeeded."""
+    ok = (group["status"] == DONE) & group.get("success", pd.Series(False, index=group.index)).fillna(False).astype(
+        bool
+    )
+    best = math.nan
+    for value, passed in ok.groupby(group[column]).all().sort_index().items():
+        if not passed:
+            break
+        best = float(value)
+    return best
+
+
+def _scalar(value: Any) -> Any:
+    """A parameter value as one parquet cell: a number, a string, or JSON for a list."""
+    return json.dumps(value) if isinstance(value, list | dict) else value
