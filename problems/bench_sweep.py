@@ -3,12 +3,18 @@
 The same study (chapter 4, DAQP in the loop, random obstacle positions) runs in this process,
 then on local clusters of 1 and 2 workers (clusters started and warmed up before the clock
 starts). From the episodes per second: the speed-up of 2 workers over 1, the serial fraction
-``f`` that Amdahl's law ``S(p) = 1 / (f + (1 - f) / p)`` gives for it, and Dask's cost per task
-(a task that does nothing, on 1 worker). What these imply for 100 workers is printed beside.
+``f`` that Amdahl's law ``S(p) = 1 / (f + (1 - f) / p)`` gives for it, the efficiency of 2
+workers against twice this process, and Dask's cost per task from tasks that do nothing,
+submitted at once to 1 worker: the round trip a worker waits per task (with
+``worker-saturation = 1`` a worker holds one task at a time) and the CPU the scheduler and
+client spend per task (they run in this process). What these imply for 100 workers is printed
+beside: Amdahl's speed-up, and how busy the scheduler would be (cores) with 100 workers
+finishing episodes of this length.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 
 import pandas as pd
@@ -41,10 +47,9 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
     todo = study.episodes()
     run_episode(study, todo[0])  # imports and first-call costs, before any clock starts
     start = time.perf_counter()
-    for episode in todo:
-        run_episode(study, episode)
-    rows = [_row("this process", 0, len(todo), time.perf_counter() - start)]
-    overhead = float("nan")
+    serial = [run_episode(study, episode) for episode in todo]
+    rows = [_row("this process", 0, serial, time.perf_counter() - start)]
+    overhead = round_trip = float("nan")
     for workers in (1, 2):
         executor = DaskExecutor(workers)
         try:
@@ -52,34 +57,45 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
             list(executor.map(run_episode, warm))
             tasks = [(episode.key.replace("/", "-"), (study, episode), 600.0) for episode in todo]
             start = time.perf_counter()
-            statuses = [status.value for _, _, status, _ in executor.map(run_episode, tasks)]
-            rows.append(_row("Dask LocalCluster", workers, len(todo), time.perf_counter() - start, statuses))
-            if workers == 1:
-                empty = [(f"empty-{i}", (i,), 60.0) for i in range(EMPTY_TASKS)]
-                start = time.perf_counter()
-                list(executor.map(_nothing, empty))
-                overhead = (time.perf_counter() - start) / EMPTY_TASKS
+            results = [value for _, value, _, _ in executor.map(run_episode, tasks)]
+            rows.append(_row("Dask LocalCluster", workers, results, time.perf_counter() - start))
+            if workers == 1:  # Dask's own cost: tasks that do nothing, submitted and gathered at once
+                start, cpu = time.perf_counter(), time.process_time()
+                executor.client.gather(executor.client.map(_nothing, range(EMPTY_TASKS), pure=False))
+                round_trip = (time.perf_counter() - start) / EMPTY_TASKS
+                overhead = (time.process_time() - cpu) / EMPTY_TASKS  # the scheduler and client run here
         finally:
             executor.close()
     table = pd.DataFrame(rows)
     one, two = table["episodes_per_s"].iloc[1], table["episodes_per_s"].iloc[2]
     speedup = two / one
-    serial = min(max(2 / speedup - 1, 0.0), 1.0)
-    episode_s = 1 / table["episodes_per_s"].iloc[0]
+    fraction = min(max(2 / speedup - 1, 0.0), 1.0)
+    episode_s = float(table["episode_s"].iloc[0])
     figures = {
         "speedup_2_over_1": speedup,
-        "serial_fraction": serial,
-        "task_overhead_ms": 1e3 * overhead,
+        "efficiency_2_workers": two / (2 * table["episodes_per_s"].iloc[0]),
+        "serial_fraction": fraction,
+        "task_round_trip_ms": 1e3 * round_trip,
+        "scheduler_cpu_per_task_ms": 1e3 * overhead,
         "episode_s": episode_s,
-        "speedup_at_100_workers": 1 / (serial + (1 - serial) / 100),
-        "scheduler_share_at_100_workers": 100 * overhead / episode_s,
+        "speedup_at_100_workers": 1 / (fraction + (1 - fraction) / 100),
+        "scheduler_load_at_100_workers": 100 * overhead / episode_s,
     }
     return table, figures
 
 
-def _row(engine: str, workers: int, episodes: int, seconds: float, statuses: list[str] | None = None) -> dict:
-    done = episodes if statuses is None else sum(s == "solved" for s in statuses)
-    return {"engine": engine, "workers": workers, "episodes": done, "wall_s": seconds, "episodes_per_s": done / seconds}
+def _row(engine: str, workers: int, rows: list, seconds: float) -> dict:
+    """One engine's line: episodes finished, wall time, episodes per second, and the median
+    episode's own wall time (measured where it ran: the rest is the engine's)."""
+    done = [row for row in rows if isinstance(row, dict) and row.get("status") == "done"]
+    return {
+        "engine": engine,
+        "workers": workers,
+        "episodes": len(done),
+        "wall_s": seconds,
+        "episodes_per_s": len(done) / seconds,
+        "episode_s": statistics.median(row["wall_time_s"] for row in done) if done else float("nan"),
+    }
 
 
 def _nothing(i: int) -> int:

@@ -313,6 +313,14 @@ def scenario_at(name: str, params: Mapping[str, Any], duration: float | None = N
     return replace(scenario, duration=duration) if duration is not None else scenario  # type: ignore[type-var]
 
 
+def parameter_value(name: str, path: str) -> Any:
+    """The value of the parameter ``path`` in scenario ``name`` as the book (or qpbench) sets it."""
+    value: Any = get_scenario(name)
+    for part in path.split("."):
+        value = value[int(part)] if isinstance(value, tuple | np.ndarray) else getattr(value, part)
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
 def solver_for(solver: str, scenario: str) -> str:
     """The solver name an episode runs: :data:`NETWORK` is the scenario's chapter network."""
     return get_chapter(SCENARIOS[scenario]().chapter).loop_network if solver == NETWORK else solver

@@ -36,7 +36,7 @@ from qpbench.tolerances import get_profile
 from .claims import CLAIMS
 from .metrics import compute_metrics
 from .simulation import loop_solver, simulate
-from .study import Episode, Study, StudyError, scenario_at, solver_for
+from .study import Episode, Study, StudyError, parameter_value, scenario_at, solver_for
 
 #: Where a sweep writes, under ``--out``.
 SWEEPS = "sweeps"
@@ -145,7 +145,7 @@ def run_sweep(
     episodes = study.episodes()
     for episode in episodes:  # unknown solvers end the sweep before it starts
         get_solver(solver_for(episode.solver, episode.scenario))
-    with locked(directory):
+    with locked(directory, f".{study.name}.lock"):
         journal = Journal(directory, f"{study.name}.jsonl", EPISODE_KEY)
         todo = [e for e in episodes if not journal.has(_key(study, e))]
         write_atomically(
@@ -228,7 +228,8 @@ def read_sweep(path: str | Path) -> tuple[Study, pd.DataFrame]:
 def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
     """One row per scenario and solver: episodes, finished, successes with a 95% Wilson interval,
     median real-time factor, and for a one-parameter grid ``holds_up_to``: the largest grid value
-    up to which every episode succeeds (NaN if it fails at the smallest)."""
+    up to which every episode succeeds (NaN if it fails at the smallest), beside the scenario's
+    own value of the parameter (``scenario_value``: the book's eps, gain, ...)."""
     from scipy.stats import binomtest
 
     rows = []
@@ -249,9 +250,29 @@ def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
             "median_real_time_factor": float(done["real_time_factor"].median()) if len(done) else np.nan,
         }
         if len(study.grid) == 1:
-            row["holds_up_to"] = holds_up_to(group, f"param:{next(iter(study.grid))}")
+            path = next(iter(study.grid))
+            row["holds_up_to"] = holds_up_to(group, f"param:{path}")
+            row["scenario_value"] = parameter_value(scenario, path)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def summary_view(summary: pd.DataFrame) -> pd.DataFrame:
+    """:func:`summarize_sweep`'s table to read, the answers first: the solver (a chapter network by
+    its name), the largest grid value up to which every episode succeeds ("none": not even the
+    smallest) beside the scenario's own value, successes in % with their 95 % interval, episodes
+    run and finished, the median real-time factor (RTF, simulated s per wall s)."""
+    view = pd.DataFrame({"scenario": summary["scenario"], "solver": summary["network"]})
+    if "holds_up_to" in summary:
+        view["holds up to"] = [("none" if math.isnan(v) else v) for v in summary["holds_up_to"]]
+        view["scenario's"] = summary["scenario_value"]
+    view["success % [95% CI]"] = [
+        f"{100 * f:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+        for f, lo, hi in zip(summary["success_fraction"], summary["ci_low"], summary["ci_high"])
+    ]
+    view["runs"], view["done"] = summary["episodes"], summary["finished"]
+    view["RTF"] = summary["median_real_time_factor"].round(1)
+    return view
 
 
 def holds_up_to(group: pd.DataFrame, column: str) -> float:

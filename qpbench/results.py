@@ -34,8 +34,9 @@ ENVIRONMENT = "environment.json"
 
 
 @contextmanager
-def locked(out_dir: str | Path) -> Iterator[Path]:
-    """Hold the exclusive lock of ``out_dir`` (created if missing) while the block runs.
+def locked(out_dir: str | Path, name: str = LOCK) -> Iterator[Path]:
+    """Hold the exclusive lock ``name`` of ``out_dir`` (created if missing) while the block runs
+    (a sweep locks its own study's files only: ``.NAME.lock``).
 
     Raises
     ------
@@ -44,7 +45,7 @@ def locked(out_dir: str | Path) -> Iterator[Path]:
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    with open(out_dir / LOCK, "a") as handle:
+    with open(out_dir / name, "a") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

@@ -32,7 +32,7 @@ from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.errata import ERRATA
 from qpbench.problems.loop_files import LoopRun, read_loops
 from qpbench.problems.study import Study
-from qpbench.problems.sweep import SWEEPS, read_sweep, summarize_sweep
+from qpbench.problems.sweep import SWEEPS, read_sweep, summarize_sweep, summary_view
 from qpbench.results import JOURNAL, PARQUET, load_results
 from qpbench.rnn.verification import summarize_verdicts
 from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, classify_answers, flagged, summarize
@@ -496,9 +496,10 @@ def studies_section(sweeps: dict[str, tuple[Study, pd.DataFrame]]) -> Section:
             )
         )
         summary = summarize_sweep(study, frame)
-        shade = pd.DataFrame(float("nan"), index=summary.index, columns=summary.columns)
-        shade["success_fraction"] = summary["success_fraction"]
-        blocks.append(Table(summary, f"{name}: successes per scenario and solver", shade))
+        view = summary_view(summary)
+        shade = pd.DataFrame(float("nan"), index=view.index, columns=view.columns)
+        shade["success % [95% CI]"] = summary["success_fraction"]
+        blocks.append(Table(view, f"{name}: successes per scenario and solver", shade))
         blocks.append(Figure(f"study-{name}.png", plot_sweep(study, frame), f"{name}: {study.description}"))
     return Section("Studies", blocks)
 

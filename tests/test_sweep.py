@@ -212,9 +212,10 @@ def test_a_bad_study_file_is_one_error_line(tmp_path, capsys, text, message):
 def test_bench_sweep_measures_one_and_two_workers_in_one_run(tmp_path, capsys):
     assert main(["bench", "sweep", "--episodes", "4", "--duration", "0.05", "--out", str(tmp_path), "-q"]) == 0
     printed = capsys.readouterr().out
-    assert "2 workers / 1 worker:" in printed and "At 100 workers:" in printed
+    assert "2 workers / 1 worker:" in printed and "Dask per task:" in printed and "At 100 workers:" in printed
     table = pd.read_csv(tmp_path / "bench-sweep.csv")
     assert list(table["workers"].iloc[:3]) == [0, 1, 2] and list(table["episodes"].iloc[:3]) == [4, 4, 4]
     assert (table["episodes_per_s"].iloc[:3] > 0).all()
     figures = table.iloc[0]
-    assert 0 <= figures["serial_fraction"] <= 1 and figures["task_overhead_ms"] > 0 and figures["speedup_2_over_1"] > 0
+    assert 0 <= figures["serial_fraction"] <= 1 and figures["speedup_2_over_1"] > 0
+    assert figures["task_round_trip_ms"] > 0 and figures["scheduler_cpu_per_task_ms"] > 0

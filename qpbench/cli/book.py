@@ -137,13 +137,18 @@ def _bench_sweep(args: argparse.Namespace) -> int:
     print(f"{title}:\n")
     print(terminal_table(table, full=full) + "\n")
     say(
-        f"2 workers / 1 worker: {figures['speedup_2_over_1']:.2f}x; serial fraction (Amdahl) "
-        f"{figures['serial_fraction']:.3f}; Dask's cost per task {figures['task_overhead_ms']:.2f} ms; one episode "
-        f"{figures['episode_s']:.2f} s in this process."
+        f"2 workers / 1 worker: {figures['speedup_2_over_1']:.2f}x (serial fraction, Amdahl: "
+        f"{figures['serial_fraction']:.3f}); 2 workers / twice this process: {figures['efficiency_2_workers']:.2f}; "
+        f"one episode {figures['episode_s']:.3f} s here."
     )
     say(
-        f"At 100 workers: Amdahl's speed-up {figures['speedup_at_100_workers']:.0f}x, and the scheduler busy "
-        f"{100 * figures['scheduler_share_at_100_workers']:.1f} % of the time with episodes of this length."
+        f"Dask per task: {figures['task_round_trip_ms']:.2f} ms round trip on one worker, "
+        f"{figures['scheduler_cpu_per_task_ms']:.2f} ms of scheduler and client CPU."
+    )
+    say(
+        f"At 100 workers: Amdahl's speed-up {figures['speedup_at_100_workers']:.0f}x; the scheduler would be busy "
+        f"{figures['scheduler_load_at_100_workers']:.2f} cores with episodes of this length (longer episodes: "
+        "proportionally less)."
     )
     return 0
 

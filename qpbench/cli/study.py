@@ -21,7 +21,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..problems.study import StudyError, load_study, study_from_dict
-    from ..problems.sweep import SWEEPS, run_sweep, summarize_sweep
+    from ..problems.sweep import SWEEPS, run_sweep, summarize_sweep, summary_view
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -54,7 +54,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     directory = Path(args.out) / SWEEPS
     full = str(write_frame(summary, directory / f"{study.name}-summary.csv"))
     print(f"study {study.name}: {len(frame)} episodes ({(frame['status'] != 'done').sum()} did not finish)\n")
-    print(terminal_table(summary, full=full))
+    print(terminal_table(summary_view(summary), full=full))
     print(f"\nwrote {directory / study.name}.parquet")
     return 0
 
