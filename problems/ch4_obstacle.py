@@ -53,6 +53,8 @@ class Ch4Inputs:
         Class-K function of (4.5).
     t :
         Scenario time (s).
+    rows :
+        Keep only the nearest ``rows`` (key point, obstacle) pairs (the scaling suite); all when None.
     """
 
     robot: Robot
@@ -66,6 +68,7 @@ class Ch4Inputs:
     d: float
     g: ClassK
     t: float | None = None
+    rows: int | None = None
 
 
 def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "") -> QP:
@@ -76,12 +79,13 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
     description = (
         f"ch. 4 MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
         f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
+        + (f", the {inputs.rows} nearest pairs" if inputs.rows is not None else "")
     )
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("task", J, compute_task_velocity(x, inputs.x_d, inputs.xd_dot, inputs.k), "(4.11b)")],
-        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(4.11d)")],
+        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(4.11d)", inputs.rows)],
         **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(4.11c)"),
         metadata=Metadata(problem_id, 4, scenario, theta, inputs.t, EQUATIONS, description),
     )

@@ -64,7 +64,10 @@ def compute_distances(key_points: np.ndarray, obstacles: tuple[Obstacle, ...]) -
 
 
 def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...]) -> dict[str, float]:
-    """Closed-loop measures: ``min_distance`` and ``distance_<key point>`` to the nearest obstacle (m)."""
+    """Closed-loop measures: ``min_distance`` and ``distance_<key point>`` to the nearest obstacle (m);
+    none without obstacles."""
+    if not obstacles:
+        return {}
     key_points, _ = robot.compute_key_points(theta)
     nearest = compute_distances(key_points, obstacles).min(axis=1)
     return {
@@ -113,9 +116,22 @@ def compute_obstacle_rows(
 
 
 def obstacle_constraint(
-    robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...], d: float, g: ClassK, equation: str
+    robot,
+    theta: np.ndarray,
+    obstacles: tuple[Obstacle, ...],
+    d: float,
+    g: ClassK,
+    equation: str,
+    rows: int | None = None,
 ) -> Constraint:
-    """The ``obstacle`` block ``J_o x <= B`` of ``robot``'s key points at ``theta`` ((4.11d), (5.11d))."""
+    """The ``obstacle`` block ``J_o x <= B`` of ``robot``'s key points at ``theta`` ((4.11d), (5.11d)).
+
+    With ``rows``, only the ``rows`` (key point, obstacle) pairs nearest to each other are kept,
+    in their order (the size-scaling suite's fixed row counts); the book keeps every pair.
+    """
     key_points, key_jacobians = robot.compute_key_points(theta)
     J_o, B = compute_obstacle_rows(key_points, key_jacobians, obstacles, d, g)
+    if rows is not None and rows < len(B):
+        nearest = np.sort(np.argsort(compute_distances(key_points, obstacles).reshape(-1), kind="stable")[:rows])
+        J_o, B = J_o[nearest], B[nearest]
     return Constraint("obstacle", J_o, B, equation)

@@ -53,6 +53,7 @@ class Ch4SingleObstacle:
     limits: JointLimits = field(default_factory=lambda: JointLimits.symmetric(4, 3.0, 1.0))
     d: float = 0.1
     g: ClassK = ClassK("linear", 200.0)
+    rows: int | None = None  # ours: the nearest (key point, obstacle) pairs only (scaling suite)
 
     def initial_state(self) -> State:
         """Joint angles at t = 0."""
@@ -73,6 +74,7 @@ class Ch4SingleObstacle:
             self.d,
             self.g,
             t,
+            self.rows,
         )
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:

@@ -27,14 +27,15 @@ class LengthParameter:
 
 
 class Robot:
-    """A serial arm built from its DH table as a Pinocchio model.
+    """A serial arm as a Pinocchio model: built from its DH table (the book's arms), or any model
+    (a URDF arm, :mod:`~qpbench.problems.robots.urdf`) with an ``ee`` frame and key-point frames.
 
     Parameters
     ----------
     name :
         Model name.
     dh :
-        Standard DH table (true lengths).
+        Standard DH table (true lengths); None when ``model`` is given.
     task_axes :
         World axes of the task space: ``(0, 1)`` for the planar arm (m = 2), ``(0, 1, 2)``
         for a 3-D position task.
@@ -42,24 +43,36 @@ class Robot:
         Points on the links used by the obstacle rows (book A_1 ... A_a).
     parameters :
         Uncertain lengths ``a_k`` (book Sect. 2.2.1); positions are linear in them.
-    theta_min, theta_max, dtheta_min, dtheta_max :
-        Joint angle (rad) and velocity (rad/s) limits; ``inf`` where the book gives none.
+    model :
+        A Pinocchio model of revolute joints (``nq = nv``) with a frame ``ee`` and a frame per key
+        point, instead of ``dh``.
     """
 
     def __init__(
         self,
         name: str,
-        dh: DHTable,
+        dh: DHTable | None,
         task_axes: tuple[int, ...],
         key_points: tuple[KeyPoint, ...] = (),
         parameters: tuple[LengthParameter, ...] = (),
+        *,
+        model: pin.Model | None = None,
     ) -> None:
+        if (dh is None) == (model is None):
+            raise ModelError(f"{name}: give a DH table or a Pinocchio model, not {'both' if dh else 'neither'}")
+        if model is not None and (model.nq != model.nv or not model.existFrame("ee")):
+            raise ModelError(f"{name}: expected a model of revolute joints (nq = nv) with an 'ee' frame")
+        if parameters and dh is None:
+            raise ModelError(f"{name}: uncertain lengths need a DH table")
         self.name = name
         self.dh = dh
         self.task_axes = task_axes
         self.key_points = key_points
         self.parameters = parameters
-        self.model = build_model(dh, name, key_points)
+        if dh is not None:
+            model = build_model(dh, name, key_points)
+        assert model is not None  # one of the two, checked above
+        self.model = model
         self.data = self.model.createData()
         self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
@@ -74,7 +87,7 @@ class Robot:
     @property
     def n(self) -> int:
         """Number of joints."""
-        return self.dh.n
+        return self.model.nv
 
     @property
     def m(self) -> int:
@@ -89,7 +102,7 @@ class Robot:
     @property
     def true_parameters(self) -> np.ndarray:
         """Values of the uncertain lengths in the true DH table (m)."""
-        return np.array([getattr(self.dh, p.column)[p.index] for p in self.parameters])
+        return np.array([getattr(self.dh, p.column)[p.index] for p in self.parameters]) if self.dh else np.zeros(0)
 
     def _check_theta(self, theta: np.ndarray) -> np.ndarray:
         theta = np.asarray(theta, dtype=float)
@@ -210,14 +223,15 @@ class Robot:
     @cached_property
     def _parameter_basis(self) -> tuple[Robot, tuple[Robot, ...]]:
         """The arm with every uncertain length zero, and one with each set to 1 m."""
-        if not self.parameters:
+        if not self.parameters or self.dh is None:
             raise ModelError(f"{self.name}: no uncertain parameters are defined")
+        dh = self.dh
 
         def robot_with(values: np.ndarray) -> Robot:
-            a, d = list(self.dh.a), list(self.dh.d)
+            a, d = list(dh.a), list(dh.d)
             for p, value in zip(self.parameters, values):
                 (a if p.column == "a" else d)[p.index] = value
-            return Robot(self.name, self.dh.with_lengths(a, d), self.task_axes)
+            return Robot(self.name, dh.with_lengths(a, d), self.task_axes)
 
         zero = np.zeros(len(self.parameters))
         units = tuple(robot_with(np.eye(len(self.parameters))[i]) for i in range(len(self.parameters)))

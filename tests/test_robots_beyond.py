@@ -1,0 +1,113 @@
+"""Beyond the book's arms: URDF arms and N-link chains (Jacobians against finite differences, the
+chapter-4 QP against its CVXPY model), the nearest-rows selection, the robots and scaling suites."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from qpbench.cli import main
+from qpbench.exceptions import ModelError
+from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_cvxpy, build_ch4_qp
+from qpbench.problems.class_k import ClassK
+from qpbench.problems.limits import JointLimits
+from qpbench.problems.obstacles import PointObstacle, compute_distances, obstacle_constraint
+from qpbench.problems.robots import Robot
+from qpbench.problems.robots.chain import chain
+from qpbench.problems.robots.urdf import ARMS, urdf_arm, urdf_limits
+from qpbench.problems.scaling import ROWS, SIZES
+from qpbench.reference import compute_reference
+from qpbench.suites import load_suite
+
+ROBOTS = [*sorted(ARMS), "chain7", "spatial-chain7"]
+
+
+def make(name: str) -> Robot:
+    return chain(7, spatial=name.startswith("spatial")) if "chain" in name else urdf_arm(name)
+
+
+def start(robot: Robot) -> np.ndarray:
+    """A configuration inside the joint limits (the URDF's; any for a chain)."""
+    if robot.dh is not None:
+        return np.linspace(0.3, -0.4, robot.n)
+    limits = urdf_limits(robot)
+    return 0.5 * (limits.theta_min + limits.theta_max) + 0.1
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_jacobians_match_finite_differences(name):
+    robot = make(name)
+    theta, h = start(robot), 1e-6
+    J, (points, point_jacobians) = robot.compute_jacobian(theta), robot.compute_key_points(theta)
+    for i in range(robot.n):
+        step = np.eye(robot.n)[i] * h
+        column = (robot.compute_position(theta + step) - robot.compute_position(theta - step)) / (2 * h)
+        assert np.allclose(J[:, i], column, atol=1e-7)
+        ahead, behind = robot.compute_key_points(theta + step)[0], robot.compute_key_points(theta - step)[0]
+        assert np.allclose(point_jacobians[:, :, i], (ahead - behind) / (2 * h), atol=1e-7)
+    assert len(points) == len(robot.key_points) > 0
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_the_chapter_4_qp_equals_its_cvxpy_model(name):
+    robot = make(name)
+    theta = start(robot)
+    x = robot.compute_position(theta)
+    key_points, _ = robot.compute_key_points(theta)
+    side = np.eye(len(x))[1]
+    clear = [p + 0.07 * side for p in key_points if np.min(np.linalg.norm(key_points - p - 0.07 * side, axis=1)) > 0.06]
+    obstacles = tuple(PointObstacle(p) for p in clear[-2:])  # beyond d = 0.05 from every key point
+    limits = urdf_limits(robot) if robot.dh is None else JointLimits.symmetric(robot.n, 3.0, 1.0)
+    task = (x + 0.002 * side, 0.01 * side)  # 2.6 cm/s towards the obstacles: they bound it at 5 cm/s
+    inputs = Ch4Inputs(robot, theta, *task, 8.0, limits, 8.0, obstacles, 0.05, ClassK("linear", 5.0))
+    qp = build_ch4_qp(inputs, problem_id=name)
+    reference = compute_reference(qp)
+    problem, dtheta = build_ch4_cvxpy(inputs)
+    problem.solve(solver="CLARABEL")
+    assert reference.certified and problem.status == "optimal"
+    assert np.allclose(reference.x, dtheta.value, atol=1e-5)
+    assert qp.n_ineq == len(key_points) * len(obstacles) >= len(key_points)
+
+
+def test_the_nearest_rows_are_kept_in_their_order():
+    robot = chain(4)
+    theta = np.array([0.4, 0.3, -0.2, 0.1])
+    points, _ = robot.compute_key_points(theta)
+    obstacles = tuple(PointObstacle(p + np.array([0.0, 0.08 + 0.01 * i])) for i, p in enumerate(points))
+    full = obstacle_constraint(robot, theta, obstacles, 0.05, ClassK("linear", 5.0), "(4.11d)")
+    kept = obstacle_constraint(robot, theta, obstacles, 0.05, ClassK("linear", 5.0), "(4.11d)", rows=3)
+    nearest = np.sort(np.argsort(compute_distances(points, obstacles).reshape(-1))[:3])
+    assert np.array_equal(kept.M, full.M[nearest]) and np.array_equal(kept.v, full.v[nearest])
+
+
+def test_the_scaling_suite_has_every_size_and_row_count_and_each_is_certified():
+    problems = load_suite("scaling")
+    sizes = {(qp.n, qp.n_ineq) for qp in problems}
+    assert sizes == {(n, rows) for n in SIZES for rows in ROWS}
+    references = [compute_reference(qp) for qp in problems]
+    assert all(r.certified for r in references), [
+        qp.problem_id for qp, r in zip(problems, references) if not r.certified
+    ]
+    active = [qp for qp, r in zip(problems, references) if qp.G is not None and np.any(qp.h - qp.G @ r.x < 1e-7)]
+    assert len(active) >= 5  # harvested from closed loops: obstacle rows bind on several
+
+
+def test_the_robots_suite_exports(tmp_path):
+    assert {qp.problem_id for qp in load_suite("robots")} == {f"robot-{name}" for name in ARMS}
+    assert main(["export", "robots", "--format", "mat", "--out", str(tmp_path), "-q"]) == 0
+    assert len(list(tmp_path.glob("*.mat"))) == len(ARMS)
+
+
+@pytest.mark.parametrize(
+    "build, message",
+    [
+        (lambda: chain(1), "a chain needs 2 to 200 links, got 1"),
+        (lambda: urdf_arm("nope"), "unknown URDF arm 'nope'"),
+        (lambda: Robot("both", chain(3).dh, (0, 1), model=chain(3).model), "not both"),
+        (lambda: Robot("neither", None, (0, 1)), "not neither"),
+    ],
+    ids=["short-chain", "unknown-arm", "both", "neither"],
+)
+def test_a_bad_robot_is_a_model_error(build, message):
+    with pytest.raises(ModelError, match=message):
+        build()
