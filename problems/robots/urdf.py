@@ -76,7 +76,7 @@ def _arm_model(name: str) -> tuple[pin.Model, tuple[KeyPoint, ...]]:
 def add_key_points(model: pin.Model, ee_joint: int, ee_placement: pin.SE3) -> tuple[KeyPoint, ...]:
     """Add key-point frames to a serial ``model``: every joint origin after the first and every
     link's midpoint (the segment to the next joint, the last one to the end effector)."""
-    points = []
+    points: list[KeyPoint] = []
     for joint in range(1, model.njoints):
         child = next((j for j in range(joint + 1, model.njoints) if model.parents[j] == joint), None)
         end = model.jointPlacements[child].translation if child is not None else ee_placement.translation
