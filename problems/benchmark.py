@@ -41,6 +41,12 @@ BENCH_FILES = {
         "A chapter-4 sweep in this process and on 1 and 2 Dask workers (episodes per second)",
         "bench-sweep.csv",
     ),
+    "scaling": (
+        "Cost growth on the scaling suite: exponents of t ~ n^a rows^b per solver (certified answers), "
+        "the largest problem solved within the time limit",
+        "bench-scaling.csv",
+    ),
+    "scaling-times": ("Solve times on the scaling suite, per problem and solver", "bench-scaling-times.csv"),
 }
 
 

@@ -56,9 +56,9 @@ def loop_scenario(
     rng: np.random.Generator,
 ) -> Ch4SingleObstacle:
     """The chapter-4 scenario ``name`` on ``robot`` from ``theta0``: a 5 cm circle through the start
-    of the end effector, ``points`` obstacle points drawn near the arm's key points, on their +y
-    side, where the circle starts to go (just beyond the safety distance, :data:`CLEARANCE`), ``rows`` nearest pairs kept (all
-    when None)."""
+    of the end effector, ``points`` obstacle points drawn near the arm's key points on their +y
+    side, where the circle starts to go (just beyond the safety distance, :data:`CLEARANCE`),
+    ``rows`` nearest pairs kept (all when None)."""
     x0 = robot.compute_position(theta0)
     m = len(x0)
     basis = np.eye(m)[:, :2]

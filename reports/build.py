@@ -40,6 +40,7 @@ from qpbench.tolerances import PROFILES
 
 from .document import Figure, Formula, Section, Table, Text, write_report
 from .figures import plot_closed_loop, plot_convergence, plot_time_distributions, render_formula
+from .scaling_figures import kkt_rate, plot_scaling
 from .sweep_figures import plot_sweep
 
 #: Profile of the summary and of the time distributions.
@@ -505,7 +506,8 @@ def studies_section(sweeps: dict[str, tuple[Study, pd.DataFrame]]) -> Section:
 
 
 def bench_section(tables: dict[str, pd.DataFrame]) -> Section:
-    """The tables of ``qpbench bench rnn``: every ratio measured in one run on one machine."""
+    """The tables of ``qpbench bench rnn | sweep | scaling`` (every ratio measured in one run on
+    one machine), and the scaling times drawn log-log."""
     if not tables:
         return Section("Benchmarks", [_missing("qpbench bench rnn --out DIR")])
     blocks: list = [
@@ -514,6 +516,13 @@ def bench_section(tables: dict[str, pd.DataFrame]) -> Section:
         )
     ]
     for key, (title, _) in BENCH_FILES.items():
-        if key in tables:
+        if key == "scaling-times" and key in tables:
+            times = tables[key]
+            caption = (
+                f"{title}: log-log, the dashed line is one dense LU of the KKT matrix "
+                f"({kkt_rate(times):.1f} GFLOP/s at the largest size on that machine)"
+            )
+            blocks.append(Figure("bench-scaling.png", plot_scaling(times), caption))
+        elif key in tables:
             blocks.append(Table(tables[key], title))
     return Section("Benchmarks", blocks)

@@ -3,11 +3,15 @@ chapter-4 QP against its CVXPY model), the nearest-rows selection, the robots an
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 from qpbench.cli import main
 from qpbench.exceptions import ModelError
+from qpbench.io import save_qp
+from qpbench.problems.bench_scaling import bench_scaling
 from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_cvxpy, build_ch4_qp
 from qpbench.problems.class_k import ClassK
 from qpbench.problems.limits import JointLimits
@@ -17,6 +21,7 @@ from qpbench.problems.robots.chain import chain
 from qpbench.problems.robots.urdf import ARMS, urdf_arm, urdf_limits
 from qpbench.problems.scaling import ROWS, SIZES
 from qpbench.reference import compute_reference
+from qpbench.solvers import Solver, get_solver
 from qpbench.suites import load_suite
 
 ROBOTS = [*sorted(ARMS), "chain7", "spatial-chain7"]
@@ -111,3 +116,43 @@ def test_the_robots_suite_exports(tmp_path):
 def test_a_bad_robot_is_a_model_error(build, message):
     with pytest.raises(ModelError, match=message):
         build()
+
+
+class _Slow(Solver):
+    """DAQP after a 20 ms sleep, reporting no time of its own (so the sleep is timed)."""
+
+    name, version = "slow-daqp", "test"
+
+    def solve(self, qp, profile):
+        time.sleep(0.02)
+        result = get_solver("daqp").solve(qp, profile)
+        result.wall_time = float("nan")
+        return result
+
+
+def small_family() -> list:
+    return [qp for qp in load_suite("scaling") if qp.n in (4, 7) and qp.n_ineq in (10, 100)]
+
+
+def test_bench_scaling_fits_exponents_and_skips_what_is_larger_than_a_problem_past_the_limit():
+    times, fits = bench_scaling(small_family(), ["daqp", _Slow()], repeats=1, time_limit=0.01)
+    by_solver = fits.set_index("solver")
+    assert np.isfinite(by_solver.loc["daqp", ["exponent_n", "exponent_rows"]].astype(float)).all()
+    assert by_solver.loc["daqp", "certified"] == "4/4" and by_solver.loc["daqp", "largest_solved"] == "n=7, rows=100"
+    slow = times[times["solver"] == "slow-daqp"].sort_values(["n", "rows"])
+    assert list(slow["status"]) == ["over the time limit", "skipped", "skipped", "skipped"]
+    assert by_solver.loc["slow-daqp", "largest_solved"] == "none"
+    lu = times[times["solver"] == "kkt-lu"]
+    assert len(lu) == 4 and (lu["time_s"] > 0).all() and (lu["kkt_flops"] > 0).all()
+
+
+def test_bench_scaling_command_writes_both_tables_and_refuses_an_unknown_solver(tmp_path, capsys):
+    suite = tmp_path / "family"
+    for qp in small_family():
+        save_qp(qp, suite / f"{qp.problem_id}.npz")
+    argv = ["bench", "scaling", "--suite", str(suite), "--solver", "daqp", "--repeats", "1", "-q"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 0
+    assert "exponent_n" in capsys.readouterr().out
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"bench-scaling.csv", "bench-scaling-times.csv"}
+    assert main([*argv[:-3], "--solver", "nope", "-q"]) == 2
+    assert "nope" in capsys.readouterr().err

@@ -100,7 +100,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if args.what == "sweep":
         return _bench_sweep(args)
-    problems = load_problems(args.suite)[0]
+    if args.what == "scaling":
+        return _bench_scaling(args)
+    problems = load_problems(args.suite or "default")[0]
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
     tables = {
         "cold": lambda: bench_cold(problems, args.repeats),
@@ -115,6 +117,27 @@ def cmd_bench(args: argparse.Namespace) -> int:
             full = str(write_frame(table, Path(args.out) / name))
         print(f"{title}:\n")
         print(terminal_table(table, full=full) + "\n")
+    return 0
+
+
+def _bench_scaling(args: argparse.Namespace) -> int:
+    """``qpbench bench scaling``: exponents of time against n and rows, per solver; the KKT reference."""
+    from pathlib import Path
+
+    from ..problems.bench_scaling import bench_scaling
+    from ..problems.benchmark import BENCH_FILES
+    from ..results import write_frame
+    from ..summary import terminal_table
+
+    problems = load_problems(args.suite or "scaling")[0]
+    times, fits = bench_scaling(problems, args.solver, args.repeats)
+    title, name = BENCH_FILES["scaling"]
+    full = ""
+    if args.out:
+        full = str(write_frame(fits, Path(args.out) / name))
+        write_frame(times, Path(args.out) / BENCH_FILES["scaling-times"][1])
+    print(f"{title}:\n")
+    print(terminal_table(fits, full=full))
     return 0
 
 
@@ -319,16 +342,24 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "bench",
-        "benchmarks with ratios measured in one run: `qpbench bench rnn`, `qpbench bench sweep`",
+        "benchmarks measured in one run: `qpbench bench rnn | sweep | scaling`",
         "qpbench bench rnn --repeats 5 --duration 2",
         cmd_bench,
     )
     p.add_argument(
         "what",
-        choices=("rnn", "sweep"),
-        help="rnn: neural solvers against DAQP; sweep: a sweep on 1 and 2 Dask workers",
+        choices=("rnn", "sweep", "scaling"),
+        help="rnn: neural solvers against DAQP; sweep: a sweep on 1 and 2 Dask workers; scaling: cost growth in n "
+        "and rows (suite scaling)",
     )
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.add_argument(
+        "--solver",
+        action="append",
+        help="`bench scaling`: solver (repeat; default: every reference solver, rnn-generic and rnn-lvi)",
+    )
+    p.add_argument(
+        "--suite", help="suite name or directory of .npz files (default: default; scaling for `bench scaling`)"
+    )
     add_repeats_option(p)
     p.add_argument(
         "--duration",
