@@ -26,6 +26,9 @@ from .variants import VARIANTS
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
 #: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
 TIGHTENING = (1e-1, 1e-2, 1e-3)
+#: Multiply-adds of one integration chunk (some 10 ms here): between chunks the time limit is
+#: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
+CHUNK_WORK = 5e7
 
 
 @dataclass(frozen=True)
@@ -105,19 +108,24 @@ class RNNSolver(Solver):
         history: list[tuple[float, float, float]] = []
         states: list[np.ndarray] = []
         violations = None  # of the last state certified
+        # Chunks of about CHUNK_WORK multiply-adds, so that the time limit is looked at in between;
+        # the kernel tests convergence every step, so chunks change no step.
+        per_chunk = max(100, int(CHUNK_WORK / network.size**2))
+        timed_out = False
         for fraction in TIGHTENING:
-            while True:  # one chunk, or many when a residual history is recorded
+            while True:
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
-                chunk = left if self.history_every is None else min(self.history_every, left)
+                chunk = min(left, self.history_every or per_chunk)
                 integration = integrate(network, xi, tau, chunk, fraction * profile.primal, self.method, self.backend)
                 steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
                 if self.history_every is not None:
                     x = network.split(xi)[0]
                     history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
                     states.append(x.copy())
-                if integration.outcome != "budget" or round(time_eps / tau) >= max_steps:
+                timed_out = time.perf_counter() - start > profile.time_limit
+                if integration.outcome != "budget" or round(time_eps / tau) >= max_steps or timed_out:
                     break
-            if integration.outcome != "converged" or time.perf_counter() - start > profile.time_limit:
+            if integration.outcome != "converged" or timed_out:
                 break
             violations = compute_certificate(qp, *network.split(xi)).violations(profile)
             if not violations:
@@ -132,6 +140,11 @@ class RNNSolver(Solver):
         if integration.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"
+        elif timed_out and integration.outcome != "converged":
+            result.status = SolveStatus.TIMEOUT
+            result.reason = (
+                f"stopped at the time limit of {profile.time_limit} s after {steps} steps ({time_eps:.3g} eps)"
+            )
         elif integration.outcome == "budget":
             result.status = SolveStatus.MAX_ITER
             result.reason = (

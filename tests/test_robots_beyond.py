@@ -23,6 +23,7 @@ from qpbench.problems.scaling import ROWS, SIZES
 from qpbench.reference import compute_reference
 from qpbench.solvers import Solver, get_solver
 from qpbench.suites import load_suite
+from qpbench.tolerances import PROFILES
 
 ROBOTS = [*sorted(ARMS), "chain7", "spatial-chain7"]
 
@@ -156,3 +157,11 @@ def test_bench_scaling_command_writes_both_tables_and_refuses_an_unknown_solver(
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"bench-scaling.csv", "bench-scaling-times.csv"}
     assert main([*argv[:-3], "--solver", "nope", "-q"]) == 2
     assert "nope" in capsys.readouterr().err
+
+
+def test_a_network_too_slow_for_its_size_stops_at_the_time_limit():
+    qp = next(qp for qp in load_suite("scaling") if qp.problem_id == "scaling-n04-r1000")
+    start = time.perf_counter()
+    result = get_solver("rnn-generic").solve(qp, PROFILES["mid"].with_time_limit(1.0))
+    assert result.status.value == "timeout" and "stopped at the time limit" in result.reason
+    assert time.perf_counter() - start < 6.0  # building the network, then a chunk past the limit (not 95 s)
