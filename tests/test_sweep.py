@@ -168,6 +168,21 @@ def test_the_sweep_command_runs_flags_and_the_report_shows_the_study(tmp_path, c
 
 
 @pytest.mark.parametrize(
+    "fields",
+    [
+        {"grid": {"eps": [1e-3, 2e-3], "k": [4.0, 8.0]}},  # two parameters: heatmaps
+        {"grid": {}, "random": {"count": 3, "obstacles.0.position.0": {"uniform": [-0.2, -0.105]}}},  # success rates
+    ],
+    ids=["heatmap", "random"],
+)
+def test_the_report_draws_two_parameter_and_random_studies(tmp_path, fields):
+    run_sweep(study_from_dict(tiny(**fields)), tmp_path, progress=False)
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "report"), "-q"]) == 0
+    assert (tmp_path / "report" / "figures" / "study-tiny.png").stat().st_size > 5000
+    assert "success % [95% CI]" in (tmp_path / "report" / "report.md").read_text()
+
+
+@pytest.mark.parametrize(
     "options, message",
     [
         (["--grid", "eps"], "--grid 'eps': expected PATH=VALUES"),
@@ -219,3 +234,15 @@ def test_bench_sweep_measures_one_and_two_workers_in_one_run(tmp_path, capsys):
     figures = table.iloc[0]
     assert 0 <= figures["serial_fraction"] <= 1 and figures["speedup_2_over_1"] > 0
     assert figures["task_round_trip_ms"] > 0 and figures["scheduler_cpu_per_task_ms"] > 0
+
+
+@pytest.mark.parametrize("damage", ["parquet", "study"], ids=["bad-parquet", "no-study-file"])
+def test_a_damaged_sweep_is_one_error_line_in_the_report(tmp_path, capsys, damage):
+    run_sweep(study_from_dict(tiny()), tmp_path, progress=False)
+    if damage == "parquet":
+        (tmp_path / SWEEPS / "tiny.parquet").write_text("not parquet")
+    else:
+        (tmp_path / SWEEPS / "tiny.json").unlink()
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "report"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "tiny.parquet: not a readable sweep" in err and err.count("\n") == 1
