@@ -112,8 +112,9 @@ def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, f
 
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
-    """Real-time factor (simulated s per wall s) of every scenario with DAQP and with its chapter's
-    network in the loop, and the cost of a tick outside the solver (us).
+    """Real-time factor (``rtf``: simulated s per wall s) of every scenario with DAQP and with its
+    chapter's network (``net``) in the loop, the cost of a tick outside the solver (us) and the
+    failed ticks.
 
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
@@ -122,19 +123,21 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
         scenario = make() if duration is None else make(duration=min(duration, make().duration))
         if scenario.controller:
             continue
-        row: dict[str, object] = {"scenario": name, "network": chapter.loop_network, "simulated_s": scenario.duration}
-        for label, solver in (
-            ("daqp", get_solver("daqp")),
-            ("network", TrackingRNN(chapter.loop_network, scenario.eps)),
-        ):
+        row: dict[str, object] = {"scenario": name}
+        outcomes = {}
+        for label, solver in (("daqp", get_solver("daqp")), ("net", TrackingRNN(chapter.loop_network, scenario.eps))):
             watch = _Stopwatch(solver)
             start = time.perf_counter()
             trajectory = simulate(scenario, watch, PROFILES["mid"])
             elapsed = time.perf_counter() - start
-            ticks = len(trajectory.t)
-            row[f"real_time_factor_{label}"] = scenario.duration / elapsed
-            row[f"outside_solver_us_{label}"] = 1e6 * (elapsed - watch.seconds) / ticks
-            row[f"failed_ticks_{label}"] = trajectory.failures
+            outcomes[label] = (
+                scenario.duration / elapsed,
+                1e6 * (elapsed - watch.seconds) / len(trajectory.t),
+                trajectory.failures,
+            )
+        for i, quantity in enumerate(("rtf", "outside_us", "failed")):  # the real-time factors first
+            row.update({f"{quantity}_{label}": outcome[i] for label, outcome in outcomes.items()})
+        row.update(network=chapter.loop_network, simulated_s=scenario.duration)
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -127,7 +127,9 @@ def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default
     )
     cold = pd.read_csv(out / "bench-cold.csv")
     assert {"daqp", "rnn-generic"} <= set(cold["solver"])
-    assert len(pd.read_csv(out / "bench-loops.csv")) > 20  # every scenario with its chapter's network
+    loops = pd.read_csv(out / "bench-loops.csv")
+    assert len(loops) > 20  # every scenario, with DAQP and with its chapter's network
+    assert (loops[["rtf_daqp", "rtf_net", "outside_us_daqp", "outside_us_net"]] > 0).all().all()
     assert main(["report", str(out), "--out", str(tmp_path / "report"), "-q"]) == 0
     html = (tmp_path / "report" / "index.html").read_text(encoding="utf-8")
     assert "Cold solve to the mid profile" in html and "Not in these results: <code>qpbench run --out DIR" in html
