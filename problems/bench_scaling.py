@@ -38,8 +38,8 @@ from qpbench.solvers.registry import reference_backends
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
 
-#: Networks timed beside the reference solvers: the ones built for any QP.
-NETWORKS = ("rnn-generic", "rnn-lvi")
+#: Networks timed beside the reference solvers: the ones built for any QP, plain and accelerated.
+NETWORKS = ("rnn-generic", "rnn-lvi", "rnn-generic-anderson", "rnn-lvi-anderson")
 
 
 def bench_scaling(

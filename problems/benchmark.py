@@ -13,6 +13,7 @@ import pandas as pd
 from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
+from qpbench.rnn import ACCELERATED
 from qpbench.rnn.batch import solve_batch
 from qpbench.rnn.tracking import TrackingRNN
 from qpbench.rnn.variants import VARIANTS
@@ -71,7 +72,7 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     rows = []
     for chapter in sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None}):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
-        for name in (*REFERENCES, *VARIANTS):
+        for name in (*REFERENCES, *VARIANTS, *ACCELERATED):
             if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
                 continue  # a chapter's network on another chapter
             solver = get_solver(name)

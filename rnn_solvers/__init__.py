@@ -4,7 +4,9 @@ Importing this package registers, for every network of :data:`~qpbench.rnn.varia
 a compiled explicit-Euler cold-start solver under the variant's name (``rnn-generic``,
 ``rnn-ch4-printed``, ...), plus reference integrations of the generic network, left out of the
 default ``qpbench run`` (name them with ``--solver``): ``rnn-generic-rk4``, ``rnn-generic-lsoda``
-(SciPy) and ``rnn-generic-euler-python`` (pure NumPy).
+(SciPy) and ``rnn-generic-euler-python`` (pure NumPy); and ``rnn-generic-anderson``,
+``rnn-lvi-anderson``: the same networks and equilibria, reached by the Anderson-accelerated
+iteration of their Euler map (:func:`~qpbench.rnn.kernels.run_anderson`).
 """
 
 from functools import partial
@@ -20,5 +22,9 @@ for _name in VARIANTS:
 register_solver("rnn-generic-rk4", lambda: RNNSolver("rnn-generic", method="rk4"), default=False)
 register_solver("rnn-generic-lsoda", lambda: RNNSolver("rnn-generic", method="lsoda"), default=False)
 register_solver("rnn-generic-euler-python", lambda: RNNSolver("rnn-generic", backend="python"), default=False)
+#: The accelerated solvers: the generic networks, Anderson-accelerated (a named variant each).
+ACCELERATED = ("rnn-generic-anderson", "rnn-lvi-anderson")
+for _name in ACCELERATED:
+    register_solver(_name, partial(RNNSolver, _name.removesuffix("-anderson"), method="anderson"))
 
-__all__ = ["Budget", "RNNSolver", "TrackingRNN", "VARIANTS"]
+__all__ = ["ACCELERATED", "Budget", "RNNSolver", "TrackingRNN", "VARIANTS"]

@@ -17,7 +17,9 @@ from qpbench.exceptions import QPBenchError
 from . import kernels
 from .network import AffineNetwork
 
-METHODS = ("euler", "rk4", "lsoda")
+METHODS = ("euler", "rk4", "lsoda", "anderson")
+#: Steps mixed by the Anderson-accelerated iteration (``method="anderson"``).
+ANDERSON_MEMORY = 5
 BACKENDS = ("numba", "python")
 
 
@@ -51,6 +53,24 @@ def integrate(
         raise QPBenchError(f"unknown integrator {method!r}/{backend!r}: expected {METHODS} / {BACKENDS}")
     if method == "lsoda":
         return _integrate_lsoda(network, xi, tau * max_steps, tol)
+    if method == "anderson":
+        if network.nonlinear is not None:
+            raise QPBenchError("the Anderson-accelerated iteration needs an affine network (no nonlinear term)")
+        W = network.W if network.W is not None else np.zeros((0, 0))
+        outcome, steps, residual = kernels.run_anderson(
+            network.K,
+            network.c,
+            network.lower,
+            network.upper,
+            W,
+            network.W is not None,
+            xi,
+            tau,
+            max_steps,
+            tol,
+            ANDERSON_MEMORY,
+        )
+        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
     rk4 = method == "rk4"
     if backend == "numba" and network.nonlinear is None:
         W = network.W if network.W is not None else np.zeros((0, 0))

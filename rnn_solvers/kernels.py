@@ -88,3 +88,94 @@ def run_batch(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4, outcom
     for b in prange(xi.shape[0]):
         o, s, r = run_loop(K[b], c[b], lower[b], upper[b], W[b], has_W, xi[b], tau[b], max_steps, tol, rk4)
         outcome[b], steps[b], residual[b] = o, s, r
+
+
+@njit(cache=True)
+def _solve_small(A, b, x, m):
+    """``x[:m] = A[:m, :m]^-1 b[:m]`` by Cholesky (``A`` symmetric positive definite; overwritten)."""
+    for j in range(m):
+        for k in range(j):
+            A[j, j] -= A[j, k] * A[j, k]
+        A[j, j] = np.sqrt(max(A[j, j], 1e-300))
+        for i in range(j + 1, m):
+            for k in range(j):
+                A[i, j] -= A[i, k] * A[j, k]
+            A[i, j] /= A[j, j]
+    for i in range(m):  # forward: L y = b
+        v = b[i]
+        for k in range(i):
+            v -= A[i, k] * x[k]
+        x[i] = v / A[i, i]
+    for i in range(m - 1, -1, -1):  # back: L^T x = y
+        v = x[i]
+        for k in range(i + 1, m):
+            v -= A[k, i] * x[k]
+        x[i] = v / A[i, i]
+
+
+@njit(cache=True)
+def run_anderson(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, memory):
+    """Anderson-accelerated iteration of the Euler map ``G(xi) = xi + tau W (P(K xi + c) - xi)``.
+
+    Same fixed points as the network (its equilibria), reached in far fewer iterations: each
+    step mixes the last ``memory`` steps (type II, Walker and Ni 2011) by the least-squares
+    combination of their residuals ``G(xi) - xi``. When the natural residual grows past ten
+    times the best so far, the history is dropped and a plain Euler step is taken. Stops as
+    :func:`run_loop` does; returns ``(outcome, iterations, natural residual)``.
+    """
+    N = xi.shape[0]
+    f, scratch = np.empty(N), np.empty(N)
+    dX, dR = np.zeros((N, memory)), np.zeros((N, memory))
+    A, b, gamma = np.zeros((memory, memory)), np.zeros(memory), np.zeros(memory)
+    previous_x, previous_r, r = np.empty(N), np.empty(N), np.empty(N)
+    stored, newest, best = 0, 0, np.inf
+    residual = np.inf
+    for step in range(max_steps + 1):
+        residual = _direction(K, c, lower, upper, W, has_W, xi, f, scratch)
+        if not residual < np.inf:
+            return DIVERGED, step, residual
+        if residual <= tol:
+            return CONVERGED, step, residual
+        if step == max_steps:
+            break
+        for i in range(N):
+            r[i] = tau * f[i]
+        if residual > 10.0 * best:
+            stored, newest = 0, 0  # the mixing went astray: start again from a plain step
+        best = min(best, residual)
+        if step > 0:
+            for i in range(N):
+                dX[i, newest] = xi[i] - previous_x[i]
+                dR[i, newest] = r[i] - previous_r[i]
+            newest = (newest + 1) % memory
+            stored = min(stored + 1, memory)
+        for i in range(N):
+            previous_x[i], previous_r[i] = xi[i], r[i]
+        if stored == 0:
+            for i in range(N):
+                xi[i] += r[i]
+        else:
+            for k in range(stored):  # normal equations of min |r - dR gamma|, Tikhonov-regularised
+                b[k] = 0.0
+                for i in range(N):
+                    b[k] += dR[i, k] * r[i]
+                for l in range(stored):
+                    v = 0.0
+                    for i in range(N):
+                        v += dR[i, k] * dR[i, l]
+                    A[k, l] = v
+            scale = 0.0
+            for k in range(stored):
+                scale += A[k, k]
+            for k in range(stored):
+                A[k, k] += 1e-12 * scale + 1e-300
+            _solve_small(A, b, gamma, stored)
+            for i in range(N):
+                mix = 0.0
+                for k in range(stored):
+                    mix += (dX[i, k] + dR[i, k]) * gamma[k]
+                xi[i] += r[i] - mix
+        for i in range(N):
+            if abs(xi[i]) > GROWTH_LIMIT:
+                return DIVERGED, step + 1, residual
+    return BUDGET, max_steps, residual

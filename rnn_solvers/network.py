@@ -158,3 +158,10 @@ def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_ST
     if decaying.size < mu.size and np.any(np.abs(mu[mu.real >= -1e-12]) > 1e-12):
         bound = min(bound, 1.0 / np.linalg.norm(network.linear_rate(), 2) ** 2)
     return float(min(cap, safety * bound))
+
+
+def norm_step(network: AffineNetwork, cap: float = MAX_STEP) -> float:
+    """A step without an eigendecomposition, ``tau = 1 / ||W (K - I)||_F`` (capped): the Frobenius
+    norm bounds every eigenvalue's modulus, so no mode is stepped past its own time scale. Smaller
+    than :func:`stable_step`'s; the Anderson-accelerated iteration barely notices the difference."""
+    return float(min(cap, 1.0 / max(float(np.linalg.norm(network.linear_rate())), 1e-300)))

@@ -20,7 +20,7 @@ from qpbench.solvers.base import Solver
 from qpbench.tolerances import Profile
 
 from .integrators import Integration, integrate
-from .network import stable_step
+from .network import norm_step, stable_step
 from .variants import VARIANTS
 
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
@@ -50,7 +50,9 @@ class RNNSolver(Solver):
     variant :
         Key of :data:`~qpbench.rnn.variants.VARIANTS` (``rnn-generic``, ``rnn-ch4-printed``, ...).
     method :
-        ``euler`` (what the book's simulations amount to), ``rk4`` or ``lsoda`` (SciPy reference).
+        ``euler`` (what the book's simulations amount to), ``rk4``, ``lsoda`` (SciPy reference), or
+        ``anderson``: the Anderson-accelerated iteration of the Euler map, with the same fixed
+        points, on affine networks, with the step :func:`~qpbench.rnn.network.norm_step`.
     backend :
         ``numba`` (compiled) or ``python`` (readable reference).
     budget :
@@ -93,6 +95,11 @@ class RNNSolver(Solver):
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
         network, why = self.variant.try_build(qp)
+        if network is not None and self.method == "anderson" and network.nonlinear is not None:
+            network, why = (
+                None,
+                f"{self.variant.name} has a nonlinear term: the Anderson iteration needs an affine network",
+            )
         if network is None:
             result.status, result.reason = SolveStatus.UNSUPPORTED, why
             result.wall_time = time.perf_counter() - start
@@ -100,7 +107,8 @@ class RNNSolver(Solver):
         if self.method == "lsoda":  # adaptive: its budget is RNN time alone, counted in units of eps
             tau, max_steps = 1.0, int(self.budget.max_time_eps)
         else:
-            tau = self.tau if self.tau is not None else stable_step(network)
+            step_rule = norm_step if self.method == "anderson" else stable_step
+            tau = self.tau if self.tau is not None else step_rule(network)
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
         steps, time_eps = 0, 0.0

@@ -335,7 +335,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
     p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
-    p.add_argument("--method", choices=("euler", "rk4", "lsoda"), default="euler", help="integrator")
+    p.add_argument(
+        "--method",
+        choices=("euler", "rk4", "lsoda", "anderson"),
+        default="euler",
+        help="integrator (anderson: the accelerated iteration of the Euler map, same equilibria)",
+    )
     p.add_argument("--out", type=writable_dir, help="directory for the per-problem verdicts (parquet)")
     p.add_argument("--no-closed-loop", action="store_true", help="skip the ch. 4 closed-loop check")
 
