@@ -53,42 +53,17 @@ def integrate(
         raise QPBenchError(f"unknown integrator {method!r}/{backend!r}: expected {METHODS} / {BACKENDS}")
     if method == "lsoda":
         return _integrate_lsoda(network, xi, tau * max_steps, tol)
-    if method == "anderson":
-        if network.nonlinear is not None:
-            raise QPBenchError("the Anderson-accelerated iteration needs an affine network (no nonlinear term)")
+    if method == "anderson" and network.nonlinear is not None:
+        raise QPBenchError("the Anderson-accelerated iteration needs an affine network (no nonlinear term)")
+    if backend == "numba" and network.nonlinear is None or method == "anderson":
         W = network.W if network.W is not None else np.zeros((0, 0))
-        outcome, steps, residual = kernels.run_anderson(
-            network.K,
-            network.c,
-            network.lower,
-            network.upper,
-            W,
-            network.W is not None,
-            xi,
-            tau,
-            max_steps,
-            tol,
-            ANDERSON_MEMORY,
-        )
-        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
-    rk4 = method == "rk4"
-    if backend == "numba" and network.nonlinear is None:
-        W = network.W if network.W is not None else np.zeros((0, 0))
-        outcome, steps, residual = kernels.run_loop(
-            network.K,
-            network.c,
-            network.lower,
-            network.upper,
-            W,
-            network.W is not None,
-            xi,
-            tau,
-            max_steps,
-            tol,
-            rk4,
-        )
+        arrays = (network.K, network.c, network.lower, network.upper, W, network.W is not None, xi, tau, max_steps, tol)
+        if method == "anderson":
+            outcome, steps, residual = kernels.run_anderson(*arrays, ANDERSON_MEMORY)
+        else:
+            outcome, steps, residual = kernels.run_loop(*arrays, method == "rk4")
     else:
-        outcome, steps, residual = _run_python(network, xi, tau, max_steps, tol, rk4)
+        outcome, steps, residual = _run_python(network, xi, tau, max_steps, tol, method == "rk4")
     return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
 
 
