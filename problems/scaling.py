@@ -3,7 +3,8 @@
 Two suites, registered like the book's (``qpbench run --suite scaling``):
 
 - ``robots``: each URDF arm of :data:`~qpbench.problems.robots.urdf.ARMS` tracks a small circle
-  past a cloud of obstacle points (every key point against every point);
+  past a cloud of obstacle points (every key point against every point), with its position and,
+  for the arms of more than 6 joints, also with its full pose (:mod:`~qpbench.problems.pose`);
 - ``scaling``: planar chains of ``n`` in :data:`~qpbench.problems.robots.chain.SIZES` links,
   with ``rows`` in :data:`ROWS` obstacle rows (the nearest (key point, obstacle) pairs of a cloud
   big enough to have that many).
@@ -29,6 +30,7 @@ from .class_k import ClassK
 from .limits import JointLimits
 from .obstacles import PointObstacle
 from .paths import CirclePath
+from .pose import PoseTracking
 from .robots import Robot
 from .robots.chain import SIZES, chain
 from .robots.urdf import ARMS, urdf_arm, urdf_limits
@@ -54,11 +56,13 @@ def loop_scenario(
     points: int,
     rows: int | None,
     rng: np.random.Generator,
+    kind: type[Ch4SingleObstacle] = Ch4SingleObstacle,
 ) -> Ch4SingleObstacle:
     """The chapter-4 scenario ``name`` on ``robot`` from ``theta0``: a 5 cm circle through the start
     of the end effector, ``points`` obstacle points drawn near the arm's key points on their +y
     side, where the circle starts to go (just beyond the safety distance, :data:`CLEARANCE`),
-    ``rows`` nearest pairs kept (all when None)."""
+    ``rows`` nearest pairs kept (all when None); ``kind`` is the scenario class (the position task
+    of chapter 4, or :class:`~qpbench.problems.pose.PoseTracking`)."""
     x0 = robot.compute_position(theta0)
     m = len(x0)
     basis = np.eye(m)[:, :2]
@@ -75,7 +79,7 @@ def loop_scenario(
         ) * direction / np.linalg.norm(direction)
         if np.min(np.linalg.norm(key_points - candidate, axis=1)) >= D + CLEARANCE[0]:
             obstacles.append(PointObstacle(candidate))
-    return Ch4SingleObstacle(
+    return kind(
         name=name,
         section="ours",
         duration=HARVEST_TICKS * 1e-3,
@@ -123,7 +127,8 @@ def build_scaling_suite() -> list[QP]:
 
 
 def build_robots_suite() -> list[QP]:
-    """The ``robots`` suite (module docstring): one problem per URDF arm, 10 obstacle points."""
+    """The ``robots`` suite (module docstring): one position-task problem per URDF arm, and one
+    full-pose problem (6 task rows) per arm with more than 6 joints, 10 obstacle points each."""
     problems = []
     for i, name in enumerate(sorted(ARMS)):
         robot = urdf_arm(name)
@@ -131,6 +136,9 @@ def build_robots_suite() -> list[QP]:
         theta0 = 0.5 * (limits.theta_min + limits.theta_max) + 0.1  # inside every joint's range
         make = partial(loop_scenario, f"robot-{name}", robot, theta0, limits, 10, None)
         problems.append(harvest(make, [7, i]))
+        if robot.n > 6:
+            make = partial(loop_scenario, f"robot-{name}-pose", robot, theta0, limits, 10, None, kind=PoseTracking)
+            problems.append(harvest(make, [8, i]))
     return problems
 
 

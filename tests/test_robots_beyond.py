@@ -4,8 +4,11 @@ chapter-4 QP against its CVXPY model), the nearest-rows selection, the robots an
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
+import cvxpy as cp
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from qpbench.cli import main
@@ -14,12 +17,14 @@ from qpbench.io import save_qp
 from qpbench.problems.bench_scaling import bench_scaling
 from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_cvxpy, build_ch4_qp
 from qpbench.problems.class_k import ClassK
-from qpbench.problems.limits import JointLimits
+from qpbench.problems.limits import JointLimits, compute_escape_velocity_box
 from qpbench.problems.obstacles import PointObstacle, compute_distances, obstacle_constraint
+from qpbench.problems.pose import PoseInputs, PoseTracking, build_pose_qp
 from qpbench.problems.robots import Robot
 from qpbench.problems.robots.chain import chain
 from qpbench.problems.robots.urdf import ARMS, urdf_arm, urdf_limits
-from qpbench.problems.scaling import ROWS, SIZES
+from qpbench.problems.scaling import ROWS, SIZES, loop_scenario
+from qpbench.problems.simulation import simulate
 from qpbench.reference import compute_reference
 from qpbench.solvers import Solver, get_solver
 from qpbench.suites import load_suite
@@ -99,9 +104,10 @@ def test_the_scaling_suite_has_every_size_and_row_count_and_each_is_certified():
 
 
 def test_the_robots_suite_exports(tmp_path):
-    assert {qp.problem_id for qp in load_suite("robots")} == {f"robot-{name}" for name in ARMS}
+    ids = {qp.problem_id for qp in load_suite("robots")}
+    assert {f"robot-{name}" for name in ARMS} <= ids
     assert main(["export", "robots", "--format", "mat", "--out", str(tmp_path), "-q"]) == 0
-    assert len(list(tmp_path.glob("*.mat"))) == len(ARMS)
+    assert len(list(tmp_path.glob("*.mat"))) == len(ids)
 
 
 @pytest.mark.parametrize(
@@ -165,3 +171,56 @@ def test_a_network_too_slow_for_its_size_stops_at_the_time_limit():
     result = get_solver("rnn-generic").solve(qp, PROFILES["mid"].with_time_limit(1.0))
     assert result.status.value == "timeout" and "stopped at the time limit" in result.reason
     assert time.perf_counter() - start < 6.0  # building the network, then a chunk past the limit (not 95 s)
+
+
+def pose_jacobian_by_differences(robot: Robot, theta: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """``[dp/dtheta; omega/dtheta]`` by central differences (the oracle of the 6-row Jacobian)."""
+    columns = []
+    for i in range(robot.n):
+        step = np.eye(robot.n)[i] * h
+        ahead, behind = robot.compute_placement(theta + step), robot.compute_placement(theta - step)
+        linear = (ahead.translation - behind.translation) / (2 * h)
+        angular = pin.log3(ahead.rotation @ behind.rotation.T) / (2 * h)
+        columns.append(np.concatenate([linear, angular]))
+    return np.array(columns).T
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm7"])
+def test_the_full_pose_qp_equals_its_cvxpy_model(name):
+    robot = urdf_arm(name)
+    limits = urdf_limits(robot)
+    theta = start(robot)
+    J6 = pose_jacobian_by_differences(robot, theta)
+    assert np.allclose(robot.compute_spatial_jacobian(theta), J6, atol=1e-6)
+    placement = robot.compute_placement(theta)
+    R_d = placement.rotation @ pin.utils.rotate("z", 0.01)
+    p_d, v_d = placement.translation + np.array([0.0, 0.002, 0.0]), np.array([0.0, 0.01, 0.0, 0.0, 0.0, 0.02])
+    inputs = PoseInputs(robot, theta, p_d, R_d, v_d, 8.0, limits, 8.0, (), 0.05, ClassK("linear", 5.0))
+    qp = build_pose_qp(inputs, problem_id=name)
+    reference = compute_reference(qp)
+    error = np.concatenate([p_d - placement.translation, pin.log3(R_d @ placement.rotation.T)])
+    lb, ub = compute_escape_velocity_box(theta, limits, 8.0)
+    dtheta = cp.Variable(robot.n)
+    problem = cp.Problem(
+        cp.Minimize(cp.sum_squares(dtheta) / 2), [J6 @ dtheta == v_d + 8.0 * error, dtheta >= lb, dtheta <= ub]
+    )
+    problem.solve(solver="CLARABEL")
+    assert reference.certified and problem.status == "optimal" and qp.n_eq == 6
+    assert np.allclose(reference.x, dtheta.value, atol=1e-5)
+
+
+def test_a_full_pose_loop_holds_the_orientation_while_the_position_tracks():
+    robot = urdf_arm("xarm7")
+    limits = urdf_limits(robot)
+    theta0 = start(robot)
+    scenario = loop_scenario("pose", robot, theta0, limits, 0, None, np.random.default_rng(0), kind=PoseTracking)
+    trajectory = simulate(replace(scenario, duration=0.5), get_solver("daqp"), PROFILES["mid"])
+    assert trajectory.failures == 0
+    assert trajectory.measures["orientation_error"].max() < 1e-3 and trajectory.measures["tracking_error"].max() < 1e-3
+    assert np.ptp(trajectory.theta, axis=0).max() > 1e-3  # the arm moved
+
+
+def test_the_robots_suite_has_full_pose_problems_for_the_seven_joint_arms():
+    pose = {qp.problem_id: qp for qp in load_suite("robots") if qp.problem_id.endswith("-pose")}
+    assert set(pose) == {"robot-panda-pose", "robot-xarm7-pose"}
+    assert all(qp.n_eq == 6 and qp.n == 7 and compute_reference(qp).certified for qp in pose.values())
