@@ -17,6 +17,7 @@ the book's (4.11c)-(4.11d).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -94,15 +95,19 @@ class PoseTracking(Ch4SingleObstacle):
     stays the start's. Measures the position error (m), the orientation error (rad) and the
     key-point distances (m)."""
 
+    @cached_property
+    def R_d(self) -> np.ndarray:
+        """The orientation held: the end effector's at ``theta0`` (computed once, not every tick)."""
+        return np.array(self.robot.compute_placement(self.theta0).rotation)
+
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The full-pose QP at ``state``."""
         p_d, pd_dot = self.path(t)
-        R_d = self.robot.compute_placement(self.theta0).rotation
         inputs = PoseInputs(
             self.robot,
             state["theta"],
             p_d,
-            R_d,
+            self.R_d,
             np.concatenate([pd_dot, np.zeros(3)]),
             self.k,
             self.limits,
@@ -117,7 +122,6 @@ class PoseTracking(Ch4SingleObstacle):
     def measure(self, state: State, t: float) -> dict[str, float]:
         """Position error (m), orientation error (rad) and the key points' distances (m)."""
         measures = super().measure(state, t)
-        R_d = self.robot.compute_placement(self.theta0).rotation
         rotation = self.robot.compute_placement(state["theta"]).rotation
-        measures["orientation_error"] = float(np.linalg.norm(pin.log3(R_d @ rotation.T)))
+        measures["orientation_error"] = float(np.linalg.norm(pin.log3(self.R_d @ rotation.T)))
         return measures
