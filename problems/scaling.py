@@ -5,6 +5,7 @@ Two suites, registered like the book's (``qpbench run --suite scaling``):
 - ``robots``: each URDF arm of :data:`~qpbench.problems.robots.urdf.ARMS` tracks a small circle
   past a cloud of obstacle points (every key point against every point), with its position and,
   for the arms of more than 6 joints, also with its full pose (:mod:`~qpbench.problems.pose`);
+  and once with 1,000 obstacle rows;
 - ``scaling``: planar chains of ``n`` in :data:`~qpbench.problems.robots.chain.SIZES` links,
   with ``rows`` in :data:`ROWS` obstacle rows (the nearest (key point, obstacle) pairs of a cloud
   big enough to have that many).
@@ -38,6 +39,8 @@ from .simulation import simulate
 
 #: Obstacle rows of the scaling family.
 ROWS = (0, 10, 100, 1000)
+#: Obstacle rows of each arm's large problem in the robots suite (the nearest pairs of a cloud).
+ROBOT_ROWS = 1000
 #: Ticks of the loop each problem is harvested from (1 ms each).
 HARVEST_TICKS = 60
 #: Draws of the obstacle points tried for one problem.
@@ -127,8 +130,9 @@ def build_scaling_suite() -> list[QP]:
 
 
 def build_robots_suite() -> list[QP]:
-    """The ``robots`` suite (module docstring): one position-task problem per URDF arm, and one
-    full-pose problem (6 task rows) per arm with more than 6 joints, 10 obstacle points each."""
+    """The ``robots`` suite (module docstring): per URDF arm, a position-task problem with 10
+    obstacle points, a full-pose one (6 task rows) for the arms of more than 6 joints, and a
+    position-task one with :data:`ROBOT_ROWS` obstacle rows."""
     problems = []
     for i, name in enumerate(sorted(ARMS)):
         robot = urdf_arm(name)
@@ -139,6 +143,9 @@ def build_robots_suite() -> list[QP]:
         if robot.n > 6:
             make = partial(loop_scenario, f"robot-{name}-pose", robot, theta0, limits, 10, None, kind=PoseTracking)
             problems.append(harvest(make, [8, i]))
+        points = -(-ROBOT_ROWS // len(robot.key_points))
+        make = partial(loop_scenario, f"robot-{name}-r{ROBOT_ROWS}", robot, theta0, limits, points, ROBOT_ROWS)
+        problems.append(harvest(make, [9, i]))
     return problems
 
 

@@ -224,3 +224,12 @@ def test_the_robots_suite_has_full_pose_problems_for_the_seven_joint_arms():
     pose = {qp.problem_id: qp for qp in load_suite("robots") if qp.problem_id.endswith("-pose")}
     assert set(pose) == {"robot-panda-pose", "robot-xarm7-pose"}
     assert all(qp.n_eq == 6 and qp.n == 7 and compute_reference(qp).certified for qp in pose.values())
+
+
+def test_the_robots_suite_has_a_thousand_row_problem_per_arm():
+    large = {qp.problem_id: qp for qp in load_suite("robots") if qp.problem_id.endswith("-r1000")}
+    assert set(large) == {f"robot-{name}-r1000" for name in ARMS}
+    for qp in large.values():
+        reference = compute_reference(qp)
+        assert qp.n_ineq == 1000 and reference.certified
+        assert np.any(qp.h - qp.G @ reference.x < 1e-7)  # harvested from a loop: a row binds
