@@ -3,15 +3,17 @@
 Builders are registered with :func:`register_suite`, by the plug-ins of the ``qpbench.suites``
 entry-point group (this project's book suites, ``qpbench.problems``, register ``default`` that
 way; see :mod:`qpbench.plugins`). A built suite is cached as ``.npz`` files under
-``$QPBENCH_CACHE/suites/``, keyed by a hash of the code of qpbench and of the builder's package,
-and the reference optimum of each of its problems is computed then and cached with it (keyed by
-the problem's content, so that the same problem in two suites shares one reference).
+``$QPBENCH_CACHE/suites/``, keyed by a hash of the code of qpbench and of the builder's package
+(the newest :data:`KEPT_BUILDS` builds of a suite are kept), and the reference optimum of each
+of its problems is computed then and cached with it (keyed by the problem's content, so that
+the same problem in two suites shares one reference).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -26,6 +28,8 @@ from .qp import QP
 from .reference import compute_reference
 
 SuiteBuilder = Callable[[], list[QP]]
+#: Cached builds kept per suite, the current one included.
+KEPT_BUILDS = 4
 
 _SUITES: dict[str, SuiteBuilder] = {}
 
@@ -110,7 +114,18 @@ def _built_suite(name: str, use_cache: bool) -> list[QP]:
     _check_unique_ids(problems, [f"problem {i}" for i in range(len(problems))], f"suite '{name}'")
     if use_cache:
         _cache(problems, directory)
+        _evict_old_builds(name, directory)
     return problems
+
+
+def _evict_old_builds(name: str, current: Path) -> None:
+    """Remove all but the newest :data:`KEPT_BUILDS` cached builds of suite ``name`` (every code
+    change builds a new one; the ones kept serve other checkouts of other versions)."""
+    pattern = re.compile(rf"{re.escape(name)}-[0-9a-f]{{16}}")
+    builds = [d for d in current.parent.iterdir() if d.is_dir() and pattern.fullmatch(d.name) and d != current]
+    builds.sort(key=lambda d: d.stat().st_mtime, reverse=True)
+    for old in builds[KEPT_BUILDS - 1 :]:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def _cache(problems: list[QP], directory: Path) -> None:

@@ -141,3 +141,20 @@ def test_bad_suite_builder_is_a_clear_error(monkeypatch, builder, message):
     with pytest.raises(QPBenchError, match=message) as caught:
         suites.load_suite("bad-suite", use_cache=False)
     assert isinstance(caught.value, QPBenchError)
+
+
+def test_a_new_build_keeps_only_the_newest_cached_builds_of_its_suite(monkeypatch, tmp_path):
+    monkeypatch.setenv("QPBENCH_CACHE", str(tmp_path))
+    monkeypatch.setitem(suites._SUITES, "tiny-suite", lambda: [_tiny()])
+    root = tmp_path / "suites"
+    for i in range(6):  # builds of earlier code versions, oldest first
+        old = root / f"tiny-suite-{i:016x}"
+        old.mkdir(parents=True)
+        (old / "index.txt").write_text("tiny")
+        os.utime(old, (1e9 + i, 1e9 + i))
+    other = root / "tiny-suite-extra-0000000000000000"  # another suite's name: not touched
+    other.mkdir()
+    assert [qp.problem_id for qp in suites.load_suite("tiny-suite")] == ["tiny"]
+    kept = sorted(d.name for d in root.iterdir() if d.name.startswith("tiny-suite-") and d != other)
+    assert len(kept) == suites.KEPT_BUILDS and f"tiny-suite-{5:016x}" in kept and f"tiny-suite-{0:016x}" not in kept
+    assert other.is_dir()
