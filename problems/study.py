@@ -30,6 +30,7 @@ Each episode is one scenario run once with one solver at one parameter point
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -321,6 +322,7 @@ def parameter_value(name: str, path: str) -> Any:
     return value.tolist() if isinstance(value, np.ndarray) else value
 
 
+@functools.cache
 def solver_for(solver: str, scenario: str) -> str:
     """The solver name an episode runs: :data:`NETWORK` is the scenario's chapter network."""
     return get_chapter(SCENARIOS[scenario]().chapter).loop_network if solver == NETWORK else solver

@@ -14,6 +14,7 @@ cluster, an episode past its hard limit is a ``timeout`` row and one whose worke
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import socket
@@ -89,7 +90,7 @@ def episode_row(study: Study, episode: Episode) -> dict[str, Any]:
         "episode": episode.key,
         "solver": episode.solver,
         "fingerprint": study.fingerprint,
-        "solver_version": get_solver(solver_run).version,
+        "solver_version": _solver_version(solver_run),
         "scenario": episode.scenario,
         "solver_run": solver_run,
         "index": episode.index,
@@ -182,8 +183,20 @@ def _rows(study: Study, episodes: list[Episode], workers: int, scheduler: str | 
 
 
 def _limit(study: Study, episode: Episode) -> float:
-    duration = study.duration or scenario_at(episode.scenario, {}).duration
+    duration = study.duration or _default_duration(episode.scenario)
     return max(MIN_EPISODE_LIMIT, LIMIT_PER_SIMULATED_SECOND * duration)
+
+
+@functools.cache
+def _solver_version(name: str) -> str:
+    """The version of solver ``name`` (looked up once: every episode's row carries it)."""
+    return get_solver(name).version
+
+
+@functools.cache
+def _default_duration(scenario: str) -> float:
+    """Scenario ``scenario``'s own duration (s), built once."""
+    return scenario_at(scenario, {}).duration
 
 
 def _key(study: Study, episode: Episode) -> dict[str, str]:

@@ -163,6 +163,12 @@ def test_bench_scaling_command_writes_both_tables_and_refuses_an_unknown_solver(
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"bench-scaling.csv", "bench-scaling-times.csv"}
     assert main([*argv[:-3], "--solver", "nope", "-q"]) == 2
     assert "nope" in capsys.readouterr().err
+    assert main(["bench", "scaling", "--suite", str(tmp_path / "no-such-suite"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown suite" in err and err.count("\n") == 1
+    with pytest.raises(SystemExit):  # argparse: exit 2 with its one line
+        main(["bench", "sweep", "--episodes", "0"])
+    assert "expected a positive integer, got 0" in capsys.readouterr().err
 
 
 def test_a_network_too_slow_for_its_size_stops_at_the_time_limit():
