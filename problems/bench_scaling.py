@@ -9,8 +9,8 @@ Every reference solver and the generic networks solve the ``scaling`` suite
 - the largest problem (``n + rows``) it answers, certified, within the profile's time limit.
 
 A solver past the time limit on a problem is not run on the problems at least as large in both
-``n`` and ``rows`` (their rows say ``skipped``): the networks' step rule costs a dense
-eigendecomposition, and at 1,000 rows one solve takes minutes.
+``n`` and ``rows`` (their rows say ``skipped``): a network stops at the limit, but its
+warm-up and timed solve still cost twice the limit on every such problem.
 
 The physical reference, on the same machine: one dense LU factorisation of the problem's KKT
 matrix (``[[P, A^T, G^T], [A, 0, 0], [G, 0, 0]]``, every row of the problem), its time and the
