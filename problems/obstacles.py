@@ -27,8 +27,8 @@ class PointObstacle:
         """Distances ``|A_i O_j|`` (m), shape ``(a,)``, and unit vectors ``u_i = (A_i - O_j) / |A_i O_j|``
         (4.7), shape ``(a, m)``, of the key points ``points`` (a, m)."""
         offsets = points - self.position
-        distances = np.linalg.norm(offsets, axis=1)
-        if np.any(distances == 0.0):
+        distances = np.sqrt((offsets * offsets).sum(axis=1))  # what np.linalg.norm(axis=1) computes
+        if not distances.all():
             raise ModelError("a key point coincides with an obstacle point: direction undefined")
         return distances, offsets / distances[:, None]
 
@@ -111,7 +111,9 @@ def compute_obstacle_rows(
     for j, obstacle in enumerate(obstacles):
         distances, u = obstacle.separations(key_points)
         rows[:, j] = -np.einsum("am,amn->an", u, key_jacobians)
-        bounds[:, j] = g.signed(distances - d) - u @ obstacle.velocity_or_zero()
+        bounds[:, j] = g.signed(distances - d)
+        if obstacle.velocity is not None:
+            bounds[:, j] -= u @ obstacle.velocity
     return rows.reshape(-1, n), bounds.reshape(-1)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,8 +32,9 @@ class CirclePath:
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``(x_d(t), xd_dot(t))`` in m and m/s."""
         w, r = self.omega, self.radius
-        x_d = self.centre + self.basis @ np.array([r * np.cos(w * t), r * np.sin(w * t)])
-        xd_dot = self.basis @ np.array([-r * w * np.sin(w * t), r * w * np.cos(w * t)])
+        c, s = math.cos(w * t), math.sin(w * t)  # a closed loop asks twice a tick: math, not NumPy, for scalars
+        x_d = self.centre + self.basis @ np.array([r * c, r * s])
+        xd_dot = self.basis @ np.array([-r * w * s, r * w * c])
         return x_d, xd_dot
 
 

@@ -31,10 +31,13 @@ point of such a problem need not be optimal.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kkt
+from .kkt import compute_kkt_terms
 from .qp import QP
 from .tolerances import Profile
 from .validation import as_vector
@@ -174,67 +177,66 @@ def compute_certificate(
     y = _dual(y, "y", qp.n_eq)
     z = _dual(z, "z", qp.n_ineq)
     z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
-    primal_blocks, primal_scales, complementarity_blocks = {}, {}, {}
-
-    A, b = qp.equalities or (np.zeros((0, qp.n)), np.zeros(0))
-    G, h = qp.inequalities or (np.zeros((0, qp.n)), np.zeros(0))
-    Ax, Gx = A @ x, G @ x
-    eq_res, ineq_slack = np.abs(Ax - b), h - Gx
-    for block in qp.eq_blocks:
-        rows = block.rows
-        primal_blocks[block.name] = _max(eq_res[rows])
-        primal_scales[block.name] = max(_max(np.abs(Ax[rows])), _max(np.abs(b[rows]))) if block.size else 0.0
-    for block in qp.ineq_blocks:
-        rows = block.rows
-        primal_blocks[block.name] = _max(np.maximum(-ineq_slack[rows], 0.0))
-        primal_scales[block.name] = (
-            max(_max(np.abs(Gx[rows])), _max(np.abs(np.minimum(Gx[rows], h[rows])))) if block.size else 0.0
-        )
-        complementarity_blocks[block.name] = (
-            _max(np.abs(z[rows]) * np.maximum(ineq_slack[rows], 0.0)) if z is not None else np.nan
-        )
-    if (bounds := qp.bounds) is not None:
-        lb, ub = bounds
-        primal_blocks[qp.box_name] = _max(np.maximum(np.maximum(lb - x, x - ub), 0.0))
-        primal_scales[qp.box_name] = max(_max(np.abs(x)), _max(np.abs(np.clip(x, lb, ub))))
-        complementarity_blocks[qp.box_name] = _box_complementarity(bounds, x, z_box)
-
     has_duals = y is not None and z is not None and z_box is not None
-    dual_residual = dual_infeasibility = duality_gap = np.nan
-    scales = {"primal_residual": max(primal_scales.values(), default=0.0)}
-    if y is not None and z is not None and z_box is not None:
-        terms = [qp.P @ x, qp.q]
-        if qp.A is not None:
-            terms.append(A.T @ y)
-        if qp.G is not None:
-            terms.append(G.T @ z)
-        if qp.lb is not None:
-            terms.append(z_box)
-        dual_residual = _max(np.abs(np.sum(terms, axis=0)))
-        dual_scale = max(_max(np.abs(term)) for term in terms)
-        dual_infeasibility = _dual_infeasibility(qp, z, z_box)
-        gap_terms = _duality_gap_terms(qp, x, y, z, z_box)
-        duality_gap = float(abs(sum(gap_terms)))
+    none = _EMPTY
+    P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = _kernel_arrays(qp)
+    eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = compute_kkt_terms(
+        P,
+        q,
+        A,
+        b,
+        G,
+        h,
+        lb,
+        ub,
+        _candidate(x),
+        _candidate(y) if y is not None else none,
+        _candidate(z) if z is not None else none,
+        _candidate(z_box) if z_box is not None else none,
+        qp.lb is not None,
+        z is not None,
+        z_box is not None,
+        has_duals,
+        eq_stops,
+        ineq_stops,
+    )
+    primal_blocks = {block.name: float(v) for block, v in zip(qp.eq_blocks, eq_res)}
+    primal_scales = {block.name: float(v) for block, v in zip(qp.eq_blocks, eq_scale)}
+    primal_blocks.update({block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_res)})
+    primal_scales.update({block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_scale)})
+    complementarity_blocks = {block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_comp)}
+    if qp.lb is not None:
+        primal_blocks[qp.box_name] = float(scalars[kkt.BOX_RESIDUAL])
+        primal_scales[qp.box_name] = float(scalars[kkt.BOX_SCALE])
+        complementarity_blocks[qp.box_name] = float(scalars[kkt.BOX_COMPLEMENTARITY])
+    scales = {"primal_residual": _largest(primal_scales.values())}
+    dual_residual, dual_infeasibility, duality_gap = (
+        float(scalars[kkt.DUAL_RESIDUAL]),
+        float(scalars[kkt.DUAL_INFEASIBILITY]),
+        float(scalars[kkt.DUALITY_GAP]),
+    )
+    if has_duals:
+        dual_scale = float(scalars[kkt.DUAL_SCALE])
         scales.update(
             {
                 "dual_residual": dual_scale,
                 "dual_infeasibility": dual_scale,
-                "complementarity": _complementarity_scale(qp, x, Gx, h, z, z_box),
-                "duality_gap": max(abs(t) for t in gap_terms),
+                "complementarity": float(scalars[kkt.COMPLEMENTARITY_SCALE]),
+                "duality_gap": float(scalars[kkt.DUALITY_GAP_SCALE]),
             }
         )
 
-    objective = qp.objective(x)
+    objective = qp.objective(x)  # as the reference's, below: their gap is exact at x = x_ref
     primal_distance = objective_gap = None
     if x_ref is not None:
         x_ref = as_vector(x_ref, "x_ref", qp.n)
-        primal_distance = _max(np.abs(x - x_ref))
+        primal_distance = float(np.abs(x - x_ref).max())
         objective_gap = objective - qp.objective(x_ref)
     return Certificate(
-        primal_residual=max(primal_blocks.values(), default=0.0),
+        primal_residual=_largest(primal_blocks.values()),
         dual_residual=dual_residual,
         dual_infeasibility=dual_infeasibility,
-        complementarity=max(complementarity_blocks.values(), default=0.0) if has_duals else np.nan,
+        complementarity=_largest(complementarity_blocks.values()) if has_duals else np.nan,
         duality_gap=duality_gap,
         objective=objective,
         primal_residual_blocks=primal_blocks,
@@ -253,53 +255,44 @@ def _dual(v: np.ndarray | None, name: str, size: int) -> np.ndarray | None:
     return None if v is None else as_vector(v, name, size)
 
 
-def _max(v: np.ndarray) -> float:
-    return float(v.max()) if v.size else 0.0  # the method: np.max's dispatch costs more than the work here
-
-
-def _box_complementarity(bounds: tuple[np.ndarray, np.ndarray], x: np.ndarray, z_box: np.ndarray | None) -> float:
-    if z_box is None:
+def _largest(values) -> float:
+    """The largest of ``values`` (0 for none), NaN if one is NaN: a NaN residual fails every check."""
+    values = list(values)
+    if any(v != v for v in values):
         return np.nan
-    lb, ub = bounds
-    lower, upper = np.isfinite(lb), np.isfinite(ub)
-    z_lower, z_upper = np.maximum(-z_box, 0.0), np.maximum(z_box, 0.0)
-    return max(
-        _max(z_lower[lower] * np.maximum(x[lower] - lb[lower], 0.0)),
-        _max(z_upper[upper] * np.maximum(ub[upper] - x[upper], 0.0)),
-    )
+    return max(values, default=0.0)
 
 
-def _dual_infeasibility(qp: QP, z: np.ndarray, z_box: np.ndarray) -> float:
-    violation = _max(np.maximum(-z, 0.0))
-    if (bounds := qp.bounds) is not None:
-        violation = max(
-            violation,
-            _max(np.maximum(-z_box, 0.0)[~np.isfinite(bounds[0])]),
-            _max(np.maximum(z_box, 0.0)[~np.isfinite(bounds[1])]),
-        )
-    return violation
+#: Stands for an absent candidate vector (the kernel takes arrays only).
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
 
 
-def _duality_gap_terms(qp: QP, x, y, z, z_box) -> list[float]:
-    """The terms whose sum is the duality gap: ``x^T P x, q^T x, b^T y, h^T z, lb^T z_box^-, ub^T z_box^+``."""
-    terms = [float(x @ qp.P @ x), float(qp.q @ x)]
-    if (equalities := qp.equalities) is not None:
-        terms.append(float(equalities[1] @ y))
-    if (inequalities := qp.inequalities) is not None:
-        terms.append(float(inequalities[1] @ z))
-    if (bounds := qp.bounds) is not None:
-        lb, ub = bounds
-        lower, upper = np.isfinite(lb), np.isfinite(ub)
-        terms.append(float(lb[lower] @ np.minimum(z_box, 0.0)[lower]))
-        terms.append(float(ub[upper] @ np.maximum(z_box, 0.0)[upper]))
-    return terms
+def _candidate(v: np.ndarray) -> np.ndarray:
+    """``v`` as the kernel takes every vector: contiguous and read-only (one compiled variant)."""
+    v = np.ascontiguousarray(v)
+    if v.flags.writeable:
+        v = v.view()
+        v.flags.writeable = False
+    return v
 
 
-def _complementarity_scale(qp: QP, x, Gx, h, z, z_box) -> float:
-    """``max_i |z_i| max(|G_i x|, |h_i|)`` over rows, and the same with ``x_i`` and finite bounds."""
-    scale = _max(np.abs(z) * np.maximum(np.abs(Gx), np.abs(h))) if qp.G is not None else 0.0
-    if (bounds := qp.bounds) is not None:
-        for bound in bounds:
-            finite = np.isfinite(bound)
-            scale = max(scale, _max(np.abs(z_box[finite]) * np.maximum(np.abs(x[finite]), np.abs(bound[finite]))))
-    return scale
+#: The kernel's arrays of the QPs certified lately (dropped with their QP).
+_KERNEL_ARRAYS: weakref.WeakKeyDictionary[QP, tuple[np.ndarray, ...]] = weakref.WeakKeyDictionary()
+
+
+def _kernel_arrays(qp: QP) -> tuple[np.ndarray, ...]:
+    """``(P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops)`` of ``qp`` for the kernel: absent parts empty."""
+    cached = _KERNEL_ARRAYS.get(qp)  # a QP is immutable: built once per problem
+    if cached is None:
+        n = qp.n
+        A, b = qp.equalities or (np.zeros((0, n)), np.zeros(0))
+        G, h = qp.inequalities or (np.zeros((0, n)), np.zeros(0))
+        lb, ub = qp.bounds or (np.zeros(0), np.zeros(0))
+        stops = [
+            np.array([block.stop for block in blocks], dtype=np.int64) for blocks in (qp.eq_blocks, qp.ineq_blocks)
+        ]
+        arrays = (qp.P, qp.q, A, b, G, h, lb, ub)
+        cached = tuple(_candidate(np.ascontiguousarray(v, dtype=float)) for v in arrays) + tuple(stops)
+        _KERNEL_ARRAYS[qp] = cached
+    return cached

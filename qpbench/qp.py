@@ -17,6 +17,7 @@ certificate and the next solver see.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -116,7 +117,7 @@ class Metadata:
     def __post_init__(self) -> None:
         # Any sequence or array of angles is stored as a tuple of floats (hashable, JSON-friendly).
         if self.theta is not None:
-            object.__setattr__(self, "theta", tuple(float(v) for v in self.theta))
+            object.__setattr__(self, "theta", tuple(np.asarray(self.theta, dtype=float).tolist()))
         if self.t is not None:
             object.__setattr__(self, "t", float(self.t))
         object.__setattr__(self, "equations", tuple(self.equations))
@@ -228,9 +229,10 @@ class QP:
 
     def _set_fields(self, P, q, G, h, A, b, lb, ub, eq_blocks, ineq_blocks, box_name, box_equation, metadata) -> None:
         """Store the checked fields: ``P`` symmetrized, every array a read-only copy."""
+        P_asymmetry = float(np.abs(P - P.T).max())
         fields = {
-            "P_asymmetry": float(np.abs(P - P.T).max()),
-            "P": 0.5 * (P + P.T),
+            "P_asymmetry": P_asymmetry,
+            "P": P if P_asymmetry == 0.0 else 0.5 * (P + P.T),  # (P + P^T) / 2 is P, bit for bit
             "q": q,
             "G": G,
             "h": h,
@@ -480,26 +482,35 @@ def _blocks(blocks: Sequence[Block] | None, kind: BlockKind, M: np.ndarray | Non
 def _plain_values(P, q, G, h, A, b, lb, ub) -> bool:
     """Whether the arrays of a same-layout build need none of the value checks: finite entries
     within :data:`~qpbench.validation.MAX_MAGNITUDE`, a box without NaN and not crossed."""
-    for value in (P, q, G, h, A, b):
-        if value is not None and not np.abs(value).max(initial=0.0) <= MAX_MAGNITUDE:
-            return False
+    values = [np.ravel(value) for value in (P, q, G, h, A, b) if value is not None]
+    if not np.abs(np.concatenate(values)).max(initial=0.0) <= MAX_MAGNITUDE:
+        return False
     if lb is None or ub is None:
         return lb is None and ub is None
-    return bool((lb <= ub).all() and (lb < np.inf).all() and (ub > -np.inf).all())
+    # ub - lb >= 0 fails on a crossed box, a NaN, lb = +inf and ub = -inf (inf - inf is NaN).
+    return bool((ub - lb >= 0.0).all())
 
 
 def _stack_same_layout(constraints: Sequence[Constraint], kind: BlockKind, n: int):
     """:func:`_stack` for a layout already validated (:func:`same_layout`): no shape checks."""
-    blocks, start = [], 0
-    for c in constraints:
-        rows = np.size(c.v)
-        blocks.append(Block(c.name, kind, start, start + rows, c.equation))
-        start += rows
-    if start == 0:
-        return None, None, tuple(blocks)
+    blocks = _layout(kind, tuple((c.name, np.size(c.v), c.equation) for c in constraints))
+    if not blocks or blocks[-1].stop == 0:
+        return None, None, blocks
+    if len(constraints) == 1:  # QP copies what it keeps: no stacking needed
+        return np.reshape(constraints[0].M, (-1, n)), np.atleast_1d(constraints[0].v), blocks
     M = np.vstack([np.reshape(c.M, (-1, n)) for c in constraints])
     v = np.concatenate([np.atleast_1d(c.v) for c in constraints]).astype(float, copy=False)
-    return M, v, tuple(blocks)
+    return M, v, blocks
+
+
+@functools.lru_cache(maxsize=1024)
+def _layout(kind: BlockKind, sizes: tuple[tuple[str, int, str], ...]) -> tuple[Block, ...]:
+    """The blocks of ``(name, rows, equation)`` in order (a closed loop asks for one layout every tick)."""
+    blocks, start = [], 0
+    for name, rows, equation in sizes:
+        blocks.append(Block(name, kind, start, start + rows, equation))
+        start += rows
+    return tuple(blocks)
 
 
 def _stack(constraints: Sequence[Constraint], kind: BlockKind, n: int):

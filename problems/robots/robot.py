@@ -80,8 +80,9 @@ class Robot:
         # The joint angles at which self.data holds frame placements (and, if _jacobians_at
         # is them too, joint Jacobians): a closed-loop tick asks for several quantities at one
         # theta, and Pinocchio runs once.
-        self._placed_at: np.ndarray | None = None
-        self._jacobians_at: np.ndarray | None = None
+        # Keys are the angles' bytes: comparing them costs a tenth of np.array_equal.
+        self._placed_at: bytes | None = None
+        self._jacobians_at: bytes | None = None
         self._key_points: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
@@ -105,17 +106,19 @@ class Robot:
         return np.array([getattr(self.dh, p.column)[p.index] for p in self.parameters]) if self.dh else np.zeros(0)
 
     def _check_theta(self, theta: np.ndarray) -> np.ndarray:
-        theta = np.asarray(theta, dtype=float)
+        if type(theta) is not np.ndarray or theta.dtype != np.float64:
+            theta = np.asarray(theta, dtype=float)
         if theta.shape != (self.n,):
             raise ModelError(f"{self.name}: theta must have shape ({self.n},), got {theta.shape}")
         return theta
 
     def _place(self, theta: np.ndarray) -> None:
         """Frame placements at ``theta`` (forward kinematics), unless ``self.data`` holds them."""
-        if self._placed_at is None or not np.array_equal(theta, self._placed_at):
+        key = theta.tobytes()
+        if key != self._placed_at:
             pin.forwardKinematics(self.model, self.data, theta)
             pin.updateFramePlacements(self.model, self.data)
-            self._placed_at, self._jacobians_at, self._key_points = theta.copy(), None, None
+            self._placed_at, self._jacobians_at, self._key_points = key, None, None
 
     def _update(self, theta: np.ndarray) -> None:
         """Frame placements and joint Jacobians at ``theta``, unless ``self.data`` holds them."""
@@ -133,8 +136,13 @@ class Robot:
             raise ModelError(f"{self.name}: no frame '{frame}' (have ee, {', '.join(self.key_point_names)})")
         return self._frame_ids[frame]
 
+    def _translation(self, frame_id: int) -> np.ndarray:
+        """World position of a frame (m), placed by :meth:`_place`. ``updateFramePlacement`` gives the
+        placement ``updateFramePlacements`` stored, at half the cost of reading ``data.oMf[i]``."""
+        return pin.updateFramePlacement(self.model, self.data, frame_id).translation
+
     def _task_position(self, frame_id: int) -> np.ndarray:
-        return self.data.oMf[frame_id].translation[self._axes]
+        return self._translation(frame_id)[self._axes]
 
     def _task_jacobian(self, frame_id: int) -> np.ndarray:
         J = pin.getFrameJacobian(self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
@@ -173,8 +181,11 @@ class Robot:
         theta = self._check_theta(theta)
         self._update(theta)
         if self._key_points is None:
-            positions = np.array([self._task_position(i) for i in self._key_ids]).reshape(-1, self.m)
-            jacobians = np.array([self._task_jacobian(i) for i in self._key_ids]).reshape(-1, self.m, self.n)
+            world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            translations = np.array([self._translation(i) for i in self._key_ids]).reshape(-1, 3)
+            spatial = [pin.getFrameJacobian(self.model, self.data, i, world) for i in self._key_ids]
+            positions = translations[:, self._axes]
+            jacobians = np.array(spatial).reshape(-1, 6, self.n)[:, self._axes, :]
             positions.flags.writeable = jacobians.flags.writeable = False  # shared by the calls at this theta
             self._key_points = positions, jacobians
         return self._key_points
