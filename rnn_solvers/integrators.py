@@ -56,8 +56,9 @@ def integrate(
     if method == "anderson" and network.nonlinear is not None:
         raise QPBenchError("the Anderson-accelerated iteration needs an affine network (no nonlinear term)")
     if backend == "numba" and network.nonlinear is None or method == "anderson":
-        W = network.W if network.W is not None else np.zeros((0, 0))
-        arrays = (network.K, network.c, network.lower, network.upper, W, network.W is not None, xi, tau, max_steps, tol)
+        (Kp, Ki, Kx), (Wp, Wi, Wx) = network.sparse
+        arrays = (Kp, Ki, Kx, network.c, network.lower, network.upper, Wp, Wi, Wx, network.W is not None)
+        arrays += (xi, tau, max_steps, tol)
         if method == "anderson":
             outcome, steps, residual = kernels.run_anderson(*arrays, ANDERSON_MEMORY)
         else:

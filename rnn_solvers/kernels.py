@@ -19,14 +19,40 @@ GROWTH_LIMIT = 1e12
 
 
 @njit(cache=True)
-def _direction(K, c, lower, upper, W, has_W, xi, out, step):
-    """``out = W (P(K xi + c) - xi)`` (``step`` is scratch); returns the natural residual ``|P(K xi + c) - xi|_inf``."""
+def to_csr(M):
+    """``M``'s nonzeros in compressed sparse rows ``(indptr, indices, data)``, in row order."""
+    rows, cols = M.shape
+    indptr = np.zeros(rows + 1, dtype=np.int64)
+    for i in range(rows):
+        count = 0
+        for j in range(cols):
+            if M[i, j] != 0.0:
+                count += 1
+        indptr[i + 1] = indptr[i] + count
+    indices, data = np.empty(indptr[rows], dtype=np.int64), np.empty(indptr[rows])
+    for i in range(rows):
+        k = indptr[i]
+        for j in range(cols):
+            if M[i, j] != 0.0:
+                indices[k], data[k] = j, M[i, j]
+                k += 1
+    return indptr, indices, data
+
+
+@njit(cache=True)
+def _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, out, step):
+    """``out = W (P(K xi + c) - xi)`` (``step`` is scratch); returns the natural residual ``|P(K xi + c) - xi|_inf``.
+
+    ``K`` and ``W`` come in compressed sparse rows: a step costs their nonzeros, not ``N^2``
+    (1,000 obstacle rows on 50 joints: 0.1 M against 1.1 M multiply-adds). The terms are summed
+    in the dense order, so the trajectory is the dense product's.
+    """
     N = xi.shape[0]
     residual = 0.0
     for i in range(N):
         v = c[i]
-        for j in range(N):
-            v += K[i, j] * xi[j]
+        for k in range(Kp[i], Kp[i + 1]):
+            v += Kx[k] * xi[Ki[k]]
         if v < lower[i]:
             v = lower[i]
         elif v > upper[i]:
@@ -37,8 +63,8 @@ def _direction(K, c, lower, upper, W, has_W, xi, out, step):
     if has_W:
         for i in range(N):
             v = 0.0
-            for j in range(N):
-                v += W[i, j] * step[j]
+            for k in range(Wp[i], Wp[i + 1]):
+                v += Wx[k] * step[Wi[k]]
             out[i] = v
     else:
         for i in range(N):
@@ -47,13 +73,13 @@ def _direction(K, c, lower, upper, W, has_W, xi, out, step):
 
 
 @njit(cache=True)
-def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
+def run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, rk4):
     """Advance ``xi`` in place; return ``(outcome, steps, natural residual)``."""
     N = xi.shape[0]
     k1, k2, k3, k4, tmp, scratch = np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     residual = np.inf
     for step in range(max_steps + 1):
-        residual = _direction(K, c, lower, upper, W, has_W, xi, k1, scratch)
+        residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, k1, scratch)
         if not residual < np.inf:
             return DIVERGED, step, residual
         if residual <= tol:
@@ -63,13 +89,13 @@ def run_loop(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4):
         if rk4:
             for i in range(N):
                 tmp[i] = xi[i] + 0.5 * tau * k1[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k2, scratch)
+            _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, tmp, k2, scratch)
             for i in range(N):
                 tmp[i] = xi[i] + 0.5 * tau * k2[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k3, scratch)
+            _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, tmp, k3, scratch)
             for i in range(N):
                 tmp[i] = xi[i] + tau * k3[i]
-            _direction(K, c, lower, upper, W, has_W, tmp, k4, scratch)
+            _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, tmp, k4, scratch)
             for i in range(N):
                 xi[i] += tau * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
         else:
@@ -86,7 +112,9 @@ def run_batch(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, rk4, outcom
     """:func:`run_loop` over a batch of same-shape networks (first axis), each to its own end,
     spread over the machine's cores (numba ``prange``)."""
     for b in prange(xi.shape[0]):
-        o, s, r = run_loop(K[b], c[b], lower[b], upper[b], W[b], has_W, xi[b], tau[b], max_steps, tol, rk4)
+        Kp, Ki, Kx = to_csr(K[b])
+        Wp, Wi, Wx = to_csr(W[b])  # (0, 0) without W
+        o, s, r = run_loop(Kp, Ki, Kx, c[b], lower[b], upper[b], Wp, Wi, Wx, has_W, xi[b], tau[b], max_steps, tol, rk4)
         outcome[b], steps[b], residual[b] = o, s, r
 
 
@@ -114,7 +142,7 @@ def _solve_small(A, b, x, m):
 
 
 @njit(cache=True)
-def run_anderson(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, memory):
+def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, memory):
     """Anderson-accelerated iteration of the Euler map ``G(xi) = xi + tau W (P(K xi + c) - xi)``.
 
     Same fixed points as the network (its equilibria), reached in far fewer iterations: each
@@ -131,7 +159,7 @@ def run_anderson(K, c, lower, upper, W, has_W, xi, tau, max_steps, tol, memory):
     stored, newest, best = 0, 0, np.inf
     residual = np.inf
     for step in range(max_steps + 1):
-        residual = _direction(K, c, lower, upper, W, has_W, xi, f, scratch)
+        residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, f, scratch)
         if not residual < np.inf:
             return DIVERGED, step, residual
         if residual <= tol:

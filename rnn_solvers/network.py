@@ -22,10 +22,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from qpbench.qp import QP
+
+from . import kernels
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,13 @@ class AffineNetwork:
     z_sign: float | np.ndarray
     qp: QP
     nonlinear: Callable[[np.ndarray], np.ndarray] | None = None
+
+    @cached_property
+    def sparse(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """``K`` and ``W`` in compressed sparse rows ``(indptr, indices, data)``, as the compiled
+        kernels take them (``W`` empty when it is the identity)."""
+        W = self.W if self.W is not None else np.zeros((0, 0))
+        return kernels.to_csr(np.ascontiguousarray(self.K)), kernels.to_csr(np.ascontiguousarray(W))
 
     @property
     def size(self) -> int:

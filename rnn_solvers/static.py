@@ -115,7 +115,7 @@ class RNNSolver(Solver):
         integration: Integration | None = None
         history: list[tuple[float, float, float]] = []
         states: list[np.ndarray] = []
-        violations = None  # of the last state certified
+        violations, answer = None, None  # of the last state certified
         # Chunks of about CHUNK_WORK multiply-adds, so that the time limit is looked at in between;
         # the kernel tests convergence every step, so chunks change no step.
         per_chunk = max(100, int(CHUNK_WORK / network.size**2))
@@ -125,6 +125,7 @@ class RNNSolver(Solver):
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
                 chunk = min(left, self.history_every or per_chunk)
                 integration = integrate(network, xi, tau, chunk, fraction * profile.primal, self.method, self.backend)
+                answer = None  # the state moved on
                 steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
                 if self.history_every is not None:
                     x = network.split(xi)[0]
@@ -135,7 +136,8 @@ class RNNSolver(Solver):
                     break
             if integration.outcome != "converged" or timed_out:
                 break
-            violations = compute_certificate(qp, *network.split(xi)).violations(profile)
+            answer = network.split(xi.copy())  # the certified state is the answer if the loop ends here
+            violations = compute_certificate(qp, *answer).violations(profile)
             if not violations:
                 break
         assert integration is not None  # TIGHTENING is not empty: the loop ran
@@ -162,9 +164,10 @@ class RNNSolver(Solver):
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         else:
-            result.x, result.y, result.z, result.z_box = network.split(xi.copy())
-            if violations is None:
-                violations = compute_certificate(qp, result.x, result.y, result.z, result.z_box).violations(profile)
+            if answer is None:  # not certified at this state yet
+                answer = network.split(xi.copy())
+                violations = compute_certificate(qp, *answer).violations(profile)
+            result.x, result.y, result.z, result.z_box = answer
             result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
             result.reason = describe_violations(violations, profile)
         return result
