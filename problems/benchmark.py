@@ -8,6 +8,7 @@ from __future__ import annotations
 import statistics
 import time
 
+import numpy as np
 import pandas as pd
 
 from qpbench.certificate import compute_certificate
@@ -15,6 +16,8 @@ from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.rnn import ACCELERATED
 from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.integrators import integrate
+from qpbench.rnn.network import norm_step
 from qpbench.rnn.tracking import TrackingRNN
 from qpbench.rnn.variants import VARIANTS
 from qpbench.solvers import Solver, get_solver
@@ -37,6 +40,11 @@ BENCH_FILES = {
         "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
         "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
         "bench-loops.csv",
+    ),
+    "steps": (
+        "Cost of one compiled network step on the scaling suite against the nonzeros of K and W (the "
+        "exponent is the log-log slope of the step time in nnz over the problems with at least 1,000)",
+        "bench-steps.csv",
     ),
     "sweep": (
         "A chapter-4 sweep in this process and on 1 and 2 Dask workers (episodes per second)",
@@ -110,6 +118,52 @@ def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, f
         "converged": outcomes.count("converged"),
         "per_problem_us": 1e6 * elapsed / len(group),
     }
+
+
+#: Networks whose step cost ``bench_steps`` measures, and the steps timed per problem.
+STEP_NETWORKS, TIMED_STEPS = ("rnn-generic", "rnn-lvi"), 200
+
+
+def bench_steps(problems: list[QP]) -> pd.DataFrame:
+    """Wall time of one Euler step of the compiled kernel per problem and network (us), its
+    nonzeros, ns per nonzero, and per network the exponent of step time in nnz.
+
+    The states are advanced ``TIMED_STEPS`` steps from zero with no stopping test (``tol = 0``),
+    after an untimed call that compiles and converts ``K`` and ``W`` to sparse rows.
+    """
+    rows = []
+    for qp in problems:
+        for name in STEP_NETWORKS:
+            network, _ = VARIANTS[name].try_build(qp)
+            if network is None:
+                continue
+            tau = norm_step(network)
+            integrate(network, network.initial_state(), tau, 1, 0.0)  # compile, convert
+            xi = network.initial_state()
+            start = time.perf_counter()
+            integrate(network, xi, tau, TIMED_STEPS, 0.0)
+            per_step = (time.perf_counter() - start) / TIMED_STEPS
+            (_, K_indices, _), (_, W_indices, _) = network.sparse
+            nnz = len(K_indices) + len(W_indices)
+            rows.append(
+                {
+                    "network": name,
+                    "problem": qp.problem_id,
+                    "n": qp.n,
+                    "rows": qp.n_ineq,
+                    "neurons": network.size,
+                    "nnz": nnz,
+                    "dense_entries": network.size**2 * (2 if network.W is not None else 1),
+                    "us_per_step": 1e6 * per_step,
+                    "ns_per_nnz": 1e9 * per_step / nnz,
+                }
+            )
+    frame = pd.DataFrame(rows)
+    for name, group in frame.groupby("network"):
+        large = group[group["nnz"] >= 1000]
+        slope = np.polyfit(np.log(large["nnz"]), np.log(large["us_per_step"]), 1)[0] if len(large) > 1 else np.nan
+        frame.loc[group.index, "exponent_in_nnz"] = slope
+    return frame
 
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:

@@ -239,3 +239,18 @@ def test_the_robots_suite_has_a_thousand_row_problem_per_arm():
         reference = compute_reference(qp)
         assert qp.n_ineq == 1000 and reference.certified
         assert np.any(qp.h - qp.G @ reference.x < 1e-7)  # harvested from a loop: a row binds
+
+
+def test_bench_steps_counts_the_nonzeros_each_step_costs():
+    from qpbench.problems.benchmark import bench_steps
+    from qpbench.rnn.variants import VARIANTS
+
+    problems = small_family()
+    frame = bench_steps(problems)
+    assert len(frame) == 2 * len(problems) and (frame["us_per_step"] > 0).all()
+    for name, group in frame.groupby("network"):  # a fit where two problems have 1,000 nonzeros or more
+        assert np.isfinite(group["exponent_in_nnz"]).all() == ((group["nnz"] >= 1000).sum() >= 2), name
+    for row in frame.itertuples():
+        network = VARIANTS[row.network].build(next(qp for qp in problems if qp.problem_id == row.problem))
+        dense = np.count_nonzero(network.K) + (np.count_nonzero(network.W) if network.W is not None else 0)
+        assert row.nnz == dense < row.dense_entries

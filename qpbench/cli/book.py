@@ -94,7 +94,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from ..problems.benchmark import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold
+    from ..problems.benchmark import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold, bench_steps
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -107,6 +107,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     tables = {
         "cold": lambda: bench_cold(problems, args.repeats),
         "batch": lambda: pd.DataFrame([bench_batch(ch4)]),
+        "steps": lambda: bench_steps(load_problems("scaling")[0]),
         "loops": lambda: bench_closed_loop(args.duration),
     }
     for key, measure in tables.items():
