@@ -159,7 +159,7 @@ def bench_steps(problems: list[QP]) -> pd.DataFrame:
                 }
             )
     frame = pd.DataFrame(rows)
-    for name, group in frame.groupby("network"):
+    for _, group in frame.groupby("network"):
         large = group[group["nnz"] >= 1000]
         slope = np.polyfit(np.log(large["nnz"]), np.log(large["us_per_step"]), 1)[0] if len(large) > 1 else np.nan
         frame.loc[group.index, "exponent_in_nnz"] = slope
