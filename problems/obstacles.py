@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,11 +24,16 @@ class PointObstacle:
         """``dO_j``, zero for a static obstacle."""
         return np.zeros_like(self.position) if self.velocity is None else np.asarray(self.velocity)
 
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Distances ``|A_i O_j|`` (m) of the key points ``points`` (a, m), shape ``(a,)``."""
+        offsets = points - self.position
+        return np.sqrt((offsets * offsets).sum(axis=1))  # what np.linalg.norm(axis=1) computes
+
     def separations(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distances ``|A_i O_j|`` (m), shape ``(a,)``, and unit vectors ``u_i = (A_i - O_j) / |A_i O_j|``
         (4.7), shape ``(a, m)``, of the key points ``points`` (a, m)."""
         offsets = points - self.position
-        distances = np.sqrt((offsets * offsets).sum(axis=1))  # what np.linalg.norm(axis=1) computes
+        distances = np.sqrt((offsets * offsets).sum(axis=1))
         if not distances.all():
             raise ModelError("a key point coincides with an obstacle point: direction undefined")
         return distances, offsets / distances[:, None]
@@ -49,6 +55,10 @@ class HalfPlaneObstacle:
         """Velocity of the line (m/s), zero for a static wall."""
         return np.zeros_like(self.point) if self.velocity is None else np.asarray(self.velocity)
 
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Signed distances (m, negative behind the wall) of the key points ``points`` (a, m), shape ``(a,)``."""
+        return (points - self.point) @ (self.normal / np.linalg.norm(self.normal))
+
     def separations(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (m, negative behind the wall), shape ``(a,)``, and the unit normal per point."""
         n = self.normal / np.linalg.norm(self.normal)
@@ -60,7 +70,7 @@ Obstacle = PointObstacle | HalfPlaneObstacle
 
 def compute_distances(key_points: np.ndarray, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
     """Distance of every key point to every obstacle, shape ``(a, b)`` (m)."""
-    return np.array([o.separations(key_points)[0] for o in obstacles]).T.reshape(len(key_points), -1)
+    return np.array([o.distances(key_points) for o in obstacles]).T.reshape(len(key_points), -1)
 
 
 def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...]) -> dict[str, float]:
@@ -70,10 +80,13 @@ def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...])
         return {}
     key_points, _ = robot.compute_key_points(theta)
     nearest = compute_distances(key_points, obstacles).min(axis=1)
-    return {
-        "min_distance": float(nearest.min()),
-        **{f"distance_{name}": float(d) for name, d in zip(robot.key_point_names, nearest)},
-    }
+    return {"min_distance": float(nearest.min()), **dict(zip(_distance_keys(robot.key_point_names), nearest.tolist()))}
+
+
+@functools.lru_cache(maxsize=64)
+def _distance_keys(names: tuple[str, ...]) -> tuple[str, ...]:
+    """``distance_<key point>`` of each key point (a closed loop asks every tick)."""
+    return tuple(f"distance_{name}" for name in names)
 
 
 def compute_obstacle_rows(

@@ -76,6 +76,7 @@ class Robot:
         self.data = self.model.createData()
         self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
+        self._key_names = tuple(p.name for p in key_points)
         self._frame_ids = {frame.name: i for i, frame in enumerate(self.model.frames)}
         # The joint angles at which self.data holds frame placements (and, if _jacobians_at
         # is them too, joint Jacobians): a closed-loop tick asks for several quantities at one
@@ -98,7 +99,7 @@ class Robot:
     @property
     def key_point_names(self) -> tuple[str, ...]:
         """Names of the key points, in order."""
-        return tuple(p.name for p in self.key_points)
+        return self._key_names
 
     @property
     def true_parameters(self) -> np.ndarray:
