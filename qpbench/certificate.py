@@ -31,6 +31,7 @@ point of such a problem need not be optimal.
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, field
 
@@ -200,29 +201,24 @@ def compute_certificate(
         eq_stops,
         ineq_stops,
     )
-    primal_blocks = {block.name: float(v) for block, v in zip(qp.eq_blocks, eq_res)}
-    primal_scales = {block.name: float(v) for block, v in zip(qp.eq_blocks, eq_scale)}
-    primal_blocks.update({block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_res)})
-    primal_scales.update({block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_scale)})
-    complementarity_blocks = {block.name: float(v) for block, v in zip(qp.ineq_blocks, ineq_comp)}
+    values = scalars.tolist()
+    eq_names, ineq_names = _block_names(qp)
+    primal, complementarity = eq_res.tolist() + ineq_res.tolist(), ineq_comp.tolist()
+    primal_scale = eq_scale.tolist() + ineq_scale.tolist()
     if qp.lb is not None:
-        primal_blocks[qp.box_name] = float(scalars[kkt.BOX_RESIDUAL])
-        primal_scales[qp.box_name] = float(scalars[kkt.BOX_SCALE])
-        complementarity_blocks[qp.box_name] = float(scalars[kkt.BOX_COMPLEMENTARITY])
-    scales = {"primal_residual": _largest(primal_scales.values())}
-    dual_residual, dual_infeasibility, duality_gap = (
-        float(scalars[kkt.DUAL_RESIDUAL]),
-        float(scalars[kkt.DUAL_INFEASIBILITY]),
-        float(scalars[kkt.DUALITY_GAP]),
-    )
+        primal.append(values[kkt.BOX_RESIDUAL])
+        primal_scale.append(values[kkt.BOX_SCALE])
+        complementarity.append(values[kkt.BOX_COMPLEMENTARITY])
+    primal_blocks, primal_scales = dict(zip(eq_names + ineq_names, primal)), dict(zip(eq_names + ineq_names, primal_scale))
+    complementarity_blocks = dict(zip(ineq_names, complementarity))
+    scales = {"primal_residual": _largest(primal_scale)}
     if has_duals:
-        dual_scale = float(scalars[kkt.DUAL_SCALE])
         scales.update(
             {
-                "dual_residual": dual_scale,
-                "dual_infeasibility": dual_scale,
-                "complementarity": float(scalars[kkt.COMPLEMENTARITY_SCALE]),
-                "duality_gap": float(scalars[kkt.DUALITY_GAP_SCALE]),
+                "dual_residual": values[kkt.DUAL_SCALE],
+                "dual_infeasibility": values[kkt.DUAL_SCALE],
+                "complementarity": values[kkt.COMPLEMENTARITY_SCALE],
+                "duality_gap": values[kkt.DUALITY_GAP_SCALE],
             }
         )
 
@@ -233,11 +229,11 @@ def compute_certificate(
         primal_distance = float(np.abs(x - x_ref).max())
         objective_gap = objective - qp.objective(x_ref)
     return Certificate(
-        primal_residual=_largest(primal_blocks.values()),
-        dual_residual=dual_residual,
-        dual_infeasibility=dual_infeasibility,
-        complementarity=_largest(complementarity_blocks.values()) if has_duals else np.nan,
-        duality_gap=duality_gap,
+        primal_residual=_largest(primal),
+        dual_residual=values[kkt.DUAL_RESIDUAL],
+        dual_infeasibility=values[kkt.DUAL_INFEASIBILITY],
+        complementarity=_largest(complementarity) if has_duals else np.nan,
+        duality_gap=values[kkt.DUALITY_GAP],
         objective=objective,
         primal_residual_blocks=primal_blocks,
         complementarity_blocks=complementarity_blocks,
@@ -255,12 +251,17 @@ def _dual(v: np.ndarray | None, name: str, size: int) -> np.ndarray | None:
     return None if v is None else as_vector(v, name, size)
 
 
-def _largest(values) -> float:
-    """The largest of ``values`` (0 for none), NaN if one is NaN: a NaN residual fails every check."""
-    values = list(values)
-    if any(v != v for v in values):
-        return np.nan
-    return max(values, default=0.0)
+def _largest(values: list[float]) -> float:
+    """The largest of ``values`` (0 for none), NaN if one is NaN: a NaN residual fails every check.
+
+    The values are maxima of magnitudes (``>= 0``), so their sum is NaN exactly when one is."""
+    return np.nan if math.isnan(sum(values)) else max(values, default=0.0)
+
+
+def _block_names(qp: QP) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Names of the equality blocks and of the inequality blocks then the box (if any)."""
+    box = (qp.box_name,) if qp.lb is not None else ()
+    return tuple(b.name for b in qp.eq_blocks), tuple(b.name for b in qp.ineq_blocks) + box
 
 
 #: Stands for an absent candidate vector (the kernel takes arrays only).
