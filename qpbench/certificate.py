@@ -209,7 +209,10 @@ def compute_certificate(
         primal.append(values[kkt.BOX_RESIDUAL])
         primal_scale.append(values[kkt.BOX_SCALE])
         complementarity.append(values[kkt.BOX_COMPLEMENTARITY])
-    primal_blocks, primal_scales = dict(zip(eq_names + ineq_names, primal)), dict(zip(eq_names + ineq_names, primal_scale))
+    primal_blocks, primal_scales = (
+        dict(zip(eq_names + ineq_names, primal)),
+        dict(zip(eq_names + ineq_names, primal_scale)),
+    )
     complementarity_blocks = dict(zip(ineq_names, complementarity))
     scales = {"primal_residual": _largest(primal_scale)}
     if has_duals:

@@ -250,7 +250,8 @@ class QP:
             if isinstance(value, np.ndarray):
                 value = np.array(value, dtype=float)  # a copy the caller cannot reach
                 value.flags.writeable = False
-            object.__setattr__(self, name, value)
+                fields[name] = value
+        self.__dict__.update(fields)  # past the immutability guard of __setattr__
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"QP is immutable: cannot set '{name}' (build a new QP instead)")

@@ -57,12 +57,15 @@ def integrate(
         raise QPBenchError("the Anderson-accelerated iteration needs an affine network (no nonlinear term)")
     if backend == "numba" and network.nonlinear is None or method == "anderson":
         (Kp, Ki, Kx), (Wp, Wi, Wx) = network.sparse
-        arrays = (Kp, Ki, Kx, network.c, network.lower, network.upper, Wp, Wi, Wx, network.W is not None)
-        arrays += (xi, tau, max_steps, tol)
+        c, lower, upper, has_W = network.c, network.lower, network.upper, network.W is not None
         if method == "anderson":
-            outcome, steps, residual = kernels.run_anderson(*arrays, ANDERSON_MEMORY)
+            outcome, steps, residual = kernels.run_anderson(
+                Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
+            )
         else:
-            outcome, steps, residual = kernels.run_loop(*arrays, method == "rk4")
+            outcome, steps, residual = kernels.run_loop(
+                Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == "rk4"
+            )
     else:
         outcome, steps, residual = _run_python(network, xi, tau, max_steps, tol, method == "rk4")
     return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))

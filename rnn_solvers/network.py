@@ -169,14 +169,15 @@ def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_ST
     real, imaginary, _, _, info = lapack.dgeev(rate, compute_vl=0, compute_vr=0)
     if info != 0:  # as np.linalg.eigvals would
         raise np.linalg.LinAlgError(f"eigenvalues of the network's linear rate did not converge (LAPACK info {info})")
-    bound, oscillating = np.inf, False
+    bound: float = np.inf
+    oscillating = False
     for re, im in zip(real.tolist(), imaginary.tolist()):  # a few dozen values: plain Python is quickest
         if re < -1e-12:
             bound = min(bound, 2.0 * -re / (re * re + im * im))
         elif re * re + im * im > 1e-24:
             oscillating = True
     if oscillating:
-        bound = min(bound, 1.0 / np.linalg.norm(rate, 2) ** 2)
+        bound = min(bound, 1.0 / float(np.linalg.norm(rate, 2)) ** 2)
     return float(min(cap, safety * bound))
 
 

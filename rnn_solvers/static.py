@@ -115,7 +115,8 @@ class RNNSolver(Solver):
         integration: Integration | None = None
         history: list[tuple[float, float, float]] = []
         states: list[np.ndarray] = []
-        violations, answer = None, None  # of the last state certified
+        violations: list[tuple[str, float, float]] | None = None  # of the last state certified
+        answer = None
         # Chunks of about CHUNK_WORK multiply-adds, so that the time limit is looked at in between;
         # the kernel tests convergence every step, so chunks change no step.
         per_chunk = max(100, int(CHUNK_WORK / network.size**2))
@@ -169,5 +170,5 @@ class RNNSolver(Solver):
                 violations = compute_certificate(qp, *answer).violations(profile)
             result.x, result.y, result.z, result.z_box = answer
             result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
-            result.reason = describe_violations(violations, profile)
+            result.reason = describe_violations(violations or [], profile)
         return result
