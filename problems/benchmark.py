@@ -146,19 +146,20 @@ def bench_steps(problems: list[QP]) -> pd.DataFrame:
             (_, K_indices, _), (_, W_indices, _) = network.sparse
             nnz = len(K_indices) + len(W_indices)
             rows.append(
-                {
+                {  # what a terminal shows first: the step cost against the nonzeros
                     "network": name,
                     "problem": qp.problem_id,
+                    "nnz": nnz,
+                    "us_per_step": 1e6 * per_step,
+                    "ns_per_nnz": 1e9 * per_step / nnz,
                     "n": qp.n,
                     "rows": qp.n_ineq,
                     "neurons": network.size,
-                    "nnz": nnz,
                     "dense_entries": network.size**2 * (2 if network.W is not None else 1),
-                    "us_per_step": 1e6 * per_step,
-                    "ns_per_nnz": 1e9 * per_step / nnz,
                 }
             )
     frame = pd.DataFrame(rows)
+    frame.insert(5, "exponent_in_nnz", np.nan)
     for _, group in frame.groupby("network"):
         large = group[group["nnz"] >= 1000]
         slope = np.polyfit(np.log(large["nnz"]), np.log(large["us_per_step"]), 1)[0] if len(large) > 1 else np.nan
