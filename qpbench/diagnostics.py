@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import asdict, dataclass
 
+import highspy
 import numpy as np
-from scipy.optimize import linprog
 
+from .capture import captured_output
 from .qp import QP
 from .tolerances import CHECKS
 
@@ -120,17 +122,45 @@ def compute_diagnostics(qp: QP) -> Diagnostics:
 
 
 def compute_feasibility(qp: QP) -> bool | None:
-    """Whether the constraints of ``qp`` admit a point: a zero-cost LP solved by SciPy's HiGHS.
+    """Whether the constraints of ``qp`` admit a point: a zero-cost LP solved by HiGHS.
 
     Returns ``True`` (feasible), ``False`` (infeasible) or ``None`` (the LP did not conclude).
+    With a zero cost the LP cannot be unbounded, so HiGHS's "unbounded or infeasible" is infeasible.
+    HiGHS is called through its own Python API (``highspy``): SciPy's ``linprog`` spends some 1 ms
+    around a 50 us solve, on every failed tick of a closed loop.
     """
-    if qp.bounds is None:
-        bounds = [(None, None)] * qp.n
-    else:
-        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi) for lo, hi in zip(*qp.bounds)]
-    result = linprog(np.zeros(qp.n), A_ub=qp.G, b_ub=qp.h, A_eq=qp.A, b_eq=qp.b, bounds=bounds, method="highs")
-    if result.status == 0:
+    rows = [(qp.A, qp.b, qp.b)] if qp.A is not None and qp.b is not None else []
+    if qp.G is not None and qp.h is not None:
+        rows.append((qp.G, np.full(qp.n_ineq, -np.inf), qp.h))
+    if not rows:
+        return True  # a box alone, and the QP's box is never crossed
+    M = np.vstack([m for m, _, _ in rows])
+    lower, upper = np.concatenate([lo for _, lo, _ in rows]), np.concatenate([hi for _, _, hi in rows])
+    lb, ub = qp.bounds or (np.full(qp.n, -np.inf), np.full(qp.n, np.inf))
+    highs = _highs()
+    highs.clearModel()
+    highs.addVars(qp.n, lb, ub)
+    row, column = np.nonzero(M)
+    starts = np.searchsorted(row, np.arange(M.shape[0])).astype(np.int32)
+    highs.addRows(M.shape[0], lower, upper, len(row), starts, column.astype(np.int32), M[row, column])
+    highs.run()
+    status = highs.getModelStatus()
+    if status == highspy.HighsModelStatus.kOptimal:
         return True
-    if result.status == 2:
+    if status in (highspy.HighsModelStatus.kInfeasible, highspy.HighsModelStatus.kUnboundedOrInfeasible):
         return False
     return None
+
+
+_LOCAL = threading.local()
+
+
+def _highs() -> highspy.Highs:
+    """This thread's HiGHS instance, silent (its banner at creation captured), cleared for each LP."""
+    highs = getattr(_LOCAL, "highs", None)
+    if highs is None:
+        with captured_output():
+            highs = highspy.Highs()
+        highs.setOptionValue("output_flag", False)
+        _LOCAL.highs = highs
+    return highs

@@ -31,3 +31,19 @@ def test_indefinite_and_asymmetric_p_are_reported():
     diagnostics = compute_diagnostics(qp)
     assert not diagnostics.P_symmetric and not diagnostics.P_psd
     assert any("not convex" in w for w in diagnostics.warnings)
+
+
+def test_the_feasibility_lp_agrees_with_scipys_linprog(default_suite):
+    from scipy.optimize import linprog
+
+    from qpbench.diagnostics import compute_feasibility
+
+    verdicts = []
+    for qp in list(default_suite)[::4]:
+        box = qp.bounds or (np.full(qp.n, -np.inf), np.full(qp.n, np.inf))
+        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi) for lo, hi in zip(*box)]
+        oracle = linprog(np.zeros(qp.n), A_ub=qp.G, b_ub=qp.h, A_eq=qp.A, b_eq=qp.b, bounds=bounds, method="highs")
+        assert compute_feasibility(qp) is {0: True, 2: False}.get(oracle.status), qp.problem_id
+        verdicts.append(oracle.status)
+    assert 0 in verdicts and 2 in verdicts  # both answers were compared
+    assert compute_feasibility(QP(np.eye(2), np.zeros(2), lb=np.zeros(2), ub=np.ones(2))) is True  # a box alone
