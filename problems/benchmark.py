@@ -143,8 +143,7 @@ def bench_steps(problems: list[QP]) -> pd.DataFrame:
             start = time.perf_counter()
             integrate(network, xi, tau, TIMED_STEPS, 0.0)
             per_step = (time.perf_counter() - start) / TIMED_STEPS
-            (_, K_indices, _), (_, W_indices, _) = network.sparse
-            nnz = len(K_indices) + len(W_indices)
+            nnz = network.step_work - network.size  # the nonzeros of K and W
             rows.append(
                 {  # what a terminal shows first: the step cost against the nonzeros
                     "network": name,

@@ -78,6 +78,12 @@ class AffineNetwork:
         return kernels.to_csr(np.ascontiguousarray(self.K)), kernels.to_csr(np.ascontiguousarray(W))
 
     @property
+    def step_work(self) -> int:
+        """Multiply-adds of one step of the compiled kernels: the nonzeros of ``K`` and ``W``, and ``N``."""
+        (_, K_indices, _), (_, W_indices, _) = self.sparse
+        return len(K_indices) + len(W_indices) + self.size
+
+    @property
     def size(self) -> int:
         """Number of neurons ``N = n + m_e + m_i``."""
         return self.K.shape[0]

@@ -26,7 +26,7 @@ from .variants import VARIANTS
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
 #: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
 TIGHTENING = (1e-1, 1e-2, 1e-3)
-#: Multiply-adds of one integration chunk (some 10 ms here): between chunks the time limit is
+#: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
 CHUNK_WORK = 5e7
 
@@ -119,7 +119,7 @@ class RNNSolver(Solver):
         answer = None
         # Chunks of about CHUNK_WORK multiply-adds, so that the time limit is looked at in between;
         # the kernel tests convergence every step, so chunks change no step.
-        per_chunk = max(100, int(CHUNK_WORK / network.size**2))
+        per_chunk = max(100, int(CHUNK_WORK / network.step_work))
         timed_out = False
         for fraction in TIGHTENING:
             while True:

@@ -70,3 +70,28 @@ def test_without_duals_only_the_primal_residual_is_known(problems):
     assert certificate.primal_residual <= 1e-6
     assert np.isnan(certificate.dual_residual) and np.isnan(certificate.complementarity)
     assert not certificate.passes(PROFILES["mid"])
+
+
+@pytest.mark.parametrize("parts", ["none", "eq", "ineq", "box", "all"])
+def test_the_compiled_certificate_on_every_combination_of_blocks(parts):
+    """Absent equalities, inequalities or box, half-infinite bounds and an empty named block."""
+    from qpbench.qp import QP, Constraint
+
+    rng = np.random.default_rng(1)
+    n = 4
+    P = rng.normal(size=(n, n))
+    kwargs: dict = {}
+    if parts in ("eq", "all"):
+        kwargs["equalities"] = [Constraint("task", rng.normal(size=(2, n)), rng.normal(size=2))]
+    if parts in ("ineq", "all"):
+        empty = Constraint("empty", np.zeros((0, n)), np.zeros(0))
+        kwargs["inequalities"] = [empty, Constraint("rows", rng.normal(size=(3, n)), rng.normal(size=3))]
+    if parts in ("box", "all"):
+        kwargs.update(lb=np.array([-1.0, -np.inf, -2.0, -np.inf]), ub=np.array([1.0, 3.0, np.inf, np.inf]))
+    qp = QP.from_blocks(P @ P.T, rng.normal(size=n), **kwargs)
+    sizes = (qp.n, qp.n_eq, qp.n_ineq, qp.n if qp.lb is not None else 0)
+    x, y, z, z_box = (rng.normal(size=size) for size in sizes)
+    got = compute_certificate(qp, x, y, z, z_box).as_dict()
+    tolerance = 1e-14 * rounding_magnitude(qp, x, y, z, z_box)
+    for name, expected in certificate_oracle(qp, x, y, z, z_box).items():
+        assert got[name] == pytest.approx(expected, rel=1e-11, abs=tolerance), name
