@@ -43,6 +43,15 @@ def _positive(v: float) -> float:
 
 
 @njit(cache=True)
+def _row_times(M, i, x):
+    """``M[i] @ x``, summed in order."""
+    v = 0.0
+    for j in range(x.shape[0]):
+        v += M[i, j] * x[j]
+    return v
+
+
+@njit(cache=True)
 def compute_kkt_terms(
     P, q, A, b, G, h, lb, ub, x, y, z, z_box, has_box, has_z, has_z_box, has_duals, eq_stops, ineq_stops
 ):
@@ -71,17 +80,12 @@ def compute_kkt_terms(
     scalars = np.zeros(SCALARS)
     Px = np.zeros(n)
     for i in range(n):
-        v = 0.0
-        for j in range(n):
-            v += P[i, j] * x[j]
-        Px[i] = v
+        Px[i] = _row_times(P, i, x)
     block = 0
     for i in range(m_e):
         while eq_stops[block] <= i:
             block += 1
-        Ax = 0.0
-        for j in range(n):
-            Ax += A[i, j] * x[j]
+        Ax = _row_times(A, i, x)
         eq_residual[block] = _larger(eq_residual[block], abs(Ax - b[i]))
         eq_scale[block] = _larger(eq_scale[block], _larger(abs(Ax), abs(b[i])))
     block = 0
@@ -89,9 +93,7 @@ def compute_kkt_terms(
     for i in range(m_i):
         while ineq_stops[block] <= i:
             block += 1
-        Gx = 0.0
-        for j in range(n):
-            Gx += G[i, j] * x[j]
+        Gx = _row_times(G, i, x)
         slack = h[i] - Gx
         ineq_residual[block] = _larger(ineq_residual[block], _positive(-slack))
         ineq_scale[block] = _larger(ineq_scale[block], _larger(abs(Gx), abs(min(Gx, h[i]) if Gx == Gx else Gx)))
