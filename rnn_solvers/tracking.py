@@ -52,7 +52,7 @@ class TrackingRNN(Solver):
         self.version = metadata.version("qpbench")
         self.checked_against_reference = True
         self.dt: float | None = None
-        self._state: dict[str, np.ndarray] = {}
+        self._state: dict[str | tuple[str, str], np.ndarray] = {}
 
     def start_episode(self, dt: float) -> None:
         """Reset the network state (zero) for a run with control period ``dt`` (s)."""
@@ -60,22 +60,24 @@ class TrackingRNN(Solver):
         self._state = {}
 
     def _initial_state(self, qp: QP, size: int) -> np.ndarray:
+        """The last tick's state, carried block by block (a block that changed size starts at zero)."""
         xi = np.zeros(size)
         if "x" in self._state and self._state["x"].shape == (qp.n,):
             xi[: qp.n] = self._state["x"]
         offset = qp.n
         for block in qp.eq_blocks + qp.ineq_blocks:
-            carried = self._state.get(f"{block.kind}:{block.name}")
+            carried = self._state.get((block.kind, block.name))
             if carried is not None and carried.shape == (block.size,):
                 xi[offset : offset + block.size] = carried
             offset += block.size
         return xi
 
     def _store(self, qp: QP, xi: np.ndarray) -> None:
-        self._state = {"x": xi[: qp.n].copy()}
+        xi = xi.copy()  # one copy; the blocks below are views of it
+        self._state = {"x": xi[: qp.n]}
         offset = qp.n
         for block in qp.eq_blocks + qp.ineq_blocks:
-            self._state[f"{block.kind}:{block.name}"] = xi[offset : offset + block.size].copy()
+            self._state[(block.kind, block.name)] = xi[offset : offset + block.size]
             offset += block.size
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
