@@ -35,7 +35,11 @@ BENCH_FILES = {
         "Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run)",
         "bench-cold.csv",
     ),
-    "batch": ("Batch mode on chapter 4 (one compiled call for the largest same-shape group)", "bench-batch.csv"),
+    "batch": (
+        "Batch mode on chapter 4 (one compiled call for the largest same-shape group; per problem: the "
+        "call's time over the group, a mean, where the cold table gives medians)",
+        "bench-batch.csv",
+    ),
     "loops": (
         "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
         "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
