@@ -50,6 +50,10 @@ BENCH_FILES = {
         "exponent is the log-log slope of the step time in nnz over the problems with at least 1,000)",
         "bench-steps.csv",
     ),
+    "goals": (
+        "Speed goals judged on this run's tables (issues 12 and 13; a goal is never a timed test)",
+        "bench-goals.csv",
+    ),
     "sweep": (
         "A chapter-4 sweep in this process and on 1 and 2 Dask workers (episodes per second)",
         "bench-sweep.csv",

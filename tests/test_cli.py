@@ -130,6 +130,34 @@ def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default
     loops = pd.read_csv(out / "bench-loops.csv")
     assert len(loops) > 20  # every scenario, with DAQP and with its chapter's network
     assert (loops[["rtf_daqp", "rtf_net", "outside_us_daqp", "outside_us_net"]] > 0).all().all()
+    goals = pd.read_csv(out / "bench-goals.csv").set_index("goal")
+    assert set(goals["verdict"]) <= {"met", "not met", "not measured"}
+    assert goals.filter(like="ch. 2", axis=0)["verdict"].eq("not measured").all()  # two ch. 4 problems only
+    assert goals.loc["real-time factor with DAQP in the loop (x)", "verdict"] != "not measured"
     assert main(["report", str(out), "--out", str(tmp_path / "report"), "-q"]) == 0
     html = (tmp_path / "report" / "index.html").read_text(encoding="utf-8")
-    assert "Cold solve to the mid profile" in html and "Not in these results: <code>qpbench run --out DIR" in html
+    assert "Cold solve to the mid profile" in html and "Speed goals judged on this run" in html
+    assert "Not in these results: <code>qpbench run --out DIR" in html
+
+
+def test_a_speed_goal_is_met_not_met_or_not_measured():
+    from qpbench.problems.bench_goals import judge_goals
+
+    cold = pd.DataFrame(
+        {
+            "chapter": [4, 4, 4],
+            "solver": ["daqp", "rnn-generic", "rnn-ch4-printed"],
+            "certified": [3, 3, 0],
+            "ratio_to_daqp": [1.0, 1.2, np.nan],
+        }
+    )
+    goals = judge_goals({"cold": cold}).set_index("goal")["verdict"]
+    assert goals["best network / DAQP, ch. 4 cold solve (x)"] == "met"  # 1.2 <= 1.5
+    assert goals["book network as printed / DAQP, ch. 4 (x)"] == "not measured"  # it certified nothing
+    loops = pd.DataFrame(
+        {"scenario": ["ch4-single-obstacle"], "rtf_daqp": [5.0], "rtf_net": [12.0], "outside_us_daqp": [40.0]}
+    )
+    goals = judge_goals({"loops": loops}).set_index("goal")["verdict"]
+    assert goals["real-time factor with DAQP in the loop (x)"] == "not met"
+    assert goals["real-time factor with the network in the loop (x)"] == "met"
+    assert goals["tick outside the solver with DAQP (us)"] == "not met"

@@ -94,6 +94,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
+    from ..problems.bench_goals import judge_goals
     from ..problems.benchmark import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold, bench_steps
     from ..results import write_frame
     from ..summary import terminal_table
@@ -110,9 +111,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         "steps": lambda: bench_steps(load_problems("scaling")[0]),
         "loops": lambda: bench_closed_loop(args.duration),
     }
-    for key, measure in tables.items():
+    measured: dict[str, pd.DataFrame] = {}
+    for key, measure in {**tables, "goals": lambda: judge_goals(measured)}.items():
         title, name = BENCH_FILES[key]
-        table = measure()
+        table = measured[key] = measure()
         full = ""
         if args.out:
             full = str(write_frame(table, Path(args.out) / name))

@@ -1,0 +1,90 @@
+"""The speed goals of the neural solvers and the closed loop, judged on one run of ``qpbench bench rnn``.
+
+The goals are the ones issues 12 and 13 set. Each is read off the tables that the same run
+measured (cold solves, network steps, closed loops), never timed in a test. A goal whose table
+lacks the row (a smaller ``--suite``) is ``not measured``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+#: The closed loop the per-tick goals are judged on.
+LOOP_SCENARIO = "ch4-single-obstacle"
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A speed goal: what is measured, from which table, and the bound it must meet."""
+
+    name: str
+    table: str
+    measure: Callable[[pd.DataFrame], tuple[float, str]]
+    bound: float
+    at_most: bool = True
+
+    def judge(self, tables: dict[str, pd.DataFrame]) -> dict[str, object]:
+        """One row of the goals table: the measured value, where it comes from, the goal, and the verdict."""
+        value, source = self.measure(tables[self.table]) if self.table in tables else (np.nan, "")
+        if not np.isfinite(value):
+            verdict = "not measured"
+        else:
+            verdict = "met" if (value <= self.bound if self.at_most else value >= self.bound) else "not met"
+        goal = f"{'<=' if self.at_most else '>='} {self.bound:g}"
+        return {"goal": self.name, "measured": value, "of": source, "target": goal, "verdict": verdict}
+
+
+def _best_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    def measure(cold: pd.DataFrame) -> tuple[float, str]:
+        rows = cold[(cold["chapter"] == chapter) & cold["solver"].str.startswith("rnn-") & (cold["certified"] > 0)]
+        if rows.empty:
+            return np.nan, ""
+        best = rows.loc[rows["ratio_to_daqp"].idxmin()]
+        return float(best["ratio_to_daqp"]), str(best["solver"])
+
+    return measure
+
+
+def _printed_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    def measure(cold: pd.DataFrame) -> tuple[float, str]:
+        name = f"rnn-ch{chapter}-printed"
+        rows = cold[(cold["chapter"] == chapter) & (cold["solver"] == name) & (cold["certified"] > 0)]
+        return (float(rows["ratio_to_daqp"].iloc[0]), name) if len(rows) else (np.nan, "")
+
+    return measure
+
+
+def _step_exponent(steps: pd.DataFrame) -> tuple[float, str]:
+    exponents = steps.groupby("network")["exponent_in_nnz"].first().dropna()
+    if exponents.empty:
+        return np.nan, ""
+    return float(exponents.max()), str(exponents.idxmax())
+
+
+def _loop(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    def measure(loops: pd.DataFrame) -> tuple[float, str]:
+        rows = loops[loops["scenario"] == LOOP_SCENARIO]
+        return (float(rows[column].iloc[0]), LOOP_SCENARIO) if len(rows) else (np.nan, "")
+
+    return measure
+
+
+GOALS = (
+    Goal("best network / DAQP, ch. 2 cold solve (x)", "cold", _best_network(2), 1.5),
+    Goal("best network / DAQP, ch. 4 cold solve (x)", "cold", _best_network(4), 1.5),
+    Goal("book network as printed / DAQP, ch. 2 (x)", "cold", _printed_network(2), 5.0),
+    Goal("book network as printed / DAQP, ch. 4 (x)", "cold", _printed_network(4), 5.0),
+    Goal("exponent of step time in nonzeros", "steps", _step_exponent, 1.1),
+    Goal("real-time factor with DAQP in the loop (x)", "loops", _loop("rtf_daqp"), 20.0, at_most=False),
+    Goal("real-time factor with the network in the loop (x)", "loops", _loop("rtf_net"), 10.0, at_most=False),
+    Goal("tick outside the solver with DAQP (us)", "loops", _loop("outside_us_daqp"), 30.0),
+)
+
+
+def judge_goals(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """Every goal of :data:`GOALS` judged on the tables of one ``bench rnn`` run."""
+    return pd.DataFrame([goal.judge(tables) for goal in GOALS])
