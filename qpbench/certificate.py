@@ -27,6 +27,9 @@ decide the same way), where ``scale`` is the largest term the residual is made o
 ``eps_rel = 0`` (``Profile.absolute()``, ``--absolute`` on the command line) is qpbenchmark's
 absolute convention. A certificate of a non-convex QP (``P`` indefinite) never passes: a KKT
 point of such a problem need not be optimal.
+
+The sums and maxima are evaluated in one compiled pass over the rows (:mod:`qpbench.kkt`); the
+tests check it against these definitions written in plain NumPy.
 """
 
 from __future__ import annotations
@@ -179,7 +182,6 @@ def compute_certificate(
     z = _dual(z, "z", qp.n_ineq)
     z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
     has_duals = y is not None and z is not None and z_box is not None
-    none = _EMPTY
     P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = _kernel_arrays(qp)
     eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = compute_kkt_terms(
         P,
@@ -191,9 +193,9 @@ def compute_certificate(
         lb,
         ub,
         _candidate(x),
-        _candidate(y) if y is not None else none,
-        _candidate(z) if z is not None else none,
-        _candidate(z_box) if z_box is not None else none,
+        _candidate(y) if y is not None else _EMPTY,
+        _candidate(z) if z is not None else _EMPTY,
+        _candidate(z_box) if z_box is not None else _EMPTY,
         qp.lb is not None,
         z is not None,
         z_box is not None,
