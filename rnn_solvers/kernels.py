@@ -44,7 +44,7 @@ def _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, out, step):
     """``out = W (P(K xi + c) - xi)`` (``step`` is scratch); returns the natural residual ``|P(K xi + c) - xi|_inf``.
 
     ``K`` and ``W`` come in compressed sparse rows: a step costs their nonzeros, not ``N^2``
-    (1,000 obstacle rows on 50 joints: 0.1 M against 1.1 M multiply-adds). The terms are summed
+    (1,000 obstacle rows on 50 joints: 52,000 nonzeros in K against 1.1 M entries). The terms are summed
     in the dense order, so the trajectory is the dense product's.
     """
     N = xi.shape[0]
