@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-#: Outcome codes of a loop.
-CONVERGED, BUDGET, DIVERGED = 0, 1, 2
+#: Outcome codes of a loop (``GO_ON``: not ended yet).
+CONVERGED, BUDGET, DIVERGED, GO_ON = 0, 1, 2, -1
 #: State magnitude taken as divergence.
 GROWTH_LIMIT = 1e12
 
@@ -73,6 +73,17 @@ def _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, out, step):
 
 
 @njit(cache=True)
+def _end(residual, tol, step, max_steps):
+    """How a loop ends at ``step`` with this natural residual: ``DIVERGED`` (not finite),
+    ``CONVERGED`` (``<= tol``), ``BUDGET`` (the last step), or ``GO_ON``."""
+    if not residual < np.inf:
+        return DIVERGED
+    if residual <= tol:
+        return CONVERGED
+    return BUDGET if step == max_steps else GO_ON
+
+
+@njit(cache=True)
 def run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, rk4):
     """Advance ``xi`` in place; return ``(outcome, steps, natural residual)``."""
     N = xi.shape[0]
@@ -80,12 +91,11 @@ def run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps,
     residual = np.inf
     for step in range(max_steps + 1):
         residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, k1, scratch)
-        if not residual < np.inf:
-            return DIVERGED, step, residual
-        if residual <= tol:
-            return CONVERGED, step, residual
-        if step == max_steps:
+        end = _end(residual, tol, step, max_steps)
+        if end == BUDGET:
             break
+        if end != GO_ON:
+            return end, step, residual
         if rk4:
             for i in range(N):
                 tmp[i] = xi[i] + 0.5 * tau * k1[i]
@@ -160,12 +170,11 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
     residual = np.inf
     for step in range(max_steps + 1):
         residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, f, scratch)
-        if not residual < np.inf:
-            return DIVERGED, step, residual
-        if residual <= tol:
-            return CONVERGED, step, residual
-        if step == max_steps:
+        end = _end(residual, tol, step, max_steps)
+        if end == BUDGET:
             break
+        if end != GO_ON:
+            return end, step, residual
         for i in range(N):
             r[i] = tau * f[i]
         if residual > 10.0 * best:
