@@ -20,7 +20,7 @@ from qpbench.rnn.integrators import integrate
 from qpbench.rnn.network import norm_step
 from qpbench.rnn.tracking import TrackingRNN
 from qpbench.rnn.variants import VARIANTS
-from qpbench.solvers import Solver, get_solver
+from qpbench.solvers import ArraySolver, Solver, get_solver
 from qpbench.tolerances import PROFILES
 
 from .chapters import CHAPTERS
@@ -206,7 +206,8 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
 
 
 class _Stopwatch(Solver):
-    """``solver``, with the wall time spent in its :meth:`solve` calls summed (``seconds``)."""
+    """``solver``, with the wall time spent in its :meth:`solve` calls and in its array path summed
+    (``seconds``)."""
 
     def __init__(self, solver: Solver) -> None:
         self.solver, self.seconds = solver, 0.0
@@ -221,3 +222,17 @@ class _Stopwatch(Solver):
             return self.solver.solve(qp, profile)
         finally:
             self.seconds += time.perf_counter() - start
+
+    def array_solver(self, profile) -> ArraySolver | None:
+        solve_arrays = self.solver.array_solver(profile)
+        if solve_arrays is None:
+            return None
+
+        def timed(problem):
+            start = time.perf_counter()
+            try:
+                return solve_arrays(problem)
+            finally:
+                self.seconds += time.perf_counter() - start
+
+        return timed

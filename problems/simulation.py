@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,8 +17,10 @@ from qpbench.progress import progress_bar
 from qpbench.qp import QP, same_layout
 from qpbench.relaxation import relax_equalities
 from qpbench.result import SolveStatus
-from qpbench.solvers import Solver, get_solver
+from qpbench.solvers import ArraySolver, Solver, get_solver
 from qpbench.tolerances import Profile
+
+from .tick_engine import TickEngine
 
 #: Most ticks one closed loop may run (an hour at 1 ms).
 MAX_TICKS = 3_600_000
@@ -96,6 +99,7 @@ def simulate(
     harvest_every: int | None = None,
     reference: Solver | None = None,
     progress: bool = False,
+    fast: bool = True,
 ) -> Trajectory:
     """Run ``scenario`` closed loop with ``solver`` in the loop (``reference`` solved alongside).
 
@@ -110,6 +114,13 @@ def simulate(
 
     The first tick's QP is validated in full; the next ones are built in
     :func:`~qpbench.qp.same_layout` (shapes not checked again, values still are).
+
+    With ``fast`` (the default), a scenario with a ``tick_engine(ticks)`` (chapter 4's, a
+    :class:`~qpbench.problems.tick_engine.TickEngine`) and a solver with an
+    :meth:`~qpbench.solvers.Solver.array_solver` run the fast path: each tick's QP is written into
+    the engine's arrays and solved there, and only the first tick, harvested ticks, ticks the fast
+    solve does not answer and ticks whose values need the checks are built and solved as above.
+    The trajectory, statuses and measures are the plain loop's (``fast=False``).
     """
     steps = int(round(scenario.duration / scenario.dt))
     if not 1 <= steps <= MAX_TICKS:
@@ -122,30 +133,56 @@ def simulate(
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
     measures: dict[str, list[float]] = {}
     harvested = []
+    engine, solve_arrays = _fast_path(scenario, solver, profile, steps) if fast and reference is None else (None, None)
     # The first tick's QP is checked in full; the next ones have its layout, and only their values are.
     layout: contextlib.AbstractContextManager = contextlib.nullcontext()
-    with captured_output(stderr=False) as output:  # what solvers print (HiGHS's banner); bars stay
+    with captured_output(stderr=False) as output, warnings.catch_warnings():  # what solvers print and warn
+        warnings.filterwarnings("ignore", module="qpsolvers")  # as solve() records them, the fast path drops them
         solver.start_episode(scenario.dt)
         for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
-            problem_id = f"{scenario.name}-t{t:06.3f}"
-            with layout:
-                qp = scenario.build_qp(state, t, problem_id)
-            layout = same_layout()
-            result = solver.solve(qp, profile)
-            u = result.x if result.found and result.x is not None else _fallback(qp, solver, profile)
-            if harvest_every and tick % harvest_every == 0:
-                harvested.append(qp)
+            harvest = bool(harvest_every and tick % harvest_every == 0)
+            u, status = None, SolveStatus.SOLVED
+            if engine is not None and solve_arrays is not None:
+                engine.fill(tick, state["theta"], t)
+                if tick and not harvest and engine.is_plain():
+                    u = solve_arrays(engine.problem)
+            if u is None:  # the plain tick: a QP object, the solver's result, the fallback
+                with layout:
+                    qp = scenario.build_qp(state, t, f"{scenario.name}-t{t:06.3f}")
+                layout = same_layout()
+                if tick == 0 and engine is not None and not engine.matches(qp):
+                    log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
+                    engine = None
+                result = solver.solve(qp, profile)
+                u, status = (
+                    result.x if result.found and result.x is not None else _fallback(qp, solver, profile),
+                    result.status,
+                )
+                if harvest:
+                    harvested.append(qp)
             thetas[tick], commands[tick] = state["theta"], u
-            statuses.append(result.status)
-            tick_measures = scenario.measure(state, t)
-            if reference is not None:
-                tick_measures.update(_compare(qp, u, reference, profile))
-            for key, value in tick_measures.items():
-                measures.setdefault(key, []).append(value)
+            statuses.append(status)
+            if engine is None:
+                tick_measures = scenario.measure(state, t)
+                if reference is not None:
+                    tick_measures.update(_compare(qp, u, reference, profile))
+                for key, value in tick_measures.items():
+                    measures.setdefault(key, []).append(value)
             state = scenario.advance(state, u, t, scenario.dt)
     if output[0].strip():
         log.debug("%s with %s printed:\n%s", scenario.name, getattr(solver, "name", solver), output[0].rstrip())
-    return Trajectory(times, thetas, commands, statuses, {k: np.array(v) for k, v in measures.items()}, harvested)
+    series = engine.measures() if engine is not None else {k: np.array(v) for k, v in measures.items()}
+    return Trajectory(times, thetas, commands, statuses, series, harvested)
+
+
+def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[TickEngine | None, ArraySolver | None]:
+    """The scenario's tick engine and the solver's array path, when both have one (else both None)."""
+    make = getattr(scenario, "tick_engine", None)
+    solve_arrays = solver.array_solver(profile) if make is not None else None
+    if make is None or solve_arrays is None:
+        return None, None
+    engine = make(ticks)
+    return (engine, solve_arrays) if engine is not None else (None, None)
 
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:

@@ -207,7 +207,7 @@ class QP:
             _SAME_LAYOUT.get()
             and eq_blocks is not None
             and ineq_blocks is not None
-            and _plain_values(P, q, G, h, A, b, lb, ub)
+            and plain_values(P, q, G, h, A, b, lb, ub)
         ):
             self._set_fields(
                 P, q, G, h, A, b, lb, ub, tuple(eq_blocks), tuple(ineq_blocks), box_name, box_equation, metadata
@@ -480,7 +480,7 @@ def _blocks(blocks: Sequence[Block] | None, kind: BlockKind, M: np.ndarray | Non
     return blocks
 
 
-def _plain_values(P, q, G, h, A, b, lb, ub) -> bool:
+def plain_values(P, q, G, h, A, b, lb, ub) -> bool:
     """Whether the arrays of a same-layout build need none of the value checks: finite entries
     within :data:`~qpbench.validation.MAX_MAGNITUDE`, a box without NaN and not crossed."""
     values = [np.ravel(value) for value in (P, q, G, h, A, b) if value is not None]

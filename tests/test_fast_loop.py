@@ -9,10 +9,18 @@ import numpy as np
 import pytest
 
 from qpbench.exceptions import ProblemError
+from qpbench.problems.ch4_tick import Ch4TickEngine
 from qpbench.problems.chapters import get_scenario
+from qpbench.problems.class_k import ClassK
+from qpbench.problems.limits import JointLimits
+from qpbench.problems.obstacles import HalfPlaneObstacle, PointObstacle
+from qpbench.problems.pose import PoseTracking
 from qpbench.problems.robots import planar4
+from qpbench.problems.robots.chain import chain
+from qpbench.problems.scaling import loop_scenario
 from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.qp import QP, Constraint, same_layout
+from qpbench.solvers import QpsolversSolver, get_solver
 from qpbench.tolerances import PROFILES
 
 
@@ -71,3 +79,121 @@ def test_a_same_layout_build_still_checks_values():
             QP.from_blocks(np.eye(2), np.zeros(2), lb=np.ones(2), ub=-np.ones(2))
     checked = QP.from_blocks(np.eye(2), np.zeros(2), inequalities=good, lb=-np.ones(2), ub=np.ones(2))
     assert checked.content_hash == qp.content_hash and checked.ineq_blocks == qp.ineq_blocks
+
+
+# The tick engine (chapter 4's compiled tick, ``qpbench.problems.ch4_tick``) and the solvers' array path.
+
+FIELDS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
+
+
+def moving_obstacles():
+    """Chapter 4 with two obstacle points, one of them moving (its velocity enters the bounds)."""
+    obstacles = (PointObstacle(np.array([-0.1, 0.2]), np.array([0.02, -0.01])), PointObstacle(np.array([0.3, 0.5])))
+    return get_scenario("ch4-single-obstacle", obstacles=obstacles, g=ClassK("sigmoid", 200.0))
+
+
+def spatial_chain():
+    """A 7-link spatial chain with a 3-D position task and 12 obstacle points (the robots suite's scenario)."""
+    robot = chain(7, spatial=True)
+    theta0 = np.linspace(0.3, -0.3, 7)
+    return loop_scenario(
+        "chain-7", robot, theta0, JointLimits.symmetric(7, 3.0, 1.0), 12, None, np.random.default_rng(4)
+    )
+
+
+ENGINE_SCENARIOS = {
+    **{name: (lambda name=name: get_scenario(name)) for name in ("ch4-single-obstacle", "ch4-rectangle")},
+    **{f"classk-{kind}": (lambda kind=kind: get_scenario(f"ch4-classk-{kind}")) for kind in ("quadratic", "tanh10")},
+    "moving-obstacles": moving_obstacles,
+    "spatial-chain": spatial_chain,
+}
+
+
+@pytest.mark.parametrize("make", ENGINE_SCENARIOS.values(), ids=ENGINE_SCENARIOS.keys())
+def test_the_tick_engine_writes_build_qps_arrays_bit_for_bit(make):
+    scenario = make()
+    engine = scenario.tick_engine(200)
+    rng = np.random.default_rng(0)
+    for tick in range(200):  # states along the start, then random states within the limits
+        theta = scenario.theta0 + (0.0 if tick < 20 else rng.uniform(-0.8, 0.8, len(scenario.theta0)))
+        t = 0.037 * tick
+        engine.fill(tick, theta, t)
+        qp = scenario.build_qp({"theta": theta}, t, "x")
+        assert engine.matches(qp), tick
+        for name in FIELDS:
+            assert np.array_equal(getattr(engine.problem, name), getattr(qp, name)), (tick, name)
+        assert engine.is_plain()
+        expected = scenario.measure({"theta": theta}, t)
+        assert list(engine.measures()) == list(expected)
+        for key, value in expected.items():
+            assert engine.measures()[key][tick] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+
+
+@pytest.mark.parametrize(
+    "name, duration", [("ch4-single-obstacle", 0.6), ("ch4-two-obstacles", 0.2), ("ch4-classk-quadratic", 2.0)]
+)
+def test_the_fast_path_gives_the_plain_loop_itself(name, duration):
+    """Same trajectory, statuses, measures and harvest with the engine as without; ch4-two-obstacles
+    fails every tick (its start is inside d), ch4-classk-quadratic fails some."""
+    scenario = get_scenario(name, duration=duration)
+    runs = [simulate(scenario, get_solver("daqp"), PROFILES["mid"], harvest_every=50, fast=f) for f in (True, False)]
+    fast, plain = runs
+    assert np.array_equal(fast.theta, plain.theta) and np.array_equal(fast.u, plain.u)
+    assert fast.status == plain.status
+    assert list(fast.measures) == list(plain.measures)
+    for key, values in plain.measures.items():
+        assert np.allclose(fast.measures[key], values, rtol=1e-12, atol=1e-15), key
+    assert [qp.content_hash for qp in fast.harvested] == [qp.content_hash for qp in plain.harvested]
+    if name == "ch4-classk-quadratic":
+        assert 0 < plain.failures < len(plain.t)
+
+
+def test_only_scenarios_the_engine_reproduces_get_one():
+    assert get_scenario("ch4-single-obstacle").tick_engine(10) is not None
+    assert get_scenario("ch4-single-obstacle", rows=1).tick_engine(10) is None  # nearest pairs only
+    assert get_scenario("ch4-single-obstacle", obstacles=()).tick_engine(10) is None
+    wall = HalfPlaneObstacle(np.zeros(2), np.array([1.0, 0.0]))
+    assert get_scenario("ch4-single-obstacle", obstacles=(wall,)).tick_engine(10) is None
+    robot = chain(7, spatial=True)
+    pose = loop_scenario("pose", robot, np.full(7, 0.2), JointLimits.symmetric(7, 3.0, 1.0), 3, None,
+                         np.random.default_rng(1), kind=PoseTracking)  # fmt: skip
+    assert pose.tick_engine(10) is None  # a QP of its own
+    assert get_solver("daqp").array_solver(PROFILES["mid"]) is not None
+    assert loop_solver("rnn-ch4-printed", get_scenario("ch4-single-obstacle")).array_solver(PROFILES["mid"]) is None
+
+
+class NaNAfter(QpsolversSolver):
+    """DAQP whose answers turn to NaN from the 5th call on, on either path."""
+
+    def __init__(self) -> None:
+        super().__init__("daqp")
+        self.calls = 0
+
+    def _spoil(self, x):
+        self.calls += 1
+        return np.full_like(x, np.nan) if self.calls >= 5 and x is not None else x
+
+    def solve(self, qp, profile):
+        result = super().solve(qp, profile)
+        result.x = self._spoil(result.x)
+        return result
+
+    def array_solver(self, profile):
+        solve = super().array_solver(profile)
+        return lambda problem: self._spoil(solve(problem))
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_a_nan_command_ends_the_loop_as_the_plain_loop_does(fast):
+    with pytest.raises(ProblemError, match="NaN"):
+        simulate(get_scenario("ch4-single-obstacle", duration=0.02), NaNAfter(), PROFILES["mid"], fast=fast)
+
+
+def test_an_engine_that_disagrees_with_the_builder_is_dropped(monkeypatch, caplog):
+    monkeypatch.setattr(Ch4TickEngine, "matches", lambda self, qp: False)
+    scenario = get_scenario("ch4-single-obstacle", duration=0.05)
+    with caplog.at_level("WARNING"):
+        dropped = simulate(scenario, get_solver("daqp"), PROFILES["mid"])
+    assert "differs from build_qp's; plain loop" in caplog.text
+    plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
+    assert np.array_equal(dropped.theta, plain.theta) and list(dropped.measures) == list(plain.measures)

@@ -12,6 +12,7 @@ from qpbench.qp import QP
 from qpbench.tolerances import CHECKS
 
 from ..ch4_obstacle import Ch4Inputs, build_ch4_qp
+from ..ch4_tick import Ch4TickEngine
 from ..chapter import Chapter
 from ..claim import (
     Claim,
@@ -80,6 +81,11 @@ class Ch4SingleObstacle:
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
         """The chapter-4 QP (4.11) at ``state``."""
         return build_ch4_qp(self.inputs(state, t), problem_id=problem_id, scenario=self.name)
+
+    def tick_engine(self, ticks: int) -> Ch4TickEngine | None:
+        """The compiled tick of (4.11) and of :meth:`measure` for an episode of ``ticks`` ticks, or
+        None where it would not reproduce them (:meth:`Ch4TickEngine.for_scenario`)."""
+        return Ch4TickEngine.for_scenario(self, ticks)
 
     def advance(self, state: State, u: np.ndarray, t: float, dt: float) -> State:
         """Kinematic plant: ``theta += dt u``."""

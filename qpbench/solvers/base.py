@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..qp import QP
 from ..result import SolveResult
 from ..tolerances import Profile
+
+if TYPE_CHECKING:
+    import qpsolvers
+
+#: A solver's array path: the solution ``x`` of a :class:`qpsolvers.Problem`, or None for anything else.
+ArraySolver = Callable[["qpsolvers.Problem"], "np.ndarray | None"]
 
 
 class Solver(ABC):
@@ -42,6 +52,18 @@ class Solver(ABC):
         tracking mode (one control period of integration per tick).
         """
         return self
+
+    def array_solver(self, profile: Profile) -> ArraySolver | None:
+        """This solver as a closed loop's fast path takes it, at ``profile``, or None if it has none.
+
+        The function solves the arrays of a :class:`qpsolvers.Problem` (a scenario's
+        :class:`~qpbench.problems.tick_engine.TickEngine` writes them every tick) and returns the
+        solution ``x`` (rad/s) exactly as :meth:`solve` would find it on the same QP, or None when
+        :meth:`solve` would not report it solved (no solution, an error, over the time limit): the
+        loop then runs that tick through :meth:`solve`, for its status and reason. Stateful solvers
+        (an RNN in tracking mode) have none.
+        """
+        return None
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, version={self.version!r})"

@@ -7,6 +7,7 @@ import time
 import warnings
 from importlib import metadata
 
+import numpy as np
 import qpsolvers
 from qpbenchmark.solver_settings import SolverSettings
 
@@ -14,7 +15,7 @@ from ..diagnostics import compute_feasibility
 from ..qp import QP
 from ..result import SolveResult, SolveStatus
 from ..tolerances import Profile
-from .base import Solver
+from .base import ArraySolver, Solver
 
 #: Distribution that ships each backend, for its version.
 DISTRIBUTIONS = {
@@ -157,6 +158,23 @@ class QpsolversSolver(Solver):
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         return result
+
+    def array_solver(self, profile: Profile) -> ArraySolver:
+        """:func:`qpsolvers.solve_problem` on the arrays as given, with :meth:`solve`'s settings:
+        the same call :meth:`solve` makes on its copies of a QP, without the result around it."""
+        settings, backend, limit = self.settings(profile), self.backend, profile.time_limit
+
+        def solve(problem: qpsolvers.Problem) -> np.ndarray | None:
+            start = time.perf_counter()
+            try:
+                solution = qpsolvers.solve_problem(problem, solver=backend, **settings)
+            except Exception:  # noqa: BLE001 - solve() gives the tick its status and reason
+                return None
+            if time.perf_counter() - start > limit or not solution.found:
+                return None
+            return solution.x
+
+        return solve
 
 
 def _version(backend: str) -> str:
