@@ -116,11 +116,13 @@ def simulate(
     :func:`~qpbench.qp.same_layout` (shapes not checked again, values still are).
 
     With ``fast`` (the default), a scenario with a ``tick_engine(ticks)`` (chapter 4's, a
-    :class:`~qpbench.problems.tick_engine.TickEngine`) and a solver with an
-    :meth:`~qpbench.solvers.Solver.array_solver` run the fast path: each tick's QP is written into
-    the engine's arrays and solved there, and only the first tick, harvested ticks, ticks the fast
-    solve does not answer and ticks whose values need the checks are built and solved as above.
-    The trajectory, statuses and measures are the plain loop's (``fast=False``).
+    :class:`~qpbench.problems.tick_engine.TickEngine`) runs the fast path: each tick's QP is
+    written into the engine's arrays (and its measures into the engine's), and a solver with an
+    :meth:`~qpbench.solvers.Solver.array_solver` solves them there. A tick that solve does not
+    answer, a harvested tick, and every tick of a solver without an array path (the networks) is
+    solved as above on the engine's arrays as a QP (:meth:`TickEngine.qp`); the first tick, and
+    ticks whose values need the checks, are built by ``scenario.build_qp``. The trajectory,
+    statuses, measures and harvest are the plain loop's (``fast=False``).
     """
     steps = int(round(scenario.duration / scenario.dt))
     if not 1 <= steps <= MAX_TICKS:
@@ -134,25 +136,33 @@ def simulate(
     measures: dict[str, list[float]] = {}
     harvested = []
     engine, solve_arrays = _fast_path(scenario, solver, profile, steps) if fast and reference is None else (None, None)
-    # The first tick's QP is checked in full; the next ones have its layout, and only their values are.
+    first: QP | None = None  # the first tick's QP, validated in full: the layout of the engine's
+    # The next ticks' QPs have the first one's layout, and only their values are checked.
     layout: contextlib.AbstractContextManager = contextlib.nullcontext()
     with captured_output(stderr=False) as output, warnings.catch_warnings():  # what solvers print and warn
         warnings.filterwarnings("ignore", module="qpsolvers")  # as solve() records them, the fast path drops them
         solver.start_episode(scenario.dt)
-        for tick, t in enumerate(progress_bar(times, desc=scenario.name, unit="tick", enabled=progress)):
+        ticks = times.tolist()  # Python floats: a tick's scalar arithmetic is quicker on them
+        for tick, t in enumerate(progress_bar(ticks, desc=scenario.name, unit="tick", enabled=progress)):
             harvest = bool(harvest_every and tick % harvest_every == 0)
-            u, status = None, SolveStatus.SOLVED
-            if engine is not None and solve_arrays is not None:
+            u, status, qp = None, SolveStatus.SOLVED, None
+            if engine is not None:
                 engine.fill(tick, state["theta"], t)
-                if tick and not harvest and engine.is_plain():
-                    u = solve_arrays(engine.problem)
-            if u is None:  # the plain tick: a QP object, the solver's result, the fallback
-                with layout:
-                    qp = scenario.build_qp(state, t, f"{scenario.name}-t{t:06.3f}")
-                layout = same_layout()
-                if tick == 0 and engine is not None and not engine.matches(qp):
-                    log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
-                    engine = None
+                if first is not None and engine.is_plain():
+                    if solve_arrays is not None and not harvest:
+                        u = solve_arrays(engine.problem)
+                    if u is None:  # the tick as a QP object, for the solver's result and the fallback
+                        qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
+            if u is None:  # the plain tick: the solver's result, the fallback
+                if qp is None:
+                    with layout:
+                        qp = scenario.build_qp(state, t, f"{scenario.name}-t{t:06.3f}")
+                    layout = same_layout()
+                    if tick == 0 and engine is not None:
+                        first = qp if engine.matches(qp) else None
+                        if first is None:
+                            log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
+                            engine = None
                 result = solver.solve(qp, profile)
                 u, status = (
                     result.x if result.found and result.x is not None else _fallback(qp, solver, profile),
@@ -165,6 +175,7 @@ def simulate(
             if engine is None:
                 tick_measures = scenario.measure(state, t)
                 if reference is not None:
+                    assert qp is not None  # no engine alongside a reference: every tick builds its QP
                     tick_measures.update(_compare(qp, u, reference, profile))
                 for key, value in tick_measures.items():
                     measures.setdefault(key, []).append(value)
@@ -176,13 +187,11 @@ def simulate(
 
 
 def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[TickEngine | None, ArraySolver | None]:
-    """The scenario's tick engine and the solver's array path, when both have one (else both None)."""
+    """The scenario's tick engine (None if it has none) and, with one, the solver's array path (None if
+    it has none)."""
     make = getattr(scenario, "tick_engine", None)
-    solve_arrays = solver.array_solver(profile) if make is not None else None
-    if make is None or solve_arrays is None:
-        return None, None
-    engine = make(ticks)
-    return (engine, solve_arrays) if engine is not None else (None, None)
+    engine = make(ticks) if make is not None else None
+    return engine, solver.array_solver(profile) if engine is not None else None
 
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:

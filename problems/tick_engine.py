@@ -17,6 +17,7 @@ go the plain way, so statuses, fallbacks and errors are the plain loop's.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import replace
 
 import numpy as np
 import qpsolvers
@@ -50,6 +51,15 @@ class TickEngine(ABC):
         crossed): a tick that does goes the plain way, where the checks raise or pass."""
         p = self.problem
         return plain_values(p.P, p.q, p.G, p.h, p.A, p.b, p.lb, p.ub)
+
+    def qp(self, like: QP, problem_id: str, theta: np.ndarray, t: float) -> QP:
+        """The arrays written as a QP laid out like ``like`` (the first tick's, validated), with its
+        metadata but ``problem_id``, ``theta`` (rad) and ``t`` (s): for a solver without an array
+        path. Call it on a tick :meth:`is_plain` accepted: it is not checked again
+        (:meth:`QP.with_values`)."""
+        p = self.problem
+        metadata = replace(like.metadata, problem_id=problem_id, theta=theta, t=t)
+        return like.with_values(p.P, p.q, p.G, p.h, p.A, p.b, p.lb, p.ub, metadata, plain=True)
 
     def matches(self, qp: QP) -> bool:
         """Whether the arrays written are ``qp``'s, bit for bit (the first tick's check)."""

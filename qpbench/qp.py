@@ -351,8 +351,10 @@ class QP:
 
     @cached_property
     def P_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of ``P`` (symmetric), ascending."""
-        return np.linalg.eigvalsh(self.P)
+        """Eigenvalues of ``P`` (symmetric), ascending (read-only)."""
+        eigenvalues = np.linalg.eigvalsh(self.P)
+        eigenvalues.flags.writeable = False
+        return eigenvalues
 
     @cached_property
     def P_norm(self) -> float:
@@ -413,6 +415,28 @@ class QP:
             metadata=replace(self.metadata, **changes),  # type: ignore[arg-type]
         )
 
+    def with_values(self, P, q, G, h, A, b, lb, ub, metadata: Metadata, plain: bool = False) -> QP:
+        """A QP of this one's layout (blocks, box name) with new arrays of the same shapes: a closed
+        loop's next tick.
+
+        Built in :func:`same_layout`, so the values are checked, unless ``plain`` says the caller has
+        checked them as :func:`plain_values` does (a tick engine's
+        :meth:`~qpbench.problems.tick_engine.TickEngine.is_plain`). Where ``P`` is this QP's, bit for
+        bit, what is computed from ``P`` alone (:data:`P_FACTS`) is carried over.
+        """
+        same_P = np.array_equal(P, self.P)
+        if plain:
+            qp = QP.__new__(QP)
+            qp._set_fields(self.P if same_P else P, q, G, h, A, b, lb, ub, self.eq_blocks, self.ineq_blocks,
+                           self.box_name, self.box_equation, metadata)  # fmt: skip
+        else:
+            with same_layout():
+                qp = QP(P, q, G, h, A, b, lb, ub, eq_blocks=self.eq_blocks, ineq_blocks=self.ineq_blocks,
+                        box_name=self.box_name, box_equation=self.box_equation, metadata=metadata)  # fmt: skip
+        if same_P:
+            qp.__dict__.update({name: getattr(self, name) for name in P_FACTS})  # cached_property's store
+        return qp
+
     def to_qpsolvers(self) -> qpsolvers.Problem:
         """Return the same QP as a :class:`qpsolvers.Problem` (dense, writable copies of the arrays)."""
 
@@ -433,6 +457,10 @@ class QP:
     def __repr__(self) -> str:
         blocks = ", ".join(f"{b.name}[{b.kind}:{b.size}]" for b in self.blocks)
         return f"QP({self.problem_id!r}, n={self.n}, blocks=({blocks}), box={self.box_name!r})"
+
+
+#: The properties of a QP computed from ``P`` alone (:meth:`QP.with_values` carries them over).
+P_FACTS = ("P_eigenvalues", "P_norm", "psd_tolerance", "is_convex", "is_strictly_convex")
 
 
 def _pair(M, v, name_M: str, name_v: str, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:

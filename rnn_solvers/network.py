@@ -20,6 +20,7 @@ runs on the NumPy integrators only (the compiled kernels take ``K, c``).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -74,8 +75,8 @@ class AffineNetwork:
     def sparse(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``K`` and ``W`` in compressed sparse rows ``(indptr, indices, data)``, as the compiled
         kernels take them (``W`` empty when it is the identity)."""
-        W = self.W if self.W is not None else np.zeros((0, 0))
-        return kernels.to_csr(np.ascontiguousarray(self.K)), kernels.to_csr(np.ascontiguousarray(W))
+        W = kernels.to_csr(np.ascontiguousarray(self.W)) if self.W is not None else no_W()
+        return kernels.to_csr(np.ascontiguousarray(self.K)), W
 
     @property
     def step_work(self) -> int:
@@ -106,7 +107,7 @@ class AffineNetwork:
 
     def linear_rate(self) -> np.ndarray:
         """``W (K - I)``: the dynamics' matrix where no component is clipped."""
-        rate = self.K - np.eye(self.size)
+        rate = self.K - identity(self.size)
         return rate if self.W is None else self.W @ rate
 
     def split(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -141,6 +142,20 @@ class AffineNetwork:
         return xi
 
 
+@functools.cache
+def no_W() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The empty rows :attr:`AffineNetwork.sparse` gives for ``W = I`` (built once)."""
+    return kernels.to_csr(np.zeros((0, 0)))
+
+
+@functools.lru_cache(maxsize=64)
+def identity(size: int) -> np.ndarray:
+    """The identity of ``size`` (read-only, built once: a closed loop builds a network every tick)."""
+    eye = np.eye(size)
+    eye.flags.writeable = False
+    return eye
+
+
 def qp_blocks(qp: QP) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(A, b, G, h, lb, ub)`` with empty arrays for absent parts and infinite absent bounds."""
     n = qp.n
@@ -169,7 +184,11 @@ def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_ST
     Euler step: the rule then falls back to ``safety / ||W (K - I)||_2^2`` and the solve will
     report whether it converged.
     """
-    rate = network.linear_rate()
+    return stable_step_of_rate(network.linear_rate(), safety, cap)
+
+
+def stable_step_of_rate(rate: np.ndarray, safety: float = 0.9, cap: float = MAX_STEP) -> float:
+    """:func:`stable_step` of a network whose linear rate ``W (K - I)`` is ``rate``."""
     # LAPACK's eigenvalue routine itself, in real and imaginary parts: NumPy's eigvals adds 8 us
     # of checks and complex arithmetic to the 14 us it takes at the book's sizes (a closed-loop tick).
     real, imaginary, _, _, info = lapack.dgeev(rate, compute_vl=0, compute_vr=0)

@@ -10,19 +10,25 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from importlib import metadata
 
 import numpy as np
+import qpsolvers
 
 from qpbench.exceptions import QPBenchError
 from qpbench.qp import QP
 from qpbench.result import SolveResult, SolveStatus
-from qpbench.solvers.base import Solver
+from qpbench.solvers.base import ArraySolver, Solver
 from qpbench.tolerances import Profile
 
+from . import kernels
 from .integrators import integrate
-from .network import stable_step
+from .network import identity, no_W, stable_step_of_rate
 from .variants import VARIANTS
+
+#: A state's blocks after ``x``: ``((kind, name), rows)`` in order.
+Blocks = Sequence[tuple[tuple[str, str], int]]
 
 
 class TrackingRNN(Solver):
@@ -59,26 +65,33 @@ class TrackingRNN(Solver):
         self.dt = dt
         self._state = {}
 
-    def _initial_state(self, qp: QP, size: int) -> np.ndarray:
+    def _initial_state(self, n: int, blocks: Blocks, size: int) -> np.ndarray:
         """The last tick's state, carried block by block (a block that changed size starts at zero)."""
         xi = np.zeros(size)
-        if "x" in self._state and self._state["x"].shape == (qp.n,):
-            xi[: qp.n] = self._state["x"]
-        offset = qp.n
-        for block in qp.eq_blocks + qp.ineq_blocks:
-            carried = self._state.get((block.kind, block.name))
-            if carried is not None and carried.shape == (block.size,):
-                xi[offset : offset + block.size] = carried
-            offset += block.size
+        if "x" in self._state and self._state["x"].shape == (n,):
+            xi[:n] = self._state["x"]
+        offset = n
+        for key, rows in blocks:
+            carried = self._state.get(key)
+            if carried is not None and carried.shape == (rows,):
+                xi[offset : offset + rows] = carried
+            offset += rows
         return xi
 
-    def _store(self, qp: QP, xi: np.ndarray) -> None:
+    def _store(self, n: int, blocks: Blocks, xi: np.ndarray) -> None:
         xi = xi.copy()  # one copy; the blocks below are views of it
-        self._state = {"x": xi[: qp.n]}
-        offset = qp.n
-        for block in qp.eq_blocks + qp.ineq_blocks:
-            self._state[(block.kind, block.name)] = xi[offset : offset + block.size]
-            offset += block.size
+        self._state = {"x": xi[:n]}
+        offset = n
+        for key, rows in blocks:
+            self._state[key] = xi[offset : offset + rows]
+            offset += rows
+
+    def _steps(self, rate: np.ndarray) -> tuple[float, int]:
+        """``(tau, steps)`` of one control period: the fewest equal steps of at most the stable step."""
+        assert self.dt is not None  # solve() and the array path check it first
+        period_eps = self.dt / self.eps
+        steps = min(max(1, math.ceil(period_eps / stable_step_of_rate(rate))), self.max_steps_per_tick)
+        return period_eps / steps, steps
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Advance the network by one control period on ``qp``; the command is the state's ``x``."""
@@ -90,10 +103,10 @@ class TrackingRNN(Solver):
         if network is None:
             result.status, result.reason = SolveStatus.UNSUPPORTED, why
             return result
-        xi = self._initial_state(qp, network.size)
-        period_eps = self.dt / self.eps
-        steps = min(max(1, math.ceil(period_eps / stable_step(network))), self.max_steps_per_tick)
-        integration = integrate(network, xi, period_eps / steps, steps, 0.0, self.method)
+        blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
+        xi = self._initial_state(qp.n, blocks, network.size)
+        tau, steps = self._steps(network.linear_rate())
+        integration = integrate(network, xi, tau, steps, 0.0, self.method)
         result.wall_time = time.perf_counter() - start
         result.iterations = integration.steps
         result.extras = {"natural_residual": integration.residual, "time_eps": integration.time_eps}
@@ -102,7 +115,52 @@ class TrackingRNN(Solver):
             result.reason = "network state not finite or beyond 1e12"
             self._state = {}
             return result
-        self._store(qp, xi)
+        self._store(qp.n, blocks, xi)
         result.status = SolveStatus.SOLVED
         result.x, result.y, result.z, result.z_box = network.split(xi.copy())
         return result
+
+    def array_solver(self, profile: Profile) -> ArraySolver | None:
+        """The tick of :meth:`solve` on a QP's arrays, for a network with an
+        :class:`~qpbench.rnn.array_forms.ArrayForm` (chapter 4's as printed) integrated by Euler or RK4.
+
+        The same network, step rule and compiled loop on the same carried state, so the same command;
+        None (and the state left as it was) where :meth:`solve` would not report the tick solved
+        (another QP's structure, a divergence): the loop then runs the tick through :meth:`solve`.
+        """
+        form = self.variant.array_form
+        if form is None or self.variant.equilibrated or self.method not in ("euler", "rk4"):
+            return None
+        rk4, buffers = self.method == "rk4", {}
+
+        def solve(problem: qpsolvers.Problem) -> np.ndarray | None:
+            P, q, A, b, G, h, lb, ub = (
+                problem.P,
+                problem.q,
+                problem.A,
+                problem.b,
+                problem.G,
+                problem.h,
+                problem.lb,
+                problem.ub,
+            )
+            if self.dt is None or A is None or b is None or G is None or h is None or lb is None or ub is None:
+                return None
+            n, m, k = q.shape[0], A.shape[0], G.shape[0]
+            size = n + m + k
+            if size not in buffers:
+                buffers[size] = np.empty((size, size)), np.empty(size), np.empty(size), np.empty(size)
+            K, c, lower, upper = buffers[size]
+            if not form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper):
+                return None
+            blocks = ((("eq", form.eq_block), m), (("ineq", form.ineq_block), k))
+            xi = self._initial_state(n, blocks, size)
+            tau, steps = self._steps(K - identity(size))
+            (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), no_W()
+            outcome, _, _ = kernels.run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, False, xi, tau, steps, 0.0, rk4)
+            if outcome == kernels.DIVERGED:
+                return None
+            self._store(n, blocks, xi)
+            return xi[:n].copy()
+
+        return solve

@@ -7,6 +7,7 @@ needs the chapter's structure (``P = I``, ``q = 0``, its named blocks) and raise
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -15,8 +16,9 @@ import numpy as np
 from qpbench.exceptions import ProblemError
 from qpbench.qp import QP
 
+from .array_forms import CH4_424_PRINTED, CH4_PRINTED, ArrayForm
 from .equilibration import equilibrate
-from .network import AffineNetwork, qp_blocks
+from .network import AffineNetwork, identity, qp_blocks
 
 
 def _monotone_map(qp: QP) -> tuple[np.ndarray, np.ndarray]:
@@ -34,11 +36,15 @@ def _monotone_map(qp: QP) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _projection_box(qp: QP) -> tuple[np.ndarray, np.ndarray]:
-    A, _, G, _, lb, ub = qp_blocks(qp)
-    m, k = A.shape[0], G.shape[0]
-    lower = np.concatenate([lb, np.full(m, -np.inf), np.zeros(k)])
-    upper = np.concatenate([ub, np.full(m, np.inf), np.full(k, np.inf)])
-    return lower, upper
+    _, _, _, _, lb, ub = qp_blocks(qp)
+    lower, upper = _multiplier_box(qp.n_eq, qp.n_ineq)
+    return np.concatenate([lb, lower]), np.concatenate([ub, upper])
+
+
+@functools.lru_cache(maxsize=256)
+def _multiplier_box(m: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The multipliers' part of the projection box: equality ones free, inequality ones ``>= 0``."""
+    return np.concatenate([np.full(m, -np.inf), np.zeros(k)]), np.full(m + k, np.inf)
 
 
 def _network(qp: QP, K, c, W, y_sign: float, z_sign: float, nonlinear=None) -> AffineNetwork:
@@ -70,7 +76,7 @@ def _require_blocks(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
 
 
 def _require_mvn(qp: QP, chapter: int, blocks: tuple[str, ...]) -> None:
-    if not (np.array_equal(qp.P, np.eye(qp.n)) and not np.any(qp.q)):
+    if not ((qp.P == identity(qp.n)).all() and not qp.q.any()):
         raise ProblemError("P", f"the chapter-{chapter} network needs the MVN objective P = I, q = 0")
     _require_blocks(qp, chapter, blocks)
 
@@ -126,9 +132,8 @@ def _ch4_matrix(
     K[:n, n : n + m] = A.T  # J^T lambda_1
     K[:n, n + m :] = -G.T  # -J_o^T lambda_2
     K[n : n + m, :n] = -A
-    K[n : n + m, n : n + m] = np.eye(m)  # lambda_1 + xd_dot + k (x_d - x) - J theta_dot
     K[n + m :, :n] = G
-    K[n + m :, n + m :] = np.eye(k)  # lambda_2 + J_o theta_dot -/+ B
+    K[n:, n:] = identity(m + k)  # lambda_1 + xd_dot + k (x_d - x) - J theta_dot; lambda_2 + J_o theta_dot -/+ B
     c = np.concatenate([np.zeros(n), b, B_sign * h])
     return _network(qp, K, c, None, y_sign=-1.0, z_sign=1.0)
 
@@ -219,7 +224,9 @@ class Variant:
     """A registered network: its solver name, equations, builder and what the text says of it.
 
     ``equilibrated`` variants build the network on :func:`~qpbench.rnn.equilibration.equilibrate`'s
-    copy of the QP and map its state back to the original problem's duals.
+    copy of the QP and map its state back to the original problem's duals. A variant with an
+    ``array_form`` (:mod:`~qpbench.rnn.array_forms`) also builds from a QP's arrays, for a closed
+    loop's fast path.
     """
 
     name: str
@@ -227,6 +234,7 @@ class Variant:
     build_network: Callable[[QP], AffineNetwork]
     note: str
     equilibrated: bool = False
+    array_form: ArrayForm | None = None
 
     def build(self, qp: QP) -> AffineNetwork:
         """The network for ``qp`` (raises :class:`~qpbench.exceptions.ProblemError` if it does not apply)."""
@@ -274,12 +282,19 @@ VARIANTS: dict[str, Variant] = {
             build_ch3_corrected,
             "chapter 3 network with the J omega term of (3.11b)",
         ),
-        Variant("rnn-ch4-printed", "(4.15a-c)", build_ch4_printed, "chapter 4 network as printed"),
+        Variant(
+            "rnn-ch4-printed",
+            "(4.15a-c)",
+            build_ch4_printed,
+            "chapter 4 network as printed",
+            array_form=CH4_PRINTED,
+        ),
         Variant(
             "rnn-ch4-424-printed",
             "(4.24), F_3 as printed",
             build_ch4_424_printed,
             "the compact form (4.24) with F_3 = -J_o theta_dot - B as printed",
+            array_form=CH4_424_PRINTED,
         ),
         Variant(
             "rnn-ch5-printed",

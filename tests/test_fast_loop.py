@@ -20,6 +20,7 @@ from qpbench.problems.robots.chain import chain
 from qpbench.problems.scaling import loop_scenario
 from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.qp import QP, Constraint, same_layout
+from qpbench.rnn import VARIANTS, TrackingRNN
 from qpbench.solvers import QpsolversSolver, get_solver
 from qpbench.tolerances import PROFILES
 
@@ -130,20 +131,31 @@ def test_the_tick_engine_writes_build_qps_arrays_bit_for_bit(make):
 
 
 @pytest.mark.parametrize(
-    "name, duration", [("ch4-single-obstacle", 0.6), ("ch4-two-obstacles", 0.2), ("ch4-classk-quadratic", 2.0)]
+    "name, duration, solver",
+    [
+        ("ch4-single-obstacle", 0.6, "daqp"),
+        ("ch4-two-obstacles", 0.2, "daqp"),
+        ("ch4-classk-quadratic", 2.0, "daqp"),
+        ("ch4-single-obstacle", 0.6, "rnn-ch4-printed"),
+        ("ch4-rectangle", 0.6, "rnn-lvi"),
+    ],
 )
-def test_the_fast_path_gives_the_plain_loop_itself(name, duration):
-    """Same trajectory, statuses, measures and harvest with the engine as without; ch4-two-obstacles
-    fails every tick (its start is inside d), ch4-classk-quadratic fails some."""
+def test_the_fast_path_gives_the_plain_loop_itself(name, duration, solver):
+    """Same trajectory, statuses, measures and harvest with the engine as without, for DAQP (its
+    array path) and the networks (the engine's arrays as QPs); ch4-two-obstacles fails every tick
+    (its start is inside d), ch4-classk-quadratic fails some."""
     scenario = get_scenario(name, duration=duration)
-    runs = [simulate(scenario, get_solver("daqp"), PROFILES["mid"], harvest_every=50, fast=f) for f in (True, False)]
-    fast, plain = runs
+    fast, plain = (
+        simulate(scenario, loop_solver(solver, scenario), PROFILES["mid"], harvest_every=50, fast=f)
+        for f in (True, False)
+    )
     assert np.array_equal(fast.theta, plain.theta) and np.array_equal(fast.u, plain.u)
     assert fast.status == plain.status
     assert list(fast.measures) == list(plain.measures)
     for key, values in plain.measures.items():
         assert np.allclose(fast.measures[key], values, rtol=1e-12, atol=1e-15), key
     assert [qp.content_hash for qp in fast.harvested] == [qp.content_hash for qp in plain.harvested]
+    assert [qp.metadata for qp in fast.harvested] == [qp.metadata for qp in plain.harvested]
     if name == "ch4-classk-quadratic":
         assert 0 < plain.failures < len(plain.t)
 
@@ -159,7 +171,48 @@ def test_only_scenarios_the_engine_reproduces_get_one():
                          np.random.default_rng(1), kind=PoseTracking)  # fmt: skip
     assert pose.tick_engine(10) is None  # a QP of its own
     assert get_solver("daqp").array_solver(PROFILES["mid"]) is not None
-    assert loop_solver("rnn-ch4-printed", get_scenario("ch4-single-obstacle")).array_solver(PROFILES["mid"]) is None
+    ch4 = get_scenario("ch4-single-obstacle")
+    assert loop_solver("rnn-ch4-printed", ch4).array_solver(PROFILES["mid"]) is not None  # an array form
+    assert loop_solver("rnn-lvi", ch4).array_solver(PROFILES["mid"]) is None  # none
+    assert TrackingRNN("rnn-ch4-printed", method="anderson").array_solver(PROFILES["mid"]) is None
+
+
+@pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-ch4-424-printed"])
+def test_a_networks_array_form_is_its_builders_network_bit_for_bit(name):
+    scenario, variant = get_scenario("ch4-rectangle"), VARIANTS[name]
+    engine, rng = scenario.tick_engine(30), np.random.default_rng(2)
+    for tick in range(30):
+        theta = scenario.theta0 + rng.uniform(-0.5, 0.5, 4)
+        engine.fill(tick, theta, 0.01 * tick)
+        p, network = engine.problem, variant.build(scenario.build_qp({"theta": theta}, 0.01 * tick, "x"))
+        K, c, lower, upper = (
+            np.empty_like(network.K),
+            np.empty(network.size),
+            np.empty(network.size),
+            np.empty(network.size),
+        )
+        assert variant.array_form.fill(p.P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper)
+        for mine, builders in ((K, network.K), (c, network.c), (lower, network.lower), (upper, network.upper)):
+            assert np.array_equal(mine, builders)
+    P = p.P.copy()
+    P[0, 1] = 1e-9  # not the MVN objective: the builder raises, the array form declines
+    assert not variant.array_form.fill(P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper)
+
+
+def test_a_diverging_network_leaves_its_tick_to_solve():
+    """Ten Euler steps of 0.1 s on a network of eps = 1 ms diverge: the array path answers None and
+    keeps the state; solve() then reports the divergence and resets it."""
+    scenario = get_scenario("ch4-single-obstacle")
+    network = TrackingRNN("rnn-ch4-printed", eps=1e-3, max_steps_per_tick=1)
+    network.start_episode(0.1)
+    engine = scenario.tick_engine(1)
+    engine.fill(0, scenario.theta0, 0.0)
+    qp = scenario.build_qp(scenario.initial_state(), 0.0, "x")
+    network._state = {"x": np.full(4, 1e11)}
+    solve_arrays = network.array_solver(PROFILES["mid"])
+    assert solve_arrays(engine.problem) is None
+    assert network._state["x"][0] == 1e11
+    assert network.solve(qp, PROFILES["mid"]).status.value == "diverged" and network._state == {}
 
 
 class NaNAfter(QpsolversSolver):
