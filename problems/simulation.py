@@ -119,8 +119,8 @@ def simulate(
     :class:`~qpbench.problems.tick_engine.TickEngine`) runs the fast path: each tick's QP is
     written into the engine's arrays (and its measures into the engine's), and a solver with an
     :meth:`~qpbench.solvers.Solver.array_solver` solves them there. A tick that solve does not
-    answer, a harvested tick, and every tick of a solver without an array path (the networks) is
-    solved as above on the engine's arrays as a QP (:meth:`TickEngine.qp`); the first tick, and
+    answer, a harvested tick, and every tick of a solver without an array path (the LVI network)
+    is solved as above on the engine's arrays as a QP (:meth:`TickEngine.qp`); the first tick, and
     ticks whose values need the checks, are built by ``scenario.build_qp``. The trajectory,
     statuses, measures and harvest are the plain loop's (``fast=False``).
     """

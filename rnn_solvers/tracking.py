@@ -131,6 +131,8 @@ class TrackingRNN(Solver):
         form = self.variant.array_form
         if form is None or self.variant.equilibrated or self.method not in ("euler", "rk4"):
             return None
+        if type(self).solve is not TrackingRNN.solve:  # a subclass's own solve() sees every tick
+            return None
         rk4, buffers = self.method == "rk4", {}
 
         def solve(problem: qpsolvers.Problem) -> np.ndarray | None:

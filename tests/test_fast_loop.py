@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from faulty_solvers import ReturnsNaN
 
 from qpbench.exceptions import ProblemError
 from qpbench.problems.ch4_tick import Ch4TickEngine
@@ -175,6 +176,7 @@ def test_only_scenarios_the_engine_reproduces_get_one():
     assert loop_solver("rnn-ch4-printed", ch4).array_solver(PROFILES["mid"]) is not None  # an array form
     assert loop_solver("rnn-lvi", ch4).array_solver(PROFILES["mid"]) is None  # none
     assert TrackingRNN("rnn-ch4-printed", method="anderson").array_solver(PROFILES["mid"]) is None
+    assert ReturnsNaN().array_solver(PROFILES["mid"]) is None  # its own solve() must see every tick
 
 
 @pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-ch4-424-printed"])
@@ -232,7 +234,7 @@ class NaNAfter(QpsolversSolver):
         return result
 
     def array_solver(self, profile):
-        solve = super().array_solver(profile)
+        solve = QpsolversSolver("daqp").array_solver(profile)  # this class's own solve() disables the inherited one
         return lambda problem: self._spoil(solve(problem))
 
 

@@ -7,7 +7,7 @@ import pytest
 import qpsolvers
 
 from qpbench.exceptions import ProblemError, QPBenchError
-from qpbench.qp import QP, Block, Constraint
+from qpbench.qp import QP, Block, Constraint, Metadata
 
 
 def test_problem_error_is_a_qpbench_error():
@@ -78,3 +78,19 @@ def test_with_metadata_is_the_same_problem_under_another_id(small_qp):
     assert [b.name for b in renamed.blocks] == [b.name for b in small_qp.blocks]
     for name in ("P", "q", "G", "h", "A", "b", "lb", "ub"):
         assert np.array_equal(getattr(renamed, name), getattr(small_qp, name))
+
+
+def test_with_values_keeps_the_layout_checks_values_and_carries_only_ps_facts(small_qp):
+    arrays = {name: np.array(getattr(small_qp, name)) for name in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
+    arrays["b"] = np.array([0.3])
+    metadata = Metadata(problem_id="next", t=0.001)
+    nxt = small_qp.with_values(**arrays, metadata=metadata)
+    assert nxt.blocks == small_qp.blocks and nxt.box_name == small_qp.box_name and nxt.b[0] == 0.3
+    assert nxt.problem_id == "next" and not nxt.b.flags.writeable
+    assert nxt.__dict__["P_norm"] == small_qp.P_norm  # carried: the same P
+    arrays["P"] = 2.0 * np.eye(3)
+    scaled = small_qp.with_values(**arrays, metadata=metadata)
+    assert "P_norm" not in scaled.__dict__ and scaled.P_norm == 2.0  # computed from its own P
+    arrays["h"] = np.array([np.nan])
+    with pytest.raises(ProblemError, match="NaN"):
+        small_qp.with_values(**arrays, metadata=metadata)

@@ -159,9 +159,11 @@ class QpsolversSolver(Solver):
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         return result
 
-    def array_solver(self, profile: Profile) -> ArraySolver:
+    def array_solver(self, profile: Profile) -> ArraySolver | None:
         """:func:`qpsolvers.solve_problem` on the arrays as given, with :meth:`solve`'s settings:
         the same call :meth:`solve` makes on its copies of a QP, without the result around it."""
+        if type(self).solve is not QpsolversSolver.solve:  # a subclass's own solve() sees every tick
+            return None
         settings, backend, limit = self.settings(profile), self.backend, profile.time_limit
 
         def solve(problem: qpsolvers.Problem) -> np.ndarray | None:
