@@ -59,11 +59,12 @@ class TrackingRNN(Solver):
         self.checked_against_reference = True
         self.dt: float | None = None
         self._state: dict[str | tuple[str, str], np.ndarray] = {}
+        self._blocks: Blocks = ()  # of the last QP solve() solved: the array path carries the state under them
 
     def start_episode(self, dt: float) -> None:
         """Reset the network state (zero) for a run with control period ``dt`` (s)."""
         self.dt = dt
-        self._state = {}
+        self._state, self._blocks = {}, ()
 
     def _initial_state(self, n: int, blocks: Blocks, size: int) -> np.ndarray:
         """The last tick's state, carried block by block (a block that changed size starts at zero)."""
@@ -116,17 +117,21 @@ class TrackingRNN(Solver):
             self._state = {}
             return result
         self._store(qp.n, blocks, xi)
+        self._blocks = blocks
         result.status = SolveStatus.SOLVED
         result.x, result.y, result.z, result.z_box = network.split(xi.copy())
         return result
 
     def array_solver(self, profile: Profile) -> ArraySolver | None:
         """The tick of :meth:`solve` on a QP's arrays, for a network with an
-        :class:`~qpbench.rnn.array_forms.ArrayForm` (chapter 4's as printed) integrated by Euler or RK4.
+        :class:`~qpbench.rnn.array_forms.ArrayForm` (chapter 4's as printed, the generic and LVI
+        networks) integrated by Euler or RK4.
 
-        The same network, step rule and compiled loop on the same carried state, so the same command;
-        None (and the state left as it was) where :meth:`solve` would not report the tick solved
-        (another QP's structure, a divergence): the loop then runs the tick through :meth:`solve`.
+        The same network, step rule and compiled loop on the same carried state, so the same command,
+        the state carried under the blocks of the last QP :meth:`solve` solved (a closed loop's
+        first tick). None, and the state left as it was, where :meth:`solve` would not report the
+        tick solved (a divergence) or the arrays are not laid out as that QP (other block sizes, or
+        names the network does not take): the loop then runs the tick through :meth:`solve`.
         """
         form = self.variant.array_form
         if form is None or self.variant.equilibrated or self.method not in ("euler", "rk4"):
@@ -149,17 +154,31 @@ class TrackingRNN(Solver):
             if self.dt is None or A is None or b is None or G is None or h is None or lb is None or ub is None:
                 return None
             n, m, k = q.shape[0], A.shape[0], G.shape[0]
+            blocks = self._blocks
+            if len(blocks) != 2 or (blocks[0][0][0], blocks[1][0][0], blocks[0][1], blocks[1][1]) != (
+                "eq",
+                "ineq",
+                m,
+                k,
+            ):
+                return None
+            if form.blocks is not None and (blocks[0][0][1], blocks[1][0][1]) != form.blocks:
+                return None
             size = n + m + k
             if size not in buffers:
-                buffers[size] = np.empty((size, size)), np.empty(size), np.empty(size), np.empty(size)
-            K, c, lower, upper = buffers[size]
-            if not form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper):
+                buffers[size] = tuple(np.empty((size, size)) for _ in range(2)) + tuple(
+                    np.empty(size) for _ in range(3)
+                )
+            (K, W), (c, lower, upper) = buffers[size][:2], buffers[size][2:]
+            if not form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper, W):
                 return None
-            blocks = ((("eq", form.eq_block), m), (("ineq", form.ineq_block), k))
             xi = self._initial_state(n, blocks, size)
-            tau, steps = self._steps(K - identity(size))
-            (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), no_W()
-            outcome, _, _ = kernels.run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, False, xi, tau, steps, 0.0, rk4)
+            rate = K - identity(size)
+            tau, steps = self._steps(W @ rate if form.has_W else rate)
+            (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
+            outcome, _, _ = kernels.run_loop(
+                Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, form.has_W, xi, tau, steps, 0.0, rk4
+            )
             if outcome == kernels.DIVERGED:
                 return None
             self._store(n, blocks, xi)

@@ -16,7 +16,7 @@ import numpy as np
 from qpbench.exceptions import ProblemError
 from qpbench.qp import QP
 
-from .array_forms import CH4_424_PRINTED, CH4_PRINTED, ArrayForm
+from .array_forms import CH4_424_PRINTED, CH4_PRINTED, GENERIC, LVI, ArrayForm
 from .equilibration import equilibrate
 from .network import AffineNetwork, identity, qp_blocks
 
@@ -258,8 +258,20 @@ class Variant:
 VARIANTS: dict[str, Variant] = {
     v.name: v
     for v in (
-        Variant("rnn-generic", "SPEC 5, (4.24)", build_generic, "projection network for the canonical QP"),
-        Variant("rnn-lvi", "LVI-PDNN", build_lvi, "(I + M^T)-scaled primal-dual network, for merely PSD P"),
+        Variant(
+            "rnn-generic",
+            "SPEC 5, (4.24)",
+            build_generic,
+            "projection network for the canonical QP",
+            array_form=GENERIC,
+        ),
+        Variant(
+            "rnn-lvi",
+            "LVI-PDNN",
+            build_lvi,
+            "(I + M^T)-scaled primal-dual network, for merely PSD P",
+            array_form=LVI,
+        ),
         Variant(
             "rnn-generic-equilibrated",
             "SPEC 5 on the equilibrated QP",

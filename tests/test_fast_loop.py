@@ -139,6 +139,8 @@ def test_the_tick_engine_writes_build_qps_arrays_bit_for_bit(make):
         ("ch4-classk-quadratic", 2.0, "daqp"),
         ("ch4-single-obstacle", 0.6, "rnn-ch4-printed"),
         ("ch4-rectangle", 0.6, "rnn-lvi"),
+        ("ch4-classk-tanh5", 0.6, "rnn-generic"),
+        ("ch4-single-obstacle", 0.3, "rnn-lvi-equilibrated"),
     ],
 )
 def test_the_fast_path_gives_the_plain_loop_itself(name, duration, solver):
@@ -174,12 +176,13 @@ def test_only_scenarios_the_engine_reproduces_get_one():
     assert get_solver("daqp").array_solver(PROFILES["mid"]) is not None
     ch4 = get_scenario("ch4-single-obstacle")
     assert loop_solver("rnn-ch4-printed", ch4).array_solver(PROFILES["mid"]) is not None  # an array form
-    assert loop_solver("rnn-lvi", ch4).array_solver(PROFILES["mid"]) is None  # none
+    assert loop_solver("rnn-lvi", ch4).array_solver(PROFILES["mid"]) is not None
+    assert loop_solver("rnn-lvi-equilibrated", ch4).array_solver(PROFILES["mid"]) is None  # none
     assert TrackingRNN("rnn-ch4-printed", method="anderson").array_solver(PROFILES["mid"]) is None
     assert ReturnsNaN().array_solver(PROFILES["mid"]) is None  # its own solve() must see every tick
 
 
-@pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-ch4-424-printed"])
+@pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-ch4-424-printed", "rnn-generic", "rnn-lvi"])
 def test_a_networks_array_form_is_its_builders_network_bit_for_bit(name):
     scenario, variant = get_scenario("ch4-rectangle"), VARIANTS[name]
     engine, rng = scenario.tick_engine(30), np.random.default_rng(2)
@@ -187,18 +190,17 @@ def test_a_networks_array_form_is_its_builders_network_bit_for_bit(name):
         theta = scenario.theta0 + rng.uniform(-0.5, 0.5, 4)
         engine.fill(tick, theta, 0.01 * tick)
         p, network = engine.problem, variant.build(scenario.build_qp({"theta": theta}, 0.01 * tick, "x"))
-        K, c, lower, upper = (
-            np.empty_like(network.K),
-            np.empty(network.size),
-            np.empty(network.size),
-            np.empty(network.size),
-        )
-        assert variant.array_form.fill(p.P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper)
-        for mine, builders in ((K, network.K), (c, network.c), (lower, network.lower), (upper, network.upper)):
-            assert np.array_equal(mine, builders)
-    P = p.P.copy()
-    P[0, 1] = 1e-9  # not the MVN objective: the builder raises, the array form declines
-    assert not variant.array_form.fill(P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper)
+        K, W = np.empty_like(network.K), np.empty_like(network.K)
+        c, lower, upper = np.empty(network.size), np.empty(network.size), np.empty(network.size)
+        assert variant.array_form.fill(p.P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper, W)
+        pairs = [(K, network.K), (c, network.c), (lower, network.lower), (upper, network.upper)]
+        assert variant.array_form.has_W == (network.W is not None)
+        for mine, builders in pairs + ([(W, network.W)] if network.W is not None else []):
+            assert np.array_equal(mine, builders) and np.array_equal(np.signbit(mine), np.signbit(builders))
+    if variant.array_form.blocks is not None:
+        P = p.P.copy()
+        P[0, 1] = 1e-9  # not the MVN objective: the builder raises, the array form declines
+        assert not variant.array_form.fill(P, p.q, p.A, p.b, p.G, p.h, p.lb, p.ub, K, c, lower, upper, W)
 
 
 def test_a_diverging_network_leaves_its_tick_to_solve():
