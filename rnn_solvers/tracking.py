@@ -141,38 +141,19 @@ class TrackingRNN(Solver):
         rk4, buffers = self.method == "rk4", {}
 
         def solve(problem: qpsolvers.Problem) -> np.ndarray | None:
-            P, q, A, b, G, h, lb, ub = (
-                problem.P,
-                problem.q,
-                problem.A,
-                problem.b,
-                problem.G,
-                problem.h,
-                problem.lb,
-                problem.ub,
-            )
+            P, q, G, h, A, b, lb, ub = problem.unpack()
             if self.dt is None or A is None or b is None or G is None or h is None or lb is None or ub is None:
                 return None
             n, m, k = q.shape[0], A.shape[0], G.shape[0]
-            blocks = self._blocks
-            if len(blocks) != 2 or (blocks[0][0][0], blocks[1][0][0], blocks[0][1], blocks[1][1]) != (
-                "eq",
-                "ineq",
-                m,
-                k,
-            ):
-                return None
-            if form.blocks is not None and (blocks[0][0][1], blocks[1][0][1]) != form.blocks:
+            if not _laid_out_as(self._blocks, m, k, form.blocks):
                 return None
             size = n + m + k
-            if size not in buffers:
-                buffers[size] = tuple(np.empty((size, size)) for _ in range(2)) + tuple(
-                    np.empty(size) for _ in range(3)
-                )
-            (K, W), (c, lower, upper) = buffers[size][:2], buffers[size][2:]
+            if size not in buffers:  # K, W, then c and the projection box
+                buffers[size] = (np.empty((size, size)), np.empty((size, size)), *(np.empty(size) for _ in range(3)))
+            K, W, c, lower, upper = buffers[size]
             if not form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper, W):
                 return None
-            xi = self._initial_state(n, blocks, size)
+            xi = self._initial_state(n, self._blocks, size)
             rate = K - identity(size)
             tau, steps = self._steps(W @ rate if form.has_W else rate)
             (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
@@ -181,7 +162,18 @@ class TrackingRNN(Solver):
             )
             if outcome == kernels.DIVERGED:
                 return None
-            self._store(n, blocks, xi)
+            self._store(n, self._blocks, xi)
             return xi[:n].copy()
 
         return solve
+
+
+def _laid_out_as(blocks: Blocks, m: int, k: int, names: tuple[str, str] | None) -> bool:
+    """Whether ``blocks`` are one equality block of ``m`` rows then one inequality block of ``k``,
+    named ``names`` (any names for None)."""
+    if len(blocks) != 2:
+        return False
+    ((eq_kind, eq_name), eq_rows), ((ineq_kind, ineq_name), ineq_rows) = blocks
+    if (eq_kind, ineq_kind, eq_rows, ineq_rows) != ("eq", "ineq", m, k):
+        return False
+    return names is None or (eq_name, ineq_name) == names
