@@ -35,7 +35,8 @@ class Goal:
         else:
             verdict = "met" if (value <= self.bound if self.at_most else value >= self.bound) else "not met"
         goal = f"{'<=' if self.at_most else '>='} {self.bound:g}"
-        return {"goal": self.name, "measured": value, "of": source, "target": goal, "verdict": verdict}
+        # The verdict before the source: a narrow terminal drops the rightmost columns.
+        return {"goal": self.name, "measured": value, "target": goal, "verdict": verdict, "of": source}
 
 
 def _best_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
