@@ -254,3 +254,21 @@ def test_an_engine_that_disagrees_with_the_builder_is_dropped(monkeypatch, caplo
     assert "differs from build_qp's; plain loop" in caplog.text
     plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
     assert np.array_equal(dropped.theta, plain.theta) and list(dropped.measures) == list(plain.measures)
+
+
+@pytest.mark.parametrize("name", ["ch4-single-obstacle", "ch4-two-obstacles"])
+@pytest.mark.parametrize("solver", ["daqp", "rnn-ch4-printed", "rnn-lvi-equilibrated"])
+def test_the_fast_path_builds_only_the_first_ticks_qp(name, solver, monkeypatch, caplog):
+    """The engine is not dropped in silence: build_qp runs once, on the first tick, whatever the
+    solver's path (array path, or the engine's arrays as QPs) and even on failed ticks (every
+    tick of ch4-two-obstacles)."""
+    scenario, times = get_scenario(name, duration=0.05), []
+    build = type(scenario).build_qp
+    monkeypatch.setattr(
+        type(scenario),
+        "build_qp",
+        lambda self, state, t, problem_id: times.append(t) or build(self, state, t, problem_id),
+    )
+    with caplog.at_level("WARNING"):
+        simulate(scenario, loop_solver(solver, scenario), PROFILES["mid"], harvest_every=10)
+    assert times == [0.0] and "plain loop" not in caplog.text
