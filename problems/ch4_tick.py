@@ -24,7 +24,7 @@ from numba import njit
 
 from qpbench.validation import MAX_MAGNITUDE
 
-from .obstacles import PointObstacle, _distance_keys
+from .obstacles import PointObstacle, distance_keys
 from .tick_engine import TickEngine
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -117,7 +117,7 @@ class Ch4TickEngine(TickEngine):
         robot = scenario.robot
         self.scenario, self.robot = scenario, robot
         self.model, self.data = robot.model, robot.model.createData()
-        self.frames = (*robot._key_ids, robot._frame_id("ee"))
+        self.frames = robot.frame_ids
         self.axes = np.array(robot.task_axes)
         limits = scenario.limits
         self.gains = np.array([scenario.k, scenario.alpha, scenario.d], dtype=float)
@@ -126,7 +126,8 @@ class Ch4TickEngine(TickEngine):
         self.moving = tuple(
             (j, np.asarray(o.velocity)) for j, o in enumerate(scenario.obstacles) if o.velocity is not None
         )
-        n, m, a, rows = robot.n, robot.m, len(self.frames) - 1, len(self.frames[:-1]) * len(scenario.obstacles)
+        n, m, a = robot.n, robot.m, len(robot.key_points)
+        rows = a * len(scenario.obstacles)
         self._P, self._q, self._h = np.eye(n), np.zeros(n), np.empty(rows)
         self.problem = qpsolvers.Problem(
             np.eye(n),
@@ -189,5 +190,5 @@ class Ch4TickEngine(TickEngine):
         return {
             "tracking_error": np.linalg.norm(self._x_d[:ticks] - self._x[:ticks], axis=1),
             "min_distance": nearest.min(axis=1),
-            **dict(zip(_distance_keys(self.robot.key_point_names), nearest.T.copy())),
+            **dict(zip(distance_keys(self.robot.key_point_names), nearest.T.copy())),
         }

@@ -80,11 +80,11 @@ def measure_distances(robot, theta: np.ndarray, obstacles: tuple[Obstacle, ...])
         return {}
     key_points, _ = robot.compute_key_points(theta)
     nearest = compute_distances(key_points, obstacles).min(axis=1)
-    return {"min_distance": float(nearest.min()), **dict(zip(_distance_keys(robot.key_point_names), nearest.tolist()))}
+    return {"min_distance": float(nearest.min()), **dict(zip(distance_keys(robot.key_point_names), nearest.tolist()))}
 
 
 @functools.lru_cache(maxsize=64)
-def _distance_keys(names: tuple[str, ...]) -> tuple[str, ...]:
+def distance_keys(names: tuple[str, ...]) -> tuple[str, ...]:
     """``distance_<key point>`` of each key point (a closed loop asks every tick)."""
     return tuple(f"distance_{name}" for name in names)
 

@@ -102,6 +102,11 @@ class Robot:
         return self._key_names
 
     @property
+    def frame_ids(self) -> tuple[int, ...]:
+        """Pinocchio frame ids of the key points, in order, then of the end effector ``ee``."""
+        return (*self._key_ids, self._frame_id("ee"))
+
+    @property
     def true_parameters(self) -> np.ndarray:
         """Values of the uncertain lengths in the true DH table (m)."""
         return np.array([getattr(self.dh, p.column)[p.index] for p in self.parameters]) if self.dh else np.zeros(0)
