@@ -109,8 +109,10 @@ def simulate(
     On a tick where the solver finds no solution, the tick's status records the failure and
     the command falls back to the least-violation command (:func:`relax_equalities`, solved by
     the same solver): the joint velocity inside the inequalities and box that comes closest to
-    the task velocity. If that fails too, the arm holds still (zero velocity). ``progress``
-    draws a bar over the ticks (on a terminal).
+    the task velocity. If that fails too, the arm holds still (zero velocity). A "solution"
+    that is no command (not a finite vector of ``n`` joint velocities: a NaN, a wrong shape) is
+    the solver's error: the tick's status is ``solver_error`` and the command falls back the
+    same way. ``progress`` draws a bar over the ticks (on a terminal).
 
     The first tick's QP is validated in full; the next ones are built in
     :func:`~qpbench.qp.same_layout` (shapes not checked again, values still are).
@@ -150,7 +152,7 @@ def simulate(
                 engine.fill(tick, state["theta"], t)
                 if first is not None and engine.is_plain():
                     if solve_arrays is not None and not harvest:
-                        u = solve_arrays(engine.problem)
+                        u = _command(solve_arrays(engine.problem), n)
                     if u is None:  # the tick as a QP object, for the solver's result and the fallback
                         qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
             if u is None:  # the plain tick: the solver's result, the fallback
@@ -164,10 +166,11 @@ def simulate(
                             log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
                             engine = None
                 result = solver.solve(qp, profile)
-                u, status = (
-                    result.x if result.found and result.x is not None else _fallback(qp, solver, profile),
-                    result.status,
-                )
+                u, status = _command(result.x, n) if result.found else None, result.status
+                if result.found and u is None:  # a "solution" that is no command: the solver misbehaved
+                    status = SolveStatus.SOLVER_ERROR
+                if u is None:
+                    u = _fallback(qp, solver, profile)
                 if harvest:
                     harvested.append(qp)
             thetas[tick], commands[tick] = state["theta"], u
@@ -196,7 +199,16 @@ def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
     relaxed = solver.solve(relax_equalities(qp), profile)
-    return relaxed.x if relaxed.found and relaxed.x is not None else np.zeros(qp.n)
+    u = _command(relaxed.x, qp.n) if relaxed.found else None
+    return u if u is not None else np.zeros(qp.n)
+
+
+def _command(x, n: int) -> np.ndarray | None:
+    """``x`` as a joint-velocity command, if it is one: a finite real vector of shape ``(n,)``; else None."""
+    if not isinstance(x, np.ndarray) or x.shape != (n,) or x.dtype.kind not in "fiu":
+        return None
+    x = x.astype(float, copy=False)
+    return x if np.isfinite(x).all() else None
 
 
 def _compare(qp: QP, u: np.ndarray, reference: Solver, profile: Profile) -> dict[str, float]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from faulty_solvers import ReturnsNaN
+from faulty_solvers import ReturnsNaN, WrongShape
 
 from qpbench.exceptions import ProblemError
 from qpbench.problems.ch4_tick import Ch4TickEngine
@@ -241,9 +241,18 @@ class NaNAfter(QpsolversSolver):
 
 
 @pytest.mark.parametrize("fast", [True, False])
-def test_a_nan_command_ends_the_loop_as_the_plain_loop_does(fast):
-    with pytest.raises(ProblemError, match="NaN"):
-        simulate(get_scenario("ch4-single-obstacle", duration=0.02), NaNAfter(), PROFILES["mid"], fast=fast)
+def test_a_nan_command_is_a_failed_tick_on_either_path(fast):
+    """From the 5th answer on the solver's commands are NaN: each such tick is the solver's error,
+    and its command is the fallback's (whose answers are NaN too: the arm holds still)."""
+    trajectory = simulate(get_scenario("ch4-single-obstacle", duration=0.01), NaNAfter(), PROFILES["mid"], fast=fast)
+    statuses = [status.value for status in trajectory.status]
+    assert statuses[:4] == ["solved"] * 4 and set(statuses[4:]) == {"solver_error"}
+    assert np.isfinite(trajectory.theta).all() and np.array_equal(trajectory.u[4:], np.zeros((6, 4)))
+
+
+def test_a_command_of_the_wrong_shape_is_the_solvers_error():
+    trajectory = simulate(get_scenario("ch4-single-obstacle", duration=0.005), WrongShape(), PROFILES["mid"])
+    assert {status.value for status in trajectory.status} == {"solver_error"} and not trajectory.u.any()
 
 
 def test_an_engine_that_disagrees_with_the_builder_is_dropped(monkeypatch, caplog):
