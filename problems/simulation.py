@@ -152,7 +152,7 @@ def simulate(
                 engine.fill(tick, state["theta"], t)
                 if first is not None and engine.is_plain():
                     if solve_arrays is not None and not harvest:
-                        u = _command(solve_arrays(engine.problem), n)
+                        u = _solve_arrays(solve_arrays, engine.problem, n)
                     if u is None:  # the tick as a QP object, for the solver's result and the fallback
                         qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
             if u is None:  # the plain tick: the solver's result, the fallback
@@ -201,6 +201,15 @@ def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
     relaxed = solver.solve(relax_equalities(qp), profile)
     u = _command(relaxed.x, qp.n) if relaxed.found else None
     return u if u is not None else np.zeros(qp.n)
+
+
+def _solve_arrays(solve_arrays: ArraySolver, problem, n: int) -> np.ndarray | None:
+    """The array path's command, or None (the tick then goes through ``solve()``, which gives it a
+    status): for no answer, an answer that is no command, and an exception (a plug-in's bug)."""
+    try:
+        return _command(solve_arrays(problem), n)
+    except Exception:  # noqa: BLE001 - solve() reports the tick; an array path never ends the loop
+        return None
 
 
 def _command(x, n: int) -> np.ndarray | None:

@@ -281,3 +281,23 @@ def test_the_fast_path_builds_only_the_first_ticks_qp(name, solver, monkeypatch,
     with caplog.at_level("WARNING"):
         simulate(scenario, loop_solver(solver, scenario), PROFILES["mid"], harvest_every=10)
     assert times == [0.0] and "plain loop" not in caplog.text
+
+
+class RaisingArrayPath(QpsolversSolver):
+    """DAQP whose array path raises (a plug-in's bug): solve() answers every tick instead."""
+
+    def __init__(self) -> None:
+        super().__init__("daqp")
+
+    def array_solver(self, profile):
+        def solve(problem):
+            raise RuntimeError("array path bug")
+
+        return solve
+
+
+def test_an_array_path_that_raises_costs_nothing_but_time():
+    scenario = get_scenario("ch4-single-obstacle", duration=0.02)
+    raising = simulate(scenario, RaisingArrayPath(), PROFILES["mid"])
+    plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
+    assert np.array_equal(raising.theta, plain.theta) and raising.status == plain.status

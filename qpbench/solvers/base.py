@@ -60,7 +60,8 @@ class Solver(ABC):
         :class:`~qpbench.problems.tick_engine.TickEngine` writes them every tick) and returns the
         solution ``x`` (rad/s) exactly as :meth:`solve` would find it on the same QP, or None when
         :meth:`solve` would not report it solved (no solution, an error, over the time limit): the
-        loop then runs that tick through :meth:`solve`, for its status and reason. A stateful
+        loop then runs that tick through :meth:`solve`, for its status and reason (as it does when
+        the function raises, or returns something that is not a finite ``(n,)`` vector). A stateful
         solver's path (an RNN in tracking mode) carries the state :meth:`solve` carries. A subclass
         that overrides :meth:`solve` but not this gets None: its own :meth:`solve` sees every tick.
         """
