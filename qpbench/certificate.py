@@ -182,7 +182,7 @@ def compute_certificate(
     z = _dual(z, "z", qp.n_ineq)
     z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
     has_duals = y is not None and z is not None and z_box is not None
-    P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = _kernel_arrays(qp)
+    P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
     eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = compute_kkt_terms(
         P,
         q,
@@ -287,7 +287,7 @@ def _candidate(v: np.ndarray) -> np.ndarray:
 _KERNEL_ARRAYS: weakref.WeakKeyDictionary[QP, tuple[np.ndarray, ...]] = weakref.WeakKeyDictionary()
 
 
-def _kernel_arrays(qp: QP) -> tuple[np.ndarray, ...]:
+def kernel_arrays(qp: QP) -> tuple[np.ndarray, ...]:
     """``(P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops)`` of ``qp`` for the kernel: absent parts empty."""
     cached = _KERNEL_ARRAYS.get(qp)  # a QP is immutable: built once per problem
     if cached is None:

@@ -165,3 +165,51 @@ def compute_kkt_terms(
         gap_scale = _larger(gap_scale, abs(term))
     scalars[DUALITY_GAP_SCALE] = gap_scale
     return eq_residual, eq_scale, ineq_residual, ineq_scale, ineq_complementarity, scalars
+
+
+#: The order of the checked fields in :func:`passes`'s ``limits`` (those of :meth:`Profile.limits`).
+CHECKED = ("primal_residual", "dual_residual", "dual_infeasibility", "complementarity", "duality_gap")
+
+
+@njit(cache=True)
+def _largest(values, also):
+    """The largest of ``values`` and ``also`` (all ``>= 0``), NaN if one is."""
+    v = also
+    for i in range(values.shape[0]):
+        v = _larger(v, values[i])
+    return v
+
+
+@njit(cache=True)
+def passes(eq_residual, eq_scale, ineq_residual, ineq_scale, ineq_complementarity, scalars, has_box, limits, eps_rel):
+    """Whether a candidate with duals passes, from :func:`compute_kkt_terms`'s outputs: the fields
+    :func:`~qpbench.certificate.compute_certificate` makes of them, judged as
+    :meth:`~qpbench.certificate.Certificate.violations` judges them (convexity apart).
+
+    ``limits`` are the absolute tolerances of the fields named in :data:`CHECKED`, in that order.
+    """
+    box_residual = scalars[BOX_RESIDUAL] if has_box else 0.0  # the box's terms, where there is one
+    box_scale = scalars[BOX_SCALE] if has_box else 0.0
+    box_complementarity = scalars[BOX_COMPLEMENTARITY] if has_box else 0.0
+    values = np.array(
+        [
+            _largest(ineq_residual, _largest(eq_residual, box_residual)),
+            scalars[DUAL_RESIDUAL],
+            scalars[DUAL_INFEASIBILITY],
+            _largest(ineq_complementarity, box_complementarity),
+            scalars[DUALITY_GAP],
+        ]
+    )
+    scales = np.array(
+        [
+            _largest(ineq_scale, _largest(eq_scale, box_scale)),
+            scalars[DUAL_SCALE],
+            scalars[DUAL_SCALE],
+            scalars[COMPLEMENTARITY_SCALE],
+            scalars[DUALITY_GAP_SCALE],
+        ]
+    )
+    for i in range(values.shape[0]):
+        if not values[i] <= limits[i] + eps_rel * scales[i]:
+            return False
+    return True

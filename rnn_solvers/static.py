@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from importlib import metadata
+from typing import Protocol
 
 import numpy as np
 
@@ -19,8 +20,9 @@ from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
 from qpbench.tolerances import Profile
 
+from .compiled import CompiledNetwork
 from .integrators import Integration, integrate
-from .network import norm_step, stable_step
+from .network import AffineNetwork, norm_step, stable_step
 from .variants import VARIANTS
 
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
@@ -29,6 +31,20 @@ TIGHTENING = (1e-1, 1e-2, 1e-3)
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
 CHUNK_WORK = 5e7
+
+
+class ColdNetwork(Protocol):
+    """What a cold solve drives: :class:`IntegratedNetwork` or the compiled
+    :class:`~qpbench.rnn.compiled.CompiledNetwork`."""
+
+    size: int
+    step_work: int
+
+    def initial_state(self) -> np.ndarray: ...
+    def stable_step(self) -> float: ...
+    def norm_step(self) -> float: ...
+    def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration: ...
+    def certify(self, xi: np.ndarray) -> tuple[tuple, list[tuple[str, float, float]]]: ...
 
 
 @dataclass(frozen=True)
@@ -90,25 +106,37 @@ class RNNSolver(Solver):
 
         return TrackingRNN(self.variant.name, eps=eps, method=self.method if self.method != "lsoda" else "euler")
 
+    def _compiled(self, qp: QP, profile: Profile) -> CompiledNetwork | None:
+        """The network compiled end to end, where the variant has an array form and this solver
+        integrates it in compiled code without recording a history (else None)."""
+        if self.backend != "numba" or self.variant.equilibrated or self.history_every is not None:
+            return None
+        return CompiledNetwork.for_qp(qp, self.variant.array_form, self.method, profile)
+
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
-        network, why = self.variant.try_build(qp)
-        if network is not None and self.method == "anderson" and network.nonlinear is not None:
-            network, why = (
-                None,
-                f"{self.variant.name} has a nonlinear term: the Anderson iteration needs an affine network",
-            )
+        network: ColdNetwork | None = self._compiled(qp, profile)
         if network is None:
-            result.status, result.reason = SolveStatus.UNSUPPORTED, why
-            result.wall_time = time.perf_counter() - start
-            return result
+            built, why = self.variant.try_build(qp)
+            if built is not None and self.method == "anderson" and built.nonlinear is not None:
+                built, why = (
+                    None,
+                    f"{self.variant.name} has a nonlinear term: the Anderson iteration needs an affine network",
+                )
+            if built is None:
+                result.status, result.reason = SolveStatus.UNSUPPORTED, why
+                result.wall_time = time.perf_counter() - start
+                return result
+            network = IntegratedNetwork(built, self.method, self.backend, profile)
         if self.method == "lsoda":  # adaptive: its budget is RNN time alone, counted in units of eps
             tau, max_steps = 1.0, int(self.budget.max_time_eps)
         else:
-            step_rule = norm_step if self.method == "anderson" else stable_step
-            tau = self.tau if self.tau is not None else step_rule(network)
+            if self.tau is not None:
+                tau = self.tau
+            else:
+                tau = network.norm_step() if self.method == "anderson" else network.stable_step()
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
         steps, time_eps = 0, 0.0
@@ -125,11 +153,11 @@ class RNNSolver(Solver):
             while True:
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
                 chunk = min(left, self.history_every or per_chunk)
-                integration = integrate(network, xi, tau, chunk, fraction * profile.primal, self.method, self.backend)
+                integration = network.advance(xi, tau, chunk, fraction * profile.primal)
                 answer = None  # the state moved on
                 steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
                 if self.history_every is not None:
-                    x = network.split(xi)[0]
+                    x = xi[: qp.n]  # the answer's x (the state's first block)
                     history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
                     states.append(x.copy())
                 timed_out = time.perf_counter() - start > profile.time_limit
@@ -137,8 +165,7 @@ class RNNSolver(Solver):
                     break
             if integration.outcome != "converged" or timed_out:
                 break
-            answer = network.split(xi.copy())  # the certified state is the answer if the loop ends here
-            violations = compute_certificate(qp, *answer).violations(profile)
+            answer, violations = network.certify(xi)  # the certified state is the answer if the loop ends here
             if not violations:
                 break
         assert integration is not None  # TIGHTENING is not empty: the loop ran
@@ -166,9 +193,41 @@ class RNNSolver(Solver):
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         else:
             if answer is None:  # not certified at this state yet
-                answer = network.split(xi.copy())
-                violations = compute_certificate(qp, *answer).violations(profile)
+                answer, violations = network.certify(xi)
             result.x, result.y, result.z, result.z_box = answer
             result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
             result.reason = describe_violations(violations or [], profile)
         return result
+
+
+class IntegratedNetwork:
+    """A network of the Python builders, driven through :func:`~qpbench.rnn.integrators.integrate`
+    (every method, either backend) and certified by :func:`~qpbench.certificate.compute_certificate`.
+
+    :class:`~qpbench.rnn.compiled.CompiledNetwork` is the same interface, compiled end to end.
+    """
+
+    def __init__(self, network: AffineNetwork, method: str, backend: str, profile: Profile) -> None:
+        self.network, self.method, self.backend, self.profile = network, method, backend, profile
+        self.size, self.step_work = network.size, network.step_work
+
+    def initial_state(self) -> np.ndarray:
+        """The zero state."""
+        return self.network.initial_state()
+
+    def stable_step(self) -> float:
+        """:func:`~qpbench.rnn.network.stable_step` of the network."""
+        return stable_step(self.network)
+
+    def norm_step(self) -> float:
+        """:func:`~qpbench.rnn.network.norm_step` of the network."""
+        return norm_step(self.network)
+
+    def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
+        """:func:`~qpbench.rnn.integrators.integrate` of the network, in place."""
+        return integrate(self.network, xi, tau, max_steps, tol, self.method, self.backend)
+
+    def certify(self, xi: np.ndarray) -> tuple[tuple, list[tuple[str, float, float]]]:
+        """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""
+        answer = self.network.split(xi.copy())
+        return answer, compute_certificate(self.network.qp, *answer).violations(self.profile)

@@ -168,7 +168,7 @@ class TrackingRNN(Solver):
         return solve
 
 
-def _laid_out_as(blocks: Blocks, m: int, k: int, names: tuple[str, str] | None) -> bool:
+def _laid_out_as(blocks: Blocks, m: int, k: int, names: tuple[str, ...] | None) -> bool:
     """Whether ``blocks`` are one equality block of ``m`` rows then one inequality block of ``k``,
     named ``names`` (any names for None)."""
     if len(blocks) != 2:

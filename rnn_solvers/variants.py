@@ -16,7 +16,7 @@ import numpy as np
 from qpbench.exceptions import ProblemError
 from qpbench.qp import QP
 
-from .array_forms import CH4_424_PRINTED, CH4_PRINTED, GENERIC, LVI, ArrayForm
+from .array_forms import CH2_PRINTED, CH4_424_PRINTED, CH4_PRINTED, GENERIC, LVI, ArrayForm
 from .equilibration import equilibrate
 from .network import AffineNetwork, identity, qp_blocks
 
@@ -226,7 +226,7 @@ class Variant:
     ``equilibrated`` variants build the network on :func:`~qpbench.rnn.equilibration.equilibrate`'s
     copy of the QP and map its state back to the original problem's duals. A variant with an
     ``array_form`` (:mod:`~qpbench.rnn.array_forms`) also builds from a QP's arrays, for a closed
-    loop's fast path.
+    loop's fast path and a cold solve compiled end to end (:mod:`~qpbench.rnn.compiled`).
     """
 
     name: str
@@ -286,7 +286,9 @@ VARIANTS: dict[str, Variant] = {
             "LVI primal-dual network, unit-norm rows and ||P|| <= 1",
             equilibrated=True,
         ),
-        Variant("rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed"),
+        Variant(
+            "rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed", array_form=CH2_PRINTED
+        ),
         Variant("rnn-ch3-printed", "(3.8a-b)", build_ch3_printed, "chapter 3 nominal network as printed"),
         Variant(
             "rnn-ch3-corrected",

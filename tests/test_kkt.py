@@ -95,3 +95,25 @@ def test_the_compiled_certificate_on_every_combination_of_blocks(parts):
     tolerance = 1e-14 * rounding_magnitude(qp, x, y, z, z_box)
     for name, expected in certificate_oracle(qp, x, y, z, z_box).items():
         assert got[name] == pytest.approx(expected, rel=1e-11, abs=tolerance), name
+
+
+def test_the_compiled_judgement_is_the_certificates(problems):
+    """``kkt.passes`` on the kernel's terms says what ``Certificate.passes`` says, at every profile
+    and under the absolute rule, for every candidate with duals (of convex problems)."""
+    from qpbench import kkt
+    from qpbench.certificate import kernel_arrays
+
+    rng, judged, passing = np.random.default_rng(3), 0, 0
+    profiles = [*PROFILES.values(), PROFILES["mid"].absolute()]
+    for qp in (qp for qp in problems if qp.is_convex):
+        P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
+        for x, y, z, z_box in candidates(qp, rng):
+            terms = kkt.compute_kkt_terms(P, q, A, b, G, h, lb, ub, x, y, z, z_box, qp.lb is not None,
+                                          True, True, True, eq_stops, ineq_stops)  # fmt: skip
+            certificate = compute_certificate(qp, x, y, z, z_box)
+            for profile in profiles:
+                limits = np.array([profile.limits()[name] for name in kkt.CHECKED])
+                verdict = kkt.passes(*terms, qp.lb is not None, limits, profile.eps_rel)
+                assert verdict == certificate.passes(profile), (qp.problem_id, profile.name)
+                judged, passing = judged + 1, passing + verdict
+    assert judged > 400 and 0 < passing < judged

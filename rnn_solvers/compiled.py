@@ -1,0 +1,196 @@
+"""A cold solve compiled end to end: the network built, iterated, split and certified in compiled code.
+
+For a variant with an :class:`~qpbench.rnn.array_forms.ArrayForm` (the generic and LVI networks,
+chapters 2's and 4's as printed), :class:`CompiledNetwork` does what the variant's builder,
+:func:`~qpbench.rnn.network.norm_step`, :func:`~qpbench.rnn.integrators.integrate`,
+:meth:`~qpbench.rnn.network.AffineNetwork.split` and the certificate do, with the same
+floating-point operations on the same arrays: the same state, answer and verdict, bit for bit
+(tests check it). On the book's QPs the Python path spends some 60 us of a 70 us Anderson solve
+in about a hundred NumPy calls of a microsecond each; here a solve is two compiled calls.
+
+The certificate is the one of :mod:`qpbench.certificate`: its compiled sums
+(:func:`~qpbench.kkt.compute_kkt_terms`) judged by :func:`~qpbench.kkt.passes`. Where it fails,
+:func:`~qpbench.certificate.compute_certificate` names the failing fields from the same answer.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from numba import njit
+
+from qpbench import kkt
+from qpbench.certificate import compute_certificate, kernel_arrays
+from qpbench.qp import QP
+from qpbench.tolerances import Profile
+
+from . import kernels
+from .array_forms import ArrayForm, fill_network
+from .integrators import ANDERSON_MEMORY, OUTCOMES, Integration
+from .network import MAX_STEP, stable_step_of_rate
+
+#: The compiled iterations (:func:`advance`'s ``method``).
+EULER, RK4, ANDERSON = range(3)
+METHODS = {"euler": EULER, "rk4": RK4, "anderson": ANDERSON}
+
+Answer = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]
+
+
+@njit(cache=True)
+def build(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - compiled
+    """The network ``form`` on these arrays (``lb, ub`` empty: no box), as the kernels take it.
+
+    Returns ``(applies, K, W, c, lower, upper, rate, norm_step)``: ``K`` and ``W`` in compressed
+    sparse rows (``W`` empty when it is the identity), the linear rate ``W (K - I)`` (dense, for
+    :func:`~qpbench.rnn.network.stable_step_of_rate`) and the step of
+    :func:`~qpbench.rnn.network.norm_step`, ``min(cap, 1 / ||W (K - I)||_F)``.
+    """
+    n, m, k = q.shape[0], A.shape[0], G.shape[0]
+    N = n + m + k
+    if lb.shape[0] == 0:  # the network's box is open where the QP has none
+        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
+    K, c, lower, upper = np.empty((N, N)), np.empty(N), np.empty(N), np.empty(N)
+    W = np.empty((N, N)) if has_W else np.empty((0, 0))
+    applies = fill_network(form, P, q, A, b, G, h, lb, ub, K, c, lower, upper, W)
+    rate = K - np.eye(N)
+    if has_W:
+        rate = np.dot(W, rate)
+    flat = rate.ravel()
+    norm = np.sqrt(np.dot(flat, flat))  # NumPy's Frobenius norm, summed as it sums
+    return applies, kernels.to_csr(K), kernels.to_csr(W), c, lower, upper, rate, min(cap, 1.0 / max(norm, 1e-300))
+
+
+@njit(cache=True)
+def _clip(v, low, high):  # pragma: no cover - compiled
+    """``np.clip`` of one entry, zero signs and NaN as NumPy gives them."""
+    if v != v:
+        return v
+    v = v if v > low else low
+    return v if v < high else high
+
+
+@njit(cache=True)
+def split(xi, n, m, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compiled
+    """:meth:`~qpbench.rnn.network.AffineNetwork.split`: qpsolvers' ``(x, y, z, z_box)`` of the
+    state (``z_box`` empty without a box), with the same products."""
+    x = xi[:n].copy()
+    y, z = y_sign * xi[n : n + m], 1.0 * xi[n + m :]
+    z_box = np.empty(0)
+    if lb.shape[0]:
+        gradient = np.dot(P, x) + q + np.dot(A.T, y) + np.dot(G.T, z)
+        step = x - gradient / P_norm
+        z_box = np.empty(n)
+        for j in range(n):
+            z_box[j] = P_norm * (step[j] - _clip(step[j], lb[j], ub[j]))
+    return x, y, z, z_box
+
+
+@njit(cache=True)
+def certify(xi, n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel):
+    """The answer of the state ``xi`` and whether it passes the certificate (convexity apart)."""
+    x, y, z, z_box = split(xi, n, m, y_sign, P, q, A, G, lb, ub, P_norm)
+    has_box = lb.shape[0] > 0
+    terms = kkt.compute_kkt_terms(
+        P, q, A, b, G, h, lb, ub, x, y, z, z_box, has_box, True, True, True, eq_stops, ineq_stops
+    )
+    passed = kkt.passes(*terms, has_box, limits, eps_rel)
+    return x, y, z, z_box, passed
+
+
+@njit(cache=True)
+def advance(
+    K, W, c, lower, upper, xi, tau, max_steps, tol, method,
+    n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel,
+):  # fmt: skip
+    """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does; where it
+    converges, :func:`certify` the state. Returns ``(outcome, steps, residual, answer, passed)``."""
+    (Kp, Ki, Kx), (Wp, Wi, Wx), has_W = K, W, W[1].shape[0] > 0
+    if method == ANDERSON:
+        outcome, steps, residual = kernels.run_anderson(
+            Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
+        )
+    else:
+        outcome, steps, residual = kernels.run_loop(
+            Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == RK4
+        )
+    passed = False
+    x, y, z, z_box = np.empty(0), np.empty(0), np.empty(0), np.empty(0)
+    if outcome == kernels.CONVERGED:
+        x, y, z, z_box, passed = certify(
+            xi, n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
+        )
+    return outcome, steps, residual, (x, y, z, z_box), passed
+
+
+@functools.lru_cache(maxsize=32)
+def _limits(profile: Profile) -> np.ndarray:
+    """The absolute tolerances of :data:`~qpbench.kkt.CHECKED` at ``profile``."""
+    limits = profile.limits()
+    return np.array([limits[name] for name in kkt.CHECKED])
+
+
+class CompiledNetwork:
+    """A variant's network on one QP, built, iterated and certified in compiled code.
+
+    Build it with :meth:`for_qp`; :class:`~qpbench.rnn.static.RNNSolver` drives it as it drives a
+    network of the Python builders (:class:`~qpbench.rnn.static.IntegratedNetwork`).
+    """
+
+    def __init__(self, qp: QP, form: ArrayForm, method: str, profile: Profile, built: tuple) -> None:
+        _, self._K, self._W, self._c, self._lower, self._upper, self._rate, self._norm_step = built
+        self.qp, self.form, self.method, self.profile = qp, form, METHODS[method], profile
+        self.size = self._c.shape[0]
+        self.step_work = self._K[1].shape[0] + self._W[1].shape[0] + self.size
+        P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
+        self._problem = (qp.n, qp.n_eq, form.y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
+        self._judge = (_limits(profile), profile.eps_rel)
+        self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
+
+    @classmethod
+    def for_qp(cls, qp: QP, form: ArrayForm | None, method: str, profile: Profile) -> CompiledNetwork | None:
+        """The network of ``form`` on ``qp``, or None where it does not apply (the Python builder
+        then says why) or ``method`` is not compiled."""
+        if form is None or method not in METHODS:
+            return None
+        if form.blocks is not None and tuple(block.name for block in qp.blocks) != form.blocks:
+            return None
+        P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
+        built = build(form.form, form.has_W, P, q, A, b, G, h, lb, ub, MAX_STEP)
+        return cls(qp, form, method, profile, built) if built[0] else None
+
+    def initial_state(self) -> np.ndarray:
+        """The zero state."""
+        return np.zeros(self.size)
+
+    def stable_step(self) -> float:
+        """:func:`~qpbench.rnn.network.stable_step` of this network."""
+        return stable_step_of_rate(self._rate)
+
+    def norm_step(self) -> float:
+        """:func:`~qpbench.rnn.network.norm_step` of this network."""
+        return float(self._norm_step)
+
+    def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
+        """:func:`~qpbench.rnn.integrators.integrate` of this network, in place."""
+        outcome, steps, residual, answer, passed = advance(
+            self._K, self._W, self._c, self._lower, self._upper, xi, tau, max_steps, tol, self.method,
+            *self._problem, *self._judge,
+        )  # fmt: skip
+        self._verdict = (self._answer(answer), passed) if outcome == kernels.CONVERGED else None
+        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
+
+    def certify(self, xi: np.ndarray) -> tuple[Answer, list[tuple[str, float, float]]]:
+        """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""
+        if self._verdict is not None:  # advance() certified this state
+            answer, passed = self._verdict
+        else:
+            *parts, passed = certify(xi, *self._problem, *self._judge)
+            answer = self._answer(parts)
+        if passed and self.qp.is_convex:
+            return answer, []
+        return answer, compute_certificate(self.qp, *answer).violations(self.profile)
+
+    def _answer(self, parts) -> Answer:
+        x, y, z, z_box = parts
+        return x, y, z, z_box if self.qp.lb is not None else None

@@ -1,0 +1,113 @@
+"""Cold solves compiled end to end (:mod:`qpbench.rnn.compiled`) against the Python networks, bit for bit."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from qpbench.certificate import kernel_arrays
+from qpbench.rnn.compiled import CompiledNetwork
+from qpbench.rnn.static import RNNSolver
+from qpbench.rnn.variants import VARIANTS
+from qpbench.suites import load_suite
+from qpbench.tolerances import PROFILES
+
+
+@pytest.fixture(scope="module")
+def problems():
+    """Every third default-suite problem of chapters 1 to 5, and chapter 6's first three."""
+    suite = load_suite("default")
+    return [qp for qp in suite if qp.metadata.chapter != 6][::3] + [qp for qp in suite if qp.metadata.chapter == 6][:3]
+
+
+def python_path(solver: RNNSolver) -> RNNSolver:
+    """The same solver with the compiled path switched off."""
+    solver._compiled = lambda qp, profile: None  # type: ignore[method-assign]
+    return solver
+
+
+#: Solvers with an array form, and a status each must give on some problem.
+SOLVERS = [
+    ("rnn-generic", "anderson", "solved"),
+    ("rnn-lvi", "anderson", "solved"),
+    ("rnn-lvi", "euler", "solved"),
+    ("rnn-generic", "rk4", "solved"),
+    ("rnn-ch2-printed", "euler", "solved"),
+    ("rnn-ch4-printed", "euler", "solved"),
+    ("rnn-ch4-424-printed", "euler", "max_iter"),  # F_3 as printed: no equilibrium is reached
+]
+
+
+@pytest.mark.parametrize(("variant", "method", "status"), SOLVERS)
+def test_a_compiled_cold_solve_is_the_python_networks_bit_for_bit(problems, variant, method, status):
+    """Same status, reason, iterations and answer bytes on every problem either path applies to,
+    at ``mid`` and ``high``."""
+    compiled, plain = RNNSolver(variant, method=method), python_path(RNNSolver(variant, method=method))
+    statuses, ran_compiled = set(), 0
+    for profile in (PROFILES["mid"], PROFILES["high"]):
+        for qp in problems:
+            if method != "anderson" and qp.metadata.chapter == 6:
+                continue  # Euler on chapter 6's stiff networks runs to the budget: slow, and tested elsewhere
+            ran_compiled += compiled._compiled(qp, profile) is not None
+            mine, theirs = compiled.solve(qp, profile), plain.solve(qp, profile)
+            assert (mine.status, mine.reason, mine.iterations) == (theirs.status, theirs.reason, theirs.iterations)
+            assert mine.extras == theirs.extras
+            for field in ("x", "y", "z", "z_box"):
+                a, b = getattr(mine, field), getattr(theirs, field)
+                assert (a is None) == (b is None), field
+                assert a is None or (a.dtype == b.dtype and a.tobytes() == b.tobytes()), (qp.problem_id, field)
+            statuses.add(mine.status.value)
+    assert ran_compiled > 10
+    assert status in statuses
+
+
+def test_failing_answers_are_compared_too(problems):
+    """A profile whose primal tolerance stops the iteration long before its gap tolerance is met:
+    every answer fails the certificate, and the compiled path names the same failing fields."""
+    strict = replace(PROFILES["mid"], name="strict-gap", primal=1e-3, gap=1e-15, eps_rel=0.0)
+    compiled, plain = RNNSolver("rnn-lvi", method="anderson"), python_path(RNNSolver("rnn-lvi", method="anderson"))
+    failing = 0
+    for qp in problems:
+        mine, theirs = compiled.solve(qp, strict), plain.solve(qp, strict)
+        assert (mine.status, mine.reason) == (theirs.status, theirs.reason)
+        assert mine.x is None or mine.x.tobytes() == theirs.x.tobytes()
+        failing += mine.status.value == "inaccurate"
+    assert failing > len(problems) // 2
+
+
+def test_which_solves_are_compiled(problems):
+    mid = PROFILES["mid"]
+    ch2 = next(qp for qp in problems if qp.metadata.chapter == 2)
+    ch4 = next(qp for qp in problems if qp.metadata.chapter == 4)
+    assert RNNSolver("rnn-generic", method="anderson")._compiled(ch4, mid) is not None
+    assert RNNSolver("rnn-ch2-printed")._compiled(ch2, mid) is not None
+    assert RNNSolver("rnn-ch4-printed")._compiled(ch2, mid) is None  # another chapter's blocks
+    assert RNNSolver("rnn-ch4-printed")._compiled(ch4, mid) is not None
+    assert RNNSolver("rnn-generic-equilibrated")._compiled(ch4, mid) is None  # no array form
+    assert RNNSolver("rnn-generic", backend="python")._compiled(ch4, mid) is None
+    assert RNNSolver("rnn-generic", method="lsoda")._compiled(ch4, mid) is None
+    assert RNNSolver("rnn-generic", history_every=10)._compiled(ch4, mid) is None
+    result = RNNSolver("rnn-ch4-printed").solve(ch2, mid)  # the Python builder says why
+    assert result.status.value == "unsupported" and "blocks" in result.reason
+
+
+def test_a_network_on_another_objective_is_not_compiled(problems):
+    """The chapter networks' premise is ``P = I``, ``q = 0``: the array form declines otherwise."""
+    ch4 = next(qp for qp in problems if qp.metadata.chapter == 4)
+    other = ch4.with_values(2.0 * ch4.P, ch4.q, ch4.G, ch4.h, ch4.A, ch4.b, ch4.lb, ch4.ub, ch4.metadata)
+    assert CompiledNetwork.for_qp(other, VARIANTS["rnn-ch4-printed"].array_form, "euler", PROFILES["mid"]) is None
+    assert RNNSolver("rnn-ch4-printed").solve(other, PROFILES["mid"]).status.value == "unsupported"
+
+
+def test_chapter_twos_array_form_is_its_builders_network_bit_for_bit(problems):
+    variant = VARIANTS["rnn-ch2-printed"]
+    for qp in (qp for qp in problems if qp.metadata.chapter == 2):
+        network = variant.build(qp)
+        P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
+        K, W = np.empty_like(network.K), np.empty((0, 0))
+        c, lower, upper = np.empty(network.size), np.empty(network.size), np.empty(network.size)
+        assert variant.array_form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper, W)
+        for mine, builders in ((K, network.K), (c, network.c), (lower, network.lower), (upper, network.upper)):
+            assert np.array_equal(mine, builders) and np.array_equal(np.signbit(mine), np.signbit(builders))
