@@ -38,14 +38,9 @@ Answer = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]
 
 
 @njit(cache=True)
-def build(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - compiled
-    """The network ``form`` on these arrays (``lb, ub`` empty: no box), as the kernels take it.
-
-    Returns ``(applies, K, W, c, lower, upper, rate, norm_step)``: ``K`` and ``W`` in compressed
-    sparse rows (``W`` empty when it is the identity), the linear rate ``W (K - I)`` (dense, for
-    :func:`~qpbench.rnn.network.stable_step_of_rate`) and the step of
-    :func:`~qpbench.rnn.network.norm_step`, ``min(cap, 1 / ||W (K - I)||_F)``.
-    """
+def _network(form, has_W, P, q, A, b, G, h, lb, ub):  # pragma: no cover - compiled
+    """``(applies, K, W, c, lower, upper)`` of the network ``form`` on these arrays (``lb, ub``
+    empty: no box; ``W`` empty when it is the identity)."""
     n, m, k = q.shape[0], A.shape[0], G.shape[0]
     N = n + m + k
     if lb.shape[0] == 0:  # the network's box is open where the QP has none
@@ -53,12 +48,26 @@ def build(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - com
     K, c, lower, upper = np.empty((N, N)), np.empty(N), np.empty(N), np.empty(N)
     W = np.empty((N, N)) if has_W else np.empty((0, 0))
     applies = fill_network(form, P, q, A, b, G, h, lb, ub, K, c, lower, upper, W)
+    return applies, K, W, c, lower, upper
+
+
+@njit(cache=True)
+def prepare(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - compiled
+    """What a cold solve needs before it iterates: ``(applies, rate, norm_step, step_work)``.
+
+    ``rate`` is the linear rate ``W (K - I)`` (for :func:`~qpbench.rnn.network.stable_step_of_rate`),
+    ``norm_step`` the step of :func:`~qpbench.rnn.network.norm_step`, ``min(cap, 1 / ||W (K - I)||_F)``,
+    and ``step_work`` :attr:`~qpbench.rnn.network.AffineNetwork.step_work`.
+    """
+    applies, K, W, _, _, _ = _network(form, has_W, P, q, A, b, G, h, lb, ub)
+    N = K.shape[0]
     rate = K - np.eye(N)
     if has_W:
         rate = np.dot(W, rate)
     flat = rate.ravel()
     norm = np.sqrt(np.dot(flat, flat))  # NumPy's Frobenius norm, summed as it sums
-    return applies, kernels.to_csr(K), kernels.to_csr(W), c, lower, upper, rate, min(cap, 1.0 / max(norm, 1e-300))
+    step_work = N + np.count_nonzero(K) + np.count_nonzero(W)
+    return applies, rate, min(cap, 1.0 / max(norm, 1e-300)), step_work
 
 
 @njit(cache=True)
@@ -71,9 +80,10 @@ def _clip(v, low, high):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def split(xi, n, m, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compiled
+def split(xi, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compiled
     """:meth:`~qpbench.rnn.network.AffineNetwork.split`: qpsolvers' ``(x, y, z, z_box)`` of the
     state (``z_box`` empty without a box), with the same products."""
+    n, m = q.shape[0], A.shape[0]
     x = xi[:n].copy()
     y, z = y_sign * xi[n : n + m], 1.0 * xi[n + m :]
     z_box = np.empty(0)
@@ -87,25 +97,27 @@ def split(xi, n, m, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - c
 
 
 @njit(cache=True)
-def certify(xi, n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel):
-    """The answer of the state ``xi`` and whether it passes the certificate (convexity apart)."""
-    x, y, z, z_box = split(xi, n, m, y_sign, P, q, A, G, lb, ub, P_norm)
+def certify(xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel):  # pragma: no cover
+    """``(passed, x, y, z, z_box)``: the answer of the state ``xi`` and whether it passes the
+    certificate (convexity apart)."""
+    x, y, z, z_box = split(xi, y_sign, P, q, A, G, lb, ub, P_norm)
     has_box = lb.shape[0] > 0
     terms = kkt.compute_kkt_terms(
         P, q, A, b, G, h, lb, ub, x, y, z, z_box, has_box, True, True, True, eq_stops, ineq_stops
     )
-    passed = kkt.passes(*terms, has_box, limits, eps_rel)
-    return x, y, z, z_box, passed
+    return kkt.passes(*terms, has_box, limits, eps_rel), x, y, z, z_box
 
 
 @njit(cache=True)
 def advance(
-    K, W, c, lower, upper, xi, tau, max_steps, tol, method,
-    n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel,
-):  # fmt: skip
-    """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does; where it
-    converges, :func:`certify` the state. Returns ``(outcome, steps, residual, answer, passed)``."""
-    (Kp, Ki, Kx), (Wp, Wi, Wx), has_W = K, W, W[1].shape[0] > 0
+    form, has_W, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel,
+    xi, tau, max_steps, tol, method,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does, on the network
+    ``form`` built anew (a microsecond: no array crosses into Python); where it converges,
+    :func:`certify` the state. Returns ``(outcome, steps, residual, passed, x, y, z, z_box)``."""
+    _, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
+    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
     if method == ANDERSON:
         outcome, steps, residual = kernels.run_anderson(
             Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
@@ -114,13 +126,12 @@ def advance(
         outcome, steps, residual = kernels.run_loop(
             Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == RK4
         )
-    passed = False
-    x, y, z, z_box = np.empty(0), np.empty(0), np.empty(0), np.empty(0)
-    if outcome == kernels.CONVERGED:
-        x, y, z, z_box, passed = certify(
-            xi, n, m, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
-        )
-    return outcome, steps, residual, (x, y, z, z_box), passed
+    if outcome != kernels.CONVERGED:
+        return outcome, steps, residual, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
+    passed, x, y, z, z_box = certify(
+        xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
+    )
+    return outcome, steps, residual, passed, x, y, z, z_box
 
 
 @functools.lru_cache(maxsize=32)
@@ -137,13 +148,12 @@ class CompiledNetwork:
     network of the Python builders (:class:`~qpbench.rnn.static.IntegratedNetwork`).
     """
 
-    def __init__(self, qp: QP, form: ArrayForm, method: str, profile: Profile, built: tuple) -> None:
-        _, self._K, self._W, self._c, self._lower, self._upper, self._rate, self._norm_step = built
-        self.qp, self.form, self.method, self.profile = qp, form, METHODS[method], profile
-        self.size = self._c.shape[0]
-        self.step_work = self._K[1].shape[0] + self._W[1].shape[0] + self.size
+    def __init__(self, qp: QP, form: ArrayForm, method: str, profile: Profile, prepared: tuple) -> None:
+        _, self._rate, self._norm_step, self.step_work = prepared
+        self.qp, self.profile, self._method = qp, profile, METHODS[method]
+        self.size = self._rate.shape[0]
         P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
-        self._problem = (qp.n, qp.n_eq, form.y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
+        self._problem = (form.form, form.has_W, form.y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
         self._judge = (_limits(profile), profile.eps_rel)
         self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
 
@@ -156,8 +166,8 @@ class CompiledNetwork:
         if form.blocks is not None and tuple(block.name for block in qp.blocks) != form.blocks:
             return None
         P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
-        built = build(form.form, form.has_W, P, q, A, b, G, h, lb, ub, MAX_STEP)
-        return cls(qp, form, method, profile, built) if built[0] else None
+        prepared = prepare(form.form, form.has_W, P, q, A, b, G, h, lb, ub, MAX_STEP)
+        return cls(qp, form, method, profile, prepared) if prepared[0] else None
 
     def initial_state(self) -> np.ndarray:
         """The zero state."""
@@ -173,10 +183,10 @@ class CompiledNetwork:
 
     def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
         """:func:`~qpbench.rnn.integrators.integrate` of this network, in place."""
-        outcome, steps, residual, answer, passed = advance(
-            self._K, self._W, self._c, self._lower, self._upper, xi, tau, max_steps, tol, self.method,
-            *self._problem, *self._judge,
-        )  # fmt: skip
+        problem, (limits, eps_rel) = self._problem, self._judge
+        outcome, steps, residual, passed, *answer = advance(
+            *problem, limits, eps_rel, xi, tau, max_steps, tol, self._method
+        )
         self._verdict = (self._answer(answer), passed) if outcome == kernels.CONVERGED else None
         return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
 
@@ -185,7 +195,7 @@ class CompiledNetwork:
         if self._verdict is not None:  # advance() certified this state
             answer, passed = self._verdict
         else:
-            *parts, passed = certify(xi, *self._problem, *self._judge)
+            passed, *parts = certify(xi, *self._problem[2:], *self._judge)
             answer = self._answer(parts)
         if passed and self.qp.is_convex:
             return answer, []

@@ -49,6 +49,7 @@ def _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, out, step):
     """
     N = xi.shape[0]
     residual = 0.0
+    projected = step if has_W else out  # W = I: the step is the direction
     for i in range(N):
         v = c[i]
         for k in range(Kp[i], Kp[i + 1]):
@@ -57,18 +58,16 @@ def _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, out, step):
             v = lower[i]
         elif v > upper[i]:
             v = upper[i]
-        step[i] = v - xi[i]
-        if abs(step[i]) > residual or step[i] != step[i]:
-            residual = abs(step[i]) if step[i] == step[i] else np.inf
+        d = v - xi[i]
+        projected[i] = d
+        if abs(d) > residual or d != d:
+            residual = abs(d) if d == d else np.inf
     if has_W:
         for i in range(N):
             v = 0.0
             for k in range(Wp[i], Wp[i + 1]):
                 v += Wx[k] * step[Wi[k]]
             out[i] = v
-    else:
-        for i in range(N):
-            out[i] = step[i]
     return residual
 
 
@@ -81,6 +80,15 @@ def _end(residual, tol, step, max_steps):
     if residual <= tol:
         return CONVERGED
     return BUDGET if step == max_steps else GO_ON
+
+
+@njit(cache=True)
+def _grown(xi):
+    """Whether an entry of the state is beyond :data:`GROWTH_LIMIT` (a divergence)."""
+    for i in range(xi.shape[0]):
+        if abs(xi[i]) > GROWTH_LIMIT:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -111,9 +119,8 @@ def run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps,
         else:
             for i in range(N):
                 xi[i] += tau * k1[i]
-        for i in range(N):
-            if abs(xi[i]) > GROWTH_LIMIT:
-                return DIVERGED, step + 1, residual
+        if _grown(xi):
+            return DIVERGED, step + 1, residual
     return BUDGET, max_steps, residual
 
 
@@ -212,7 +219,6 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
                 for k in range(stored):
                     mix += (dX[i, k] + dR[i, k]) * gamma[k]
                 xi[i] += r[i] - mix
-        for i in range(N):
-            if abs(xi[i]) > GROWTH_LIMIT:
-                return DIVERGED, step + 1, residual
+        if _grown(xi):
+            return DIVERGED, step + 1, residual
     return BUDGET, max_steps, residual

@@ -202,8 +202,19 @@ def stable_step_of_rate(rate: np.ndarray, safety: float = 0.9, cap: float = MAX_
         elif re * re + im * im > 1e-24:
             oscillating = True
     if oscillating:
-        bound = min(bound, 1.0 / float(np.linalg.norm(rate, 2)) ** 2)
+        bound = min(bound, 1.0 / spectral_norm(rate) ** 2)
     return float(min(cap, safety * bound))
+
+
+def spectral_norm(M: np.ndarray) -> float:
+    """``||M||_2``, the largest singular value, from LAPACK's ``dgesdd`` itself: the value of
+    ``np.linalg.norm(M, 2)``, bit for bit, without its 10 us of checks (a tick of a network in the loop)."""
+    _, singular_values, _, info = lapack.dgesdd(M, compute_uv=0)
+    if info != 0:  # as np.linalg.norm would
+        raise np.linalg.LinAlgError(
+            f"singular values of the network's linear rate did not converge (LAPACK info {info})"
+        )
+    return float(singular_values[0])
 
 
 def norm_step(network: AffineNetwork, cap: float = MAX_STEP) -> float:

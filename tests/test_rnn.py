@@ -13,7 +13,7 @@ from qpbench.result import SolveStatus
 from qpbench.rnn import RNNSolver, TrackingRNN
 from qpbench.rnn.batch import solve_batch
 from qpbench.rnn.integrators import integrate
-from qpbench.rnn.network import stable_step
+from qpbench.rnn.network import spectral_norm, stable_step
 from qpbench.rnn.variants import VARIANTS, build_generic
 from qpbench.rnn.verification import VERDICTS, judge
 from qpbench.solvers import get_solver, list_solvers
@@ -182,6 +182,19 @@ def test_stable_step_rule():
     tau = stable_step(build_generic(qp))
     # eigenvalues of [[I, -A^T], [A, 0]] with |A| = 5: 1 and (1 +- sqrt(1 - 100)) / 2
     assert tau == pytest.approx(0.9 * 2 * 0.5 / 25.0)
+
+
+def test_the_spectral_norm_is_numpys_bit_for_bit(default_suite):
+    """The step rule's ``||W (K - I)||_2`` from LAPACK directly equals ``np.linalg.norm(rate, 2)``."""
+    compared = 0
+    for qp in default_suite[::4]:
+        for variant in VARIANTS.values():
+            network, _ = variant.try_build(qp)
+            if network is not None:
+                rate = network.linear_rate()
+                assert spectral_norm(rate) == float(np.linalg.norm(rate, 2)), (qp.problem_id, variant.name)
+                compared += 1
+    assert compared > 100
 
 
 def test_tracking_carries_state_and_copes_with_rows_that_appear(feasible):
