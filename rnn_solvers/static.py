@@ -7,6 +7,7 @@ failing fields in the reason.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 from importlib import metadata
@@ -15,14 +16,14 @@ from typing import Protocol
 import numpy as np
 
 from qpbench.certificate import compute_certificate, describe_violations
-from qpbench.qp import QP
+from qpbench.qp import QP, Constraint
 from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
-from qpbench.tolerances import Profile
+from qpbench.tolerances import PROFILES, Profile
 
 from .compiled import CompiledNetwork
 from .integrators import Integration, integrate
-from .network import AffineNetwork, norm_step, stable_step
+from .network import AffineNetwork, identity, norm_step, stable_step
 from .variants import VARIANTS
 
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
@@ -115,6 +116,8 @@ class RNNSolver(Solver):
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
+        if self.backend == "numba":
+            compile_kernels()  # before the clock: compiling is not solving
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
         network: ColdNetwork | None = self._compiled(qp, profile)
@@ -231,3 +234,30 @@ class IntegratedNetwork:
         """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""
         answer = self.network.split(xi.copy())
         return answer, compute_certificate(self.network.qp, *answer).violations(self.profile)
+
+
+@functools.cache
+def compile_kernels() -> None:
+    """Compile the cold solves' kernels, or load them from numba's disk cache: once per process.
+
+    :meth:`RNNSolver.solve` calls it before its clock starts. Numba compiles a kernel at its first
+    call, and in a fresh environment (no disk cache yet) that takes some 15 s: a first solve timed
+    with it would report a timeout. The kernels are compiled for the array types every QP gives
+    them, on a QP of two variables, with every compiled method, with and without ``W``.
+    """
+    qp = QP.from_blocks(
+        identity(2),
+        np.zeros(2),
+        equalities=[Constraint("task", np.array([[1.0, 1.0]]), np.array([0.5]))],
+        inequalities=[Constraint("obstacle", np.array([[1.0, -1.0]]), np.array([1.0]))],
+        lb=-np.ones(2),
+        ub=np.ones(2),
+    )
+    profile = PROFILES["mid"]
+    for variant in ("rnn-generic", "rnn-lvi"):
+        for method in ("euler", "rk4", "anderson"):
+            network = CompiledNetwork.for_qp(qp, VARIANTS[variant].array_form, method, profile)
+            assert network is not None  # the generic and LVI networks apply to every QP
+            network.advance(network.initial_state(), 0.1, 2, 0.0)  # tol 0: not converged, so
+            network.certify(network.initial_state())  # this certifies in a kernel of its own
+            integrate(VARIANTS[variant].build(qp), np.zeros(network.size), 0.1, 2, 0.0, method)

@@ -111,3 +111,19 @@ def test_chapter_twos_array_form_is_its_builders_network_bit_for_bit(problems):
         assert variant.array_form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper, W)
         for mine, builders in ((K, network.K), (c, network.c), (lower, network.lower), (upper, network.upper)):
             assert np.array_equal(mine, builders) and np.array_equal(np.signbit(mine), np.signbit(builders))
+
+
+def test_compiling_the_kernels_is_not_timed(problems, monkeypatch):
+    """A first solve in a fresh environment compiles for some 15 s: that happens before the clock
+    starts, so it is no timeout. Here a compilation that takes 0.5 s, and a time limit of 0.3 s."""
+    import time
+
+    from qpbench.rnn import static
+
+    def slow_compile():
+        time.sleep(0.5)
+
+    monkeypatch.setattr(static, "compile_kernels", slow_compile)
+    qp = next(qp for qp in problems if qp.metadata.chapter == 4)
+    result = RNNSolver("rnn-generic", method="anderson").solve(qp, replace(PROFILES["mid"], time_limit=0.3))
+    assert result.status.value == "solved" and result.wall_time < 0.3
