@@ -3,6 +3,11 @@
 A network's answer is ``solved`` only when it passes the profile's certificate; an equilibrium
 reached after the last tightening round that still fails it is ``inaccurate``, with the
 failing fields in the reason.
+
+The solve drives a :class:`ColdNetwork`: the network compiled end to end
+(:class:`~qpbench.rnn.compiled.CompiledNetwork`) where the variant has an array form and the
+integration is compiled, else a network of the Python builders (:class:`IntegratedNetwork`).
+Both give the same answer, bit for bit.
 """
 
 from __future__ import annotations
