@@ -175,7 +175,7 @@ class CompiledNetwork:
 
     def stable_step(self) -> float:
         """:func:`~qpbench.rnn.network.stable_step` of this network."""
-        return stable_step_of_rate(self._rate)
+        return stable_step_of_rate(self._rate, n=self.qp.n)
 
     def norm_step(self) -> float:
         """:func:`~qpbench.rnn.network.norm_step` of this network."""

@@ -31,6 +31,7 @@ from scipy.linalg import lapack
 from qpbench.qp import QP
 
 from . import kernels
+from .saddle import saddle_bound, saddle_squares
 
 
 @dataclass(frozen=True)
@@ -184,11 +185,17 @@ def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_ST
     Euler step: the rule then falls back to ``safety / ||W (K - I)||_2^2`` and the solve will
     report whether it converged.
     """
-    return stable_step_of_rate(network.linear_rate(), safety, cap)
+    return stable_step_of_rate(network.linear_rate(), safety, cap, n=network.n)
 
 
-def stable_step_of_rate(rate: np.ndarray, safety: float = 0.9, cap: float = MAX_STEP) -> float:
-    """:func:`stable_step` of a network whose linear rate ``W (K - I)`` is ``rate``."""
+def stable_step_of_rate(rate: np.ndarray, safety: float = 0.9, cap: float = MAX_STEP, n: int | None = None) -> float:
+    """:func:`stable_step` of a network whose linear rate ``W (K - I)`` is ``rate``.
+
+    With the primal size ``n``, a rate of the saddle form ``[[-I_n, B], [-B^T, 0]]`` gets its
+    eigenvalues from ``B B^T`` (:mod:`~qpbench.rnn.saddle`), without an eigendecomposition of the rate.
+    """
+    if n is not None and (squares := saddle_squares(rate, n)).shape[0]:
+        return float(min(cap, safety * saddle_bound(squares)))
     # LAPACK's eigenvalue routine itself, in real and imaginary parts: NumPy's eigvals adds 8 us
     # of checks and complex arithmetic to the 14 us it takes at the book's sizes (a closed-loop tick).
     real, imaginary, _, _, info = lapack.dgeev(rate, compute_vl=0, compute_vr=0)

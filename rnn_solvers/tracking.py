@@ -87,11 +87,12 @@ class TrackingRNN(Solver):
             self._state[key] = xi[offset : offset + rows]
             offset += rows
 
-    def _steps(self, rate: np.ndarray) -> tuple[float, int]:
-        """``(tau, steps)`` of one control period: the fewest equal steps of at most the stable step."""
+    def _steps(self, rate: np.ndarray, n: int) -> tuple[float, int]:
+        """``(tau, steps)`` of one control period: the fewest equal steps of at most the stable step
+        (``n``: the primal size)."""
         assert self.dt is not None  # solve() and the array path check it first
         period_eps = self.dt / self.eps
-        steps = min(max(1, math.ceil(period_eps / stable_step_of_rate(rate))), self.max_steps_per_tick)
+        steps = min(max(1, math.ceil(period_eps / stable_step_of_rate(rate, n=n))), self.max_steps_per_tick)
         return period_eps / steps, steps
 
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
@@ -106,7 +107,7 @@ class TrackingRNN(Solver):
             return result
         blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
         xi = self._initial_state(qp.n, blocks, network.size)
-        tau, steps = self._steps(network.linear_rate())
+        tau, steps = self._steps(network.linear_rate(), qp.n)
         integration = integrate(network, xi, tau, steps, 0.0, self.method)
         result.wall_time = time.perf_counter() - start
         result.iterations = integration.steps
@@ -155,7 +156,7 @@ class TrackingRNN(Solver):
                 return None
             xi = self._initial_state(n, self._blocks, size)
             rate = K - identity(size)
-            tau, steps = self._steps(W @ rate if form.has_W else rate)
+            tau, steps = self._steps(W @ rate if form.has_W else rate, n)
             (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
             outcome, _, _ = kernels.run_loop(
                 Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, form.has_W, xi, tau, steps, 0.0, rk4

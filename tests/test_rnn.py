@@ -13,7 +13,8 @@ from qpbench.result import SolveStatus
 from qpbench.rnn import RNNSolver, TrackingRNN
 from qpbench.rnn.batch import solve_batch
 from qpbench.rnn.integrators import integrate
-from qpbench.rnn.network import spectral_norm, stable_step
+from qpbench.rnn.network import spectral_norm, stable_step, stable_step_of_rate
+from qpbench.rnn.saddle import saddle_squares
 from qpbench.rnn.variants import VARIANTS, build_generic
 from qpbench.rnn.verification import VERDICTS, judge
 from qpbench.solvers import get_solver, list_solvers
@@ -182,6 +183,31 @@ def test_stable_step_rule():
     tau = stable_step(build_generic(qp))
     # eigenvalues of [[I, -A^T], [A, 0]] with |A| = 5: 1 and (1 +- sqrt(1 - 100)) / 2
     assert tau == pytest.approx(0.9 * 2 * 0.5 / 25.0)
+
+
+def test_the_saddle_step_rule_is_the_eigendecompositions(default_suite):
+    """Where ``W (K - I)`` is ``[[-I, B], [-B^T, 0]]`` (chapters 2 and 4 as printed, the generic
+    network on ``P = I``) the step from ``B B^T`` equals the one from all eigenvalues, to rounding."""
+    saddles: set[str] = set()
+    for qp in default_suite[::2]:
+        for variant in VARIANTS.values():
+            network, _ = variant.try_build(qp)
+            if network is None:
+                continue
+            rate = np.ascontiguousarray(network.linear_rate())
+            if saddle_squares(rate, network.n).shape[0]:
+                saddles.add(variant.name)
+                general = stable_step_of_rate(rate)
+                assert stable_step_of_rate(rate, n=network.n) == pytest.approx(general, rel=1e-13, abs=0.0)
+    assert {"rnn-ch2-printed", "rnn-ch4-printed", "rnn-generic"} <= saddles
+    assert not saddles & {"rnn-lvi", "rnn-ch6-printed"}  # W != I, or P != I: the general rule
+    rate = -np.eye(3)
+    rate[0, 2], rate[2, 0] = 2.0, -2.0
+    assert saddle_squares(rate, 2).shape == (0,)  # -1 in the multipliers' block
+    rate[2, 2] = 0.0
+    assert saddle_squares(rate, 2).tolist() == [0.0, 4.0]  # B = [[2], [0]]: B B^T has 0 and 4
+    rate[2, 0] = -1.0  # not -B^T
+    assert saddle_squares(rate, 2).shape == (0,)
 
 
 def test_the_spectral_norm_is_numpys_bit_for_bit(default_suite):
