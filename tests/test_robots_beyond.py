@@ -172,11 +172,14 @@ def test_bench_scaling_command_writes_both_tables_and_refuses_an_unknown_solver(
 
 
 def test_a_network_too_slow_for_its_size_stops_at_the_time_limit():
+    """Plain Euler spends its 100,000-step budget here in about 1 s (chunks of some 50 ms): at a
+    limit of 0.2 s it stops at the chunk past the limit."""
     qp = next(qp for qp in load_suite("scaling") if qp.problem_id == "scaling-n04-r1000")
     start = time.perf_counter()
-    result = get_solver("rnn-generic").solve(qp, PROFILES["mid"].with_time_limit(1.0))
+    result = get_solver("rnn-generic").solve(qp, PROFILES["mid"].with_time_limit(0.2))
     assert result.status.value == "timeout" and "stopped at the time limit" in result.reason
-    assert time.perf_counter() - start < 6.0  # building the network, then a chunk past the limit (not 95 s)
+    assert result.iterations < 100_000
+    assert time.perf_counter() - start < 6.0  # building the network, then a chunk past the limit
 
 
 def pose_jacobian_by_differences(robot: Robot, theta: np.ndarray, h: float = 1e-6) -> np.ndarray:
