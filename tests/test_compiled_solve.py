@@ -6,13 +6,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from qpbench.certificate import kernel_arrays
 from qpbench.rnn.compiled import CompiledNetwork
-from qpbench.rnn.static import RNNSolver
+from qpbench.rnn.static import Budget, RNNSolver
 from qpbench.rnn.variants import VARIANTS
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
+from tests.test_properties import SETTINGS, valid_qps
 
 
 @pytest.fixture(scope="module")
@@ -127,3 +130,18 @@ def test_compiling_the_kernels_is_not_timed(problems, monkeypatch):
     qp = next(qp for qp in problems if qp.metadata.chapter == 4)
     result = RNNSolver("rnn-generic", method="anderson").solve(qp, replace(PROFILES["mid"], time_limit=0.3))
     assert result.status.value == "solved" and result.wall_time < 0.3
+
+
+@SETTINGS
+@given(valid_qps(), st.sampled_from([("rnn-generic", "anderson"), ("rnn-lvi", "euler"), ("rnn-generic", "rk4")]))
+def test_on_random_qps_the_compiled_solve_is_the_python_one(qp, solver):
+    """Random convex QPs (empty blocks, infinite bounds, n = 1 included), on a small budget."""
+    variant, method = solver
+    budget = Budget(max_steps=500)
+    compiled = RNNSolver(variant, method=method, budget=budget)
+    plain = python_path(RNNSolver(variant, method=method, budget=budget))
+    mine, theirs = compiled.solve(qp, PROFILES["mid"]), plain.solve(qp, PROFILES["mid"])
+    assert (mine.status, mine.reason, mine.iterations) == (theirs.status, theirs.reason, theirs.iterations)
+    for field in ("x", "y", "z", "z_box"):
+        a, b = getattr(mine, field), getattr(theirs, field)
+        assert (a is None) == (b is None) and (a is None or a.tobytes() == b.tobytes()), field
