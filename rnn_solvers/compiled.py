@@ -1,7 +1,7 @@
 """A cold solve compiled end to end: the network built, iterated, split and certified in compiled code.
 
 For a variant with an :class:`~qpbench.rnn.array_forms.ArrayForm` (the generic and LVI networks,
-chapters 2's and 4's as printed), :class:`CompiledNetwork` does what the variant's builder,
+chapter 2's and chapter 4's networks as printed), :class:`CompiledNetwork` does what the variant's builder,
 :func:`~qpbench.rnn.network.norm_step`, :func:`~qpbench.rnn.integrators.integrate`,
 :meth:`~qpbench.rnn.network.AffineNetwork.split` and the certificate do, with the same
 floating-point operations on the same arrays: the same state, answer and verdict, bit for bit
