@@ -1,4 +1,4 @@
-"""A cold solve compiled end to end: the network built, iterated, split and certified in compiled code.
+"""Networks compiled end to end: a cold solve built, iterated, split and certified, and a tracking tick.
 
 For a variant with an :class:`~qpbench.rnn.array_forms.ArrayForm` (the generic and LVI networks,
 chapter 2's and chapter 4's networks as printed), :class:`CompiledNetwork` does what the variant's builder,
@@ -11,11 +11,16 @@ in about a hundred NumPy calls of a microsecond each; here a solve is two compil
 The certificate is the one of :mod:`qpbench.certificate`: its compiled sums
 (:func:`~qpbench.kkt.compute_kkt_terms`) judged by :func:`~qpbench.kkt.passes`. Where it fails,
 :func:`~qpbench.certificate.compute_certificate` names the failing fields from the same answer.
+
+:func:`tracking_tick` is one control period of a tracking network (a closed loop's fast path) in
+one compiled call, where the rate is a saddle: the same step count and trajectory as
+:meth:`~qpbench.rnn.tracking.TrackingRNN.solve`, bit for bit (the fast-loop tests compare them).
 """
 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 from numba import njit
@@ -29,6 +34,7 @@ from . import kernels
 from .array_forms import ArrayForm, fill_network
 from .integrators import ANDERSON_MEMORY, OUTCOMES, Integration
 from .network import MAX_STEP, stable_step_of_rate
+from .saddle import saddle_bound, saddle_squares
 
 #: The compiled iterations (:func:`advance`'s ``method``).
 EULER, RK4, ANDERSON = range(3)
@@ -132,6 +138,37 @@ def advance(
         xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
     )
     return outcome, steps, residual, passed, x, y, z, z_box
+
+
+#: What :func:`tracking_tick` returns where it does not run the tick (its other codes are the kernels').
+NOT_APPLICABLE, NOT_A_SADDLE = -3, -2
+
+
+@njit(cache=True)
+def tracking_tick(
+    form, has_W, P, q, A, b, G, h, lb, ub, xi, period_eps, max_steps, rk4, safety, cap
+):  # pragma: no cover
+    """One control period of a tracking network in one compiled call: the network ``form`` on these
+    arrays, the fewest equal steps of at most the stable step (capped at ``max_steps``), and the
+    Euler/RK4 loop on ``xi`` in place, as :meth:`~qpbench.rnn.tracking.TrackingRNN.solve` does.
+
+    Returns the loop's outcome, :data:`NOT_APPLICABLE` where the network does not apply, or
+    :data:`NOT_A_SADDLE` (``xi`` untouched) where the step rule needs the eigendecomposition of a
+    rate that is not a saddle (:mod:`~qpbench.rnn.saddle`).
+    """
+    applies, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
+    if not applies:
+        return NOT_APPLICABLE
+    rate = K - np.eye(K.shape[0])
+    squares = saddle_squares(np.dot(W, rate) if has_W else rate, q.shape[0])
+    if squares.shape[0] == 0:
+        return NOT_A_SADDLE
+    steps = min(max(1, math.ceil(period_eps / min(cap, safety * saddle_bound(squares)))), max_steps)
+    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
+    outcome, _, _ = kernels.run_loop(
+        Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, period_eps / steps, steps, 0.0, rk4
+    )
+    return outcome
 
 
 @functools.lru_cache(maxsize=32)

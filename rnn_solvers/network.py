@@ -171,9 +171,11 @@ def qp_blocks(qp: QP) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, n
 
 #: Largest step (units of eps) the rule takes, whatever the eigenvalues allow.
 MAX_STEP = 1.9
+#: The fraction of the stable bound the rule takes.
+SAFETY = 0.9
 
 
-def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_STEP) -> float:
+def stable_step(network: AffineNetwork, safety: float = SAFETY, cap: float = MAX_STEP) -> float:
     """Explicit-Euler step in units of eps, ``tau = h / eps``, from the linearised dynamics.
 
     For each eigenvalue ``mu`` of ``W (K - I)`` with ``Re mu < 0`` Euler is stable when
@@ -188,7 +190,7 @@ def stable_step(network: AffineNetwork, safety: float = 0.9, cap: float = MAX_ST
     return stable_step_of_rate(network.linear_rate(), safety, cap, n=network.n)
 
 
-def stable_step_of_rate(rate: np.ndarray, safety: float = 0.9, cap: float = MAX_STEP, n: int | None = None) -> float:
+def stable_step_of_rate(rate: np.ndarray, safety: float = SAFETY, cap: float = MAX_STEP, n: int | None = None) -> float:
     """:func:`stable_step` of a network whose linear rate ``W (K - I)`` is ``rate``.
 
     With the primal size ``n``, a rate of the saddle form ``[[-I_n, B], [-B^T, 0]]`` gets its

@@ -47,7 +47,8 @@ def saddle_squares(rate, n):  # pragma: no cover - compiled
     return np.linalg.eigvalsh(np.dot(B, B.T)) if N > n else np.zeros(n)
 
 
-def saddle_bound(squares: np.ndarray) -> float:
+@njit(cache=True)
+def saddle_bound(squares):  # pragma: no cover - compiled
     """The smallest Euler bound ``2 |Re mu| / |mu|^2`` over the eigenvalues ``mu`` of the saddle
     rate whose ``B B^T`` has the eigenvalues ``squares``.
 
@@ -56,7 +57,7 @@ def saddle_bound(squares: np.ndarray) -> float:
     bound 2), and the zero root of ``s = 0`` bounds nothing.
     """
     bound = np.inf
-    for s2 in squares.tolist():  # n values: plain Python is quickest
+    for s2 in squares:
         s2 = max(s2, 0.0)  # rounding can leave a zero slightly negative
         if s2 > 0.25:
             bound = min(bound, 1.0 / s2)

@@ -23,8 +23,9 @@ from qpbench.solvers.base import ArraySolver, Solver
 from qpbench.tolerances import Profile
 
 from . import kernels
+from .compiled import NOT_A_SADDLE, NOT_APPLICABLE, tracking_tick
 from .integrators import integrate
-from .network import identity, no_W, stable_step_of_rate
+from .network import MAX_STEP, SAFETY, identity, no_W, stable_step_of_rate
 from .variants import VARIANTS
 
 #: A state's blocks after ``x``: ``((kind, name), rows)`` in order.
@@ -151,22 +152,30 @@ class TrackingRNN(Solver):
             size = n + m + k
             if size not in buffers:  # K, W, then c and the projection box
                 buffers[size] = (np.empty((size, size)), np.empty((size, size)), *(np.empty(size) for _ in range(3)))
-            K, W, c, lower, upper = buffers[size]
-            if not form.fill(P, q, A, b, G, h, lb, ub, K, c, lower, upper, W):
-                return None
             xi = self._initial_state(n, self._blocks, size)
-            rate = K - identity(size)
-            tau, steps = self._steps(W @ rate if form.has_W else rate, n)
-            (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
-            outcome, _, _ = kernels.run_loop(
-                Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, form.has_W, xi, tau, steps, 0.0, rk4
-            )
+            outcome = tracking_tick(form.form, form.has_W, P, q, A, b, G, h, lb, ub, xi, self.dt / self.eps,
+                                    self.max_steps_per_tick, rk4, SAFETY, MAX_STEP)  # fmt: skip
+            if outcome == NOT_APPLICABLE:
+                return None
+            if outcome == NOT_A_SADDLE:  # the step rule needs the rate's eigenvalues: LAPACK from Python
+                outcome = self._tick_with_eigenvalues(form, buffers[size], (P, q, A, b, G, h, lb, ub), xi, rk4)
             if outcome == kernels.DIVERGED:
                 return None
             self._store(n, self._blocks, xi)
             return xi[:n].copy()
 
         return solve
+
+    def _tick_with_eigenvalues(self, form, buffers: tuple, arrays: tuple, xi: np.ndarray, rk4: bool) -> int:
+        """One control period as :func:`~qpbench.rnn.compiled.tracking_tick` runs it, for a rate that
+        is no saddle: the step rule of :func:`~qpbench.rnn.network.stable_step_of_rate` (LAPACK)."""
+        K, W, c, lower, upper = buffers
+        form.fill(*arrays, K, c, lower, upper, W)
+        rate = K - identity(K.shape[0])
+        tau, steps = self._steps(W @ rate if form.has_W else rate, arrays[1].shape[0])
+        (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
+        outcome, _, _ = kernels.run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, form.has_W, xi, tau, steps, 0.0, rk4)
+        return int(outcome)
 
 
 def _laid_out_as(blocks: Blocks, m: int, k: int, names: tuple[str, ...] | None) -> bool:
