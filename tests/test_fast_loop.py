@@ -212,11 +212,37 @@ def test_a_diverging_network_leaves_its_tick_to_solve():
     engine = scenario.tick_engine(1)
     engine.fill(0, scenario.theta0, 0.0)
     qp = scenario.build_qp(scenario.initial_state(), 0.0, "x")
-    network._state = {"x": np.full(4, 1e11)}
+    network.solve(qp, PROFILES["mid"])  # the first tick: the state's blocks are this QP's
+    network._state["x"] = np.full(4, 1e11)
     solve_arrays = network.array_solver(PROFILES["mid"])
     assert solve_arrays(engine.problem) is None
     assert network._state["x"][0] == 1e11
     assert network.solve(qp, PROFILES["mid"]).status.value == "diverged" and network._state == {}
+
+
+@pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-lvi"])  # a saddle rate, and one that is not
+def test_the_array_path_answers_as_solve_and_declines_another_objective(name):
+    """A tick on the array path gives solve()'s command and state; on arrays whose objective is
+    not the network's premise it answers None and leaves the state alone."""
+    scenario = get_scenario("ch4-single-obstacle")
+    engine, state = scenario.tick_engine(2), scenario.initial_state()
+    networks = [TrackingRNN(name, eps=1e-3) for _ in range(2)]
+    for network in networks:
+        network.start_episode(scenario.dt)
+        network.solve(scenario.build_qp(state, 0.0, "x"), PROFILES["mid"])
+    theta = state["theta"] + 0.01
+    engine.fill(1, theta, scenario.dt)
+    by_arrays = networks[0].array_solver(PROFILES["mid"])(engine.problem)
+    by_solve = networks[1].solve(scenario.build_qp({**state, "theta": theta}, scenario.dt, "x"), PROFILES["mid"]).x
+    assert by_arrays is not None and by_arrays.tobytes() == by_solve.tobytes()
+    carried = {key: value.copy() for key, value in networks[0]._state.items()}
+    engine.problem.P[0, 1] = 1e-9
+    answer = networks[0].array_solver(PROFILES["mid"])(engine.problem)
+    if name == "rnn-ch4-printed":  # P = I is (4.15)'s premise
+        assert answer is None
+        assert all(np.array_equal(carried[key], value) for key, value in networks[0]._state.items())
+    else:  # the LVI network takes any convex objective
+        assert answer is not None
 
 
 class NaNAfter(QpsolversSolver):
