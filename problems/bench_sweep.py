@@ -10,6 +10,10 @@ submitted at once to 1 worker: the round trip a worker waits per task (with
 client spend per task (they run in this process). What these imply for 100 workers is printed
 beside: Amdahl's speed-up, and how busy the scheduler would be (cores) with 100 workers
 finishing episodes of this length.
+
+Then the same draws with the book's network in the loop, in this process: one episode after the
+other, and all of them advanced together in one batch
+(:func:`~qpbench.problems.sweep.run_episodes`); the ratio of their episodes per second.
 """
 
 from __future__ import annotations
@@ -22,19 +26,19 @@ import pandas as pd
 from qpbench.distributed import DaskExecutor
 
 from .study import Study, study_from_dict
-from .sweep import run_episode
+from .sweep import run_episode, run_episodes
 
 #: Tasks timed for the per-task overhead.
 EMPTY_TASKS = 200
 
 
-def bench_study(episodes: int, duration: float) -> Study:
-    """The benchmark's study: ``episodes`` random obstacle positions, chapter 4, DAQP."""
+def bench_study(episodes: int, duration: float, solver: str = "daqp") -> Study:
+    """The benchmark's study: ``episodes`` random obstacle positions, chapter 4, ``solver`` in the loop."""
     return study_from_dict(
         {
             "name": "bench-sweep",
             "scenarios": ["ch4-single-obstacle"],
-            "solvers": ["daqp"],
+            "solvers": [solver],
             "duration": duration,
             "random": {"count": episodes, "seed": 0, "obstacles.0.position.0": {"uniform": [-0.2, -0.105]}},
         }
@@ -66,6 +70,15 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
                 overhead = (time.process_time() - cpu) / EMPTY_TASKS  # the scheduler and client run here
         finally:
             executor.close()
+    network = bench_study(episodes, duration, "network")
+    draws = network.episodes()
+    run_episodes(network, draws[:2])  # the batch's first-call costs, before the clock
+    start = time.perf_counter()
+    alone = [run_episode(network, episode) for episode in draws]
+    rows.append(_row("this process, the book's network", 0, alone, time.perf_counter() - start))
+    start = time.perf_counter()
+    together = run_episodes(network, draws)
+    rows.append(_row("this process, the book's network, one batch", 0, together, time.perf_counter() - start))
     table = pd.DataFrame(rows)
     one, two = table["episodes_per_s"].iloc[1], table["episodes_per_s"].iloc[2]
     speedup = two / one
@@ -80,6 +93,7 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
         "episode_s": episode_s,
         "speedup_at_100_workers": 1 / (fraction + (1 - fraction) / 100),
         "scheduler_load_at_100_workers": 100 * overhead / episode_s,
+        "batched_over_alone": table["episodes_per_s"].iloc[4] / table["episodes_per_s"].iloc[3],
     }
     return table, figures
 
@@ -91,6 +105,7 @@ def _row(engine: str, workers: int, rows: list, seconds: float) -> dict:
     return {
         "engine": engine,
         "workers": workers,
+        "batch": max((row["batch"] for row in done), default=0),
         "episodes": len(done),
         "wall_s": seconds,
         "episodes_per_s": len(done) / seconds,

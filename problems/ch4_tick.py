@@ -101,6 +101,30 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
     return plain
 
 
+def compute_frame_kinematics(
+    model, data, frames: tuple[int, ...], theta: np.ndarray, positions: np.ndarray, jacobians: np.ndarray
+) -> None:
+    """World positions (m) and ``[linear; angular]`` Jacobians of ``frames`` at ``theta`` (rad), from
+    Pinocchio (one joint-Jacobian pass, one placement and Jacobian per frame), into ``positions``
+    ``(f, 3)`` and ``jacobians`` ``(f, 6, n)``."""
+    pin.computeJointJacobians(model, data, theta)
+    for k, frame in enumerate(frames):
+        positions[k] = pin.updateFramePlacement(model, data, frame).translation
+        jacobians[k] = pin.getFrameJacobian(model, data, frame, _WORLD)
+
+
+def ch4_measures(x_d: np.ndarray, x: np.ndarray, nearest: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m) of the ticks of ``x_d`` and
+    ``x`` ``(ticks, m)`` (desired and actual end-effector positions) and ``nearest`` ``(ticks, a)`` (each
+    key point's distance to the nearest obstacle), as
+    :meth:`~qpbench.problems.chapters.ch4.Ch4SingleObstacle.measure` names them."""
+    return {
+        "tracking_error": np.linalg.norm(x_d - x, axis=1),
+        "min_distance": nearest.min(axis=1),
+        **dict(zip(distance_keys(names), nearest.T.copy())),
+    }
+
+
 class Ch4TickEngine(TickEngine):
     """The compiled tick of a :class:`~qpbench.problems.chapters.ch4.Ch4SingleObstacle` scenario.
 
@@ -139,6 +163,7 @@ class Ch4TickEngine(TickEngine):
             np.empty(n),
             np.empty(n),
         )
+        self._positions, self._jacobians = np.empty((len(self.frames), 3)), np.empty((len(self.frames), 6, n))
         self._D, self._U = np.empty(rows), np.empty((len(scenario.obstacles), a, m))
         self._x_d, self._x, self._nearest = np.empty((ticks, m)), np.empty((ticks, m)), np.empty((ticks, a))
         self._plain = False
@@ -160,10 +185,8 @@ class Ch4TickEngine(TickEngine):
 
     def fill(self, tick: int, theta: np.ndarray, t: float) -> None:
         """Write (4.11) at ``theta`` (rad) and ``t`` (s) into :attr:`problem`, the measures into row ``tick``."""
-        model, data, p = self.model, self.data, self.problem
-        pin.computeJointJacobians(model, data, theta)
-        positions = np.array([pin.updateFramePlacement(model, data, i).translation for i in self.frames])
-        jacobians = np.array([pin.getFrameJacobian(model, data, i, _WORLD) for i in self.frames])
+        p, positions, jacobians = self.problem, self._positions, self._jacobians
+        compute_frame_kinematics(self.model, self.data, self.frames, theta, positions, jacobians)
         x_d, xd_dot = self.scenario.path(t)
         self._x_d[tick] = x_d
         np.copyto(p.P, self._P)  # a solver may have written into them
@@ -186,9 +209,4 @@ class Ch4TickEngine(TickEngine):
         """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m), as the scenario's
         :meth:`~qpbench.problems.chapters.ch4.Ch4SingleObstacle.measure` names them."""
         ticks = self._filled
-        nearest = self._nearest[:ticks]
-        return {
-            "tracking_error": np.linalg.norm(self._x_d[:ticks] - self._x[:ticks], axis=1),
-            "min_distance": nearest.min(axis=1),
-            **dict(zip(distance_keys(self.robot.key_point_names), nearest.T.copy())),
-        }
+        return ch4_measures(self._x_d[:ticks], self._x[:ticks], self._nearest[:ticks], self.robot.key_point_names)

@@ -126,12 +126,7 @@ def simulate(
     ticks whose values need the checks, are built by ``scenario.build_qp``. The trajectory,
     statuses, measures and harvest are the plain loop's (``fast=False``).
     """
-    steps = int(round(scenario.duration / scenario.dt))
-    if not 1 <= steps <= MAX_TICKS:
-        raise ScenarioError(
-            f"{scenario.name}: duration {scenario.duration:g} s is {steps} control periods of "
-            f"{scenario.dt:g} s; expected 1 to {MAX_TICKS}"
-        )
+    steps = tick_count(scenario)
     state = scenario.initial_state()
     n = state["theta"].shape[0]
     times, thetas, commands, statuses = np.arange(steps) * scenario.dt, np.zeros((steps, n)), np.zeros((steps, n)), []
@@ -187,6 +182,23 @@ def simulate(
         log.debug("%s with %s printed:\n%s", scenario.name, getattr(solver, "name", solver), output[0].rstrip())
     series = engine.measures() if engine is not None else {k: np.array(v) for k, v in measures.items()}
     return Trajectory(times, thetas, commands, statuses, series, harvested)
+
+
+def tick_count(scenario) -> int:
+    """The ticks of ``scenario``'s closed loop: its duration over its control period.
+
+    Raises
+    ------
+    ScenarioError
+        If that is not 1 to :data:`MAX_TICKS` ticks.
+    """
+    steps = int(round(scenario.duration / scenario.dt))
+    if not 1 <= steps <= MAX_TICKS:
+        raise ScenarioError(
+            f"{scenario.name}: duration {scenario.duration:g} s is {steps} control periods of "
+            f"{scenario.dt:g} s; expected 1 to {MAX_TICKS}"
+        )
+    return steps
 
 
 def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[TickEngine | None, ArraySolver | None]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 import math
 import socket
 import time
@@ -34,6 +35,7 @@ from qpbench.results import Journal, locked, write_frame
 from qpbench.solvers import get_solver
 from qpbench.tolerances import get_profile
 
+from .batch_loop import simulate_batch
 from .claims import CLAIMS
 from .metrics import compute_metrics
 from .simulation import loop_solver, simulate
@@ -41,6 +43,8 @@ from .study import Episode, Study, StudyError, parameter_value, scenario_at, sol
 
 #: Where a sweep writes, under ``--out``.
 SWEEPS = "sweeps"
+log = logging.getLogger(__name__)
+
 #: What names an episode's row, then what must match for it to be resumed.
 EPISODE_KEY = ("study", "episode", "solver", "fingerprint", "solver_version")
 #: Hard limit of one episode on a cluster: this many wall seconds per simulated second, at least
@@ -61,17 +65,47 @@ def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
         reference = get_solver(study.reference) if study.reference else None
         start = time.perf_counter()
         trajectory = simulate(scenario, solver, get_profile(study.profile), reference=reference)
-        elapsed = time.perf_counter() - start
-        metrics = compute_metrics(trajectory, scenario)
-        metrics.update(wall_time_s=elapsed, real_time_factor=scenario.duration / elapsed, duration=scenario.duration)
-        verdicts = judge(study, episode.scenario, metrics, {episode.scenario: (trajectory, scenario)})
+        return _finished(study, row, scenario, trajectory, time.perf_counter() - start, 1)
     except Exception as error:  # noqa: BLE001 - a failing episode is a result
-        return {
-            **row,
-            "status": ERROR,
-            "reason": f"{type(error).__name__}: {error}",
-            "traceback": traceback.format_exc(),
-        }
+        return _failed(row, error)
+
+
+def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
+    """The rows of ``episodes`` (of one scenario and solver), those of a chapter network run together
+    in one batch (:func:`~qpbench.problems.batch_loop.simulate_batch`), the others one by one
+    (:func:`run_episode`). A batched episode's ``wall_time_s`` is the batch's over the episodes it
+    finished, and its ``batch`` that number (1 for an episode run alone)."""
+    if len(episodes) < 2 or study.reference:  # a reference solves each tick alongside: the plain loop
+        return [run_episode(study, episode) for episode in episodes]
+    rows = [episode_row(study, episode) for episode in episodes]
+    scenarios: list = [None] * len(episodes)
+    try:
+        built = [scenario_at(e.scenario, e.params, study.duration) for e in episodes]
+        solvers = [loop_solver(row["solver_run"], scenario) for row, scenario in zip(rows, built)]
+        trajectories, seconds = simulate_batch(built, solvers)
+        scenarios = built
+    except Exception:  # noqa: BLE001 - each episode alone then says what went wrong with it
+        log.warning("%s: a batch of %d episodes failed; running them one by one", study.name, len(episodes),
+                    exc_info=True)  # fmt: skip
+        trajectories, seconds = [None] * len(episodes), 0.0
+    size = sum(trajectory is not None for trajectory in trajectories)
+    done = []
+    for episode, row, scenario, trajectory in zip(episodes, rows, scenarios, trajectories):
+        if trajectory is None:
+            done.append(run_episode(study, episode))
+            continue
+        try:
+            done.append(_finished(study, row, scenario, trajectory, seconds / size, size))
+        except Exception as error:  # noqa: BLE001 - as in run_episode
+            done.append(_failed(row, error))
+    return done
+
+
+def _finished(study: Study, row: dict[str, Any], scenario, trajectory, seconds: float, batch: int) -> dict[str, Any]:
+    """The row of an episode that ran to its end in ``seconds`` (wall), in a batch of ``batch``."""
+    metrics = compute_metrics(trajectory, scenario)
+    metrics.update(wall_time_s=seconds, real_time_factor=scenario.duration / seconds, duration=scenario.duration)
+    verdicts = judge(study, row["scenario"], metrics, {row["scenario"]: (trajectory, scenario)})
     return {
         **row,
         **metrics,
@@ -79,7 +113,13 @@ def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
         "status": DONE,
         "reason": verdicts.pop("reason"),
         "host": socket.gethostname(),
+        "batch": batch,
     }
+
+
+def _failed(row: dict[str, Any], error: Exception) -> dict[str, Any]:
+    """The ``error`` row of an episode that raised ``error``."""
+    return {**row, "status": ERROR, "reason": f"{type(error).__name__}: {error}", "traceback": traceback.format_exc()}
 
 
 def episode_row(study: Study, episode: Episode) -> dict[str, Any]:
@@ -130,11 +170,14 @@ def run_sweep(
     workers: int = 0,
     scheduler: str | None = None,
     progress: bool = True,
+    batch: int = 1,
 ) -> pd.DataFrame:
     """Run every episode of ``study`` not yet in ``out_dir/sweeps/NAME.jsonl``; return all its rows.
 
     ``workers = 0`` runs the episodes here, one after the other; otherwise on a local Dask
-    cluster of ``workers`` processes, or on the cluster at ``scheduler``.
+    cluster of ``workers`` processes, or on the cluster at ``scheduler``. ``batch > 1`` advances
+    up to that many episodes of one scenario and chapter network together (:func:`run_episodes`;
+    on a cluster, one task each): the same rows, in less time.
 
     Raises
     ------
@@ -154,7 +197,7 @@ def run_sweep(
             lambda path: Path(path).write_text(json.dumps(study.as_dict(), indent=2, default=str)),
         )
         with progress_bar(total=len(todo), desc=f"qpbench sweep {study.name}", unit="episode", enabled=progress) as bar:
-            for row in _rows(study, todo, workers, scheduler):
+            for row in _rows(study, todo, workers, scheduler, batch):
                 journal.append(row)
                 bar.update()
         frame = _study_rows(journal.frame(), study, episodes)
@@ -162,24 +205,44 @@ def run_sweep(
     return frame
 
 
-def _rows(study: Study, episodes: list[Episode], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:
+def _rows(
+    study: Study, episodes: list[Episode], workers: int, scheduler: str | None, batch: int
+) -> Iterator[dict[str, Any]]:
     if not episodes:
         return
+    chunks = _chunks(episodes, batch)
     if not workers and not scheduler:
-        for episode in episodes:
-            yield run_episode(study, episode)
+        for chunk in chunks:
+            yield from run_episodes(study, chunk)
         return
     executor = DaskExecutor(workers or None, scheduler)
     try:
-        tasks = [(e.key.replace("/", "-"), (study, e), _limit(study, e)) for e in episodes]
-        for episode, (_, value, status, reason) in zip(episodes, executor.map(run_episode, tasks)):
-            yield (
-                value
-                if isinstance(value, dict)
-                else {**episode_row(study, episode), "status": status.value, "reason": reason}
-            )
+        tasks = [(_task_key(chunk), (study, chunk), sum(_limit(study, e) for e in chunk)) for chunk in chunks]
+        for chunk, (_, value, status, reason) in zip(chunks, executor.map(run_episodes, tasks)):
+            if isinstance(value, list):
+                yield from value
+            else:
+                yield from ({**episode_row(study, e), "status": status.value, "reason": reason} for e in chunk)
     finally:
         executor.close()
+
+
+def _chunks(episodes: list[Episode], batch: int) -> list[list[Episode]]:
+    """``episodes`` in runs of at most ``batch`` of one scenario and solver, in their order."""
+    chunks: list[list[Episode]] = []
+    for episode in episodes:
+        last = chunks[-1] if chunks else None
+        if last and len(last) < batch and (last[0].scenario, last[0].solver) == (episode.scenario, episode.solver):
+            last.append(episode)
+        else:
+            chunks.append([episode])
+    return chunks
+
+
+def _task_key(chunk: list[Episode]) -> str:
+    """A Dask key for a task of ``chunk``'s episodes (unique in a sweep: its first episode's)."""
+    key = chunk[0].key.replace("/", "-")
+    return key if len(chunk) == 1 else f"{key}+{len(chunk) - 1}"
 
 
 def _limit(study: Study, episode: Episode) -> float:

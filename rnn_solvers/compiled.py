@@ -171,6 +171,21 @@ def tracking_tick(
     return outcome
 
 
+@njit(cache=True)
+def tracking_ticks(
+    form, has_W, P, q, A, b, G, h, lb, ub, xi, period_eps, max_steps, rk4, safety, cap, active, outcome
+):  # pragma: no cover
+    """:func:`tracking_tick` of each ``active`` episode of a batch, its outcome into ``outcome``.
+
+    The arrays are those of :func:`tracking_tick` with a leading axis of one row per episode
+    (``xi``: ``(B, N)``, in place); ``period_eps`` ``(B,)`` is each episode's ``dt / eps``.
+    """
+    for e in range(xi.shape[0]):
+        if active[e]:
+            outcome[e] = tracking_tick(form, has_W, P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e], xi[e],
+                                       period_eps[e], max_steps, rk4, safety, cap)  # fmt: skip
+
+
 @functools.lru_cache(maxsize=32)
 def _limits(profile: Profile) -> np.ndarray:
     """The absolute tolerances of :data:`~qpbench.kkt.CHECKED` at ``profile``."""

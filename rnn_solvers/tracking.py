@@ -23,6 +23,7 @@ from qpbench.solvers.base import ArraySolver, Solver
 from qpbench.tolerances import Profile
 
 from . import kernels
+from .array_forms import ArrayForm
 from .compiled import NOT_A_SADDLE, NOT_APPLICABLE, tracking_tick
 from .integrators import integrate
 from .network import MAX_STEP, SAFETY, identity, no_W, stable_step_of_rate
@@ -135,10 +136,8 @@ class TrackingRNN(Solver):
         tick solved (a divergence) or the arrays are not laid out as that QP (other block sizes, or
         names the network does not take): the loop then runs the tick through :meth:`solve`.
         """
-        form = self.variant.array_form
-        if form is None or self.variant.equilibrated or self.method not in ("euler", "rk4"):
-            return None
-        if type(self).solve is not TrackingRNN.solve:  # a subclass's own solve() sees every tick
+        form = self.compiled_form()
+        if form is None:
             return None
         rk4, buffers = self.method == "rk4", {}
 
@@ -165,6 +164,22 @@ class TrackingRNN(Solver):
             return xi[:n].copy()
 
         return solve
+
+    def compiled_form(self) -> ArrayForm | None:
+        """The network's :class:`~qpbench.rnn.array_forms.ArrayForm` where its ticks can run in compiled
+        code (:func:`~qpbench.rnn.compiled.tracking_tick`): Euler or RK4, not equilibrated, and this
+        class's own :meth:`solve` (a subclass's sees every tick). None otherwise."""
+        form = self.variant.array_form
+        if form is None or self.variant.equilibrated or self.method not in ("euler", "rk4"):
+            return None
+        return form if type(self).solve is TrackingRNN.solve else None
+
+    def takes_arrays_of(self, qp: QP) -> bool:
+        """Whether the ticks after a first one on ``qp`` can run on their arrays alone: a compiled
+        form whose blocks ``qp`` has (one equality block, one inequality block, named as the form's)."""
+        form = self.compiled_form()
+        blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
+        return form is not None and _laid_out_as(blocks, qp.n_eq, qp.n_ineq, form.blocks)
 
     def _tick_with_eigenvalues(self, form, buffers: tuple, arrays: tuple, xi: np.ndarray, rk4: bool) -> int:
         """One control period as :func:`~qpbench.rnn.compiled.tracking_tick` runs it, for a rate that

@@ -176,6 +176,10 @@ def _bench_sweep(args: argparse.Namespace) -> int:
         f"{figures['scheduler_load_at_100_workers']:.2f} cores with episodes of this length (longer episodes: "
         "proportionally less)."
     )
+    say(
+        f"The book's network, {int(table['batch'].iloc[4])} episodes in one batch / one by one: "
+        f"{figures['batched_over_alone']:.2f}x the episodes per second."
+    )
     return 0
 
 

@@ -49,7 +49,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except StudyError as error:
         raise StudyError(f"{args.study or 'the sweep flags'}: {error}") from None
     workers = args.workers if args.workers is not None else (0 if args.scheduler else os.cpu_count() or 1)
-    frame = run_sweep(study, args.out, workers, args.scheduler)
+    frame = run_sweep(study, args.out, workers, args.scheduler, batch=args.batch)
     summary = summarize_sweep(study, frame)
     directory = Path(args.out) / SWEEPS
     full = str(write_frame(summary, directory / f"{study.name}-summary.csv"))
@@ -110,5 +110,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--profile", choices=("low", "mid", "high"), help="accuracy profile of the solvers (default: mid)")
     p.add_argument(
         "--out", type=writable_dir, default="results/studies", help="output directory (sweeps/NAME.*; resumed)"
+    )
+    p.add_argument(
+        "--batch",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="advance up to N episodes of one scenario and chapter network together (same rows, faster; "
+        "wall_time_s is then the batch's share; default: 1, each alone)",
     )
     add_cluster_options(p, what="run the episodes", serial="in this process (default: one worker per core)")
