@@ -303,9 +303,10 @@ def read_sweep(path: str | Path) -> tuple[Study, pd.DataFrame]:
 
 def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
     """One row per scenario and solver: episodes, finished, successes with a 95% Wilson interval,
-    median real-time factor, and for a one-parameter grid ``holds_up_to``: the largest grid value
-    up to which every episode succeeds (NaN if it fails at the smallest), beside the scenario's
-    own value of the parameter (``scenario_value``: the book's eps, gain, ...)."""
+    median real-time factor, the largest batch an episode ran in, and for a one-parameter grid
+    ``holds_up_to``: the largest grid value up to which every episode succeeds (NaN if it fails at
+    the smallest), beside the scenario's own value of the parameter (``scenario_value``: the book's
+    eps, gain, ...)."""
     from scipy.stats import binomtest
 
     rows = []
@@ -324,6 +325,7 @@ def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
             "ci_low": low,
             "ci_high": high,
             "median_real_time_factor": float(done["real_time_factor"].median()) if len(done) else np.nan,
+            "batch": int(done["batch"].max()) if "batch" in done and done["batch"].notna().any() else 1,
         }
         if len(study.grid) == 1:
             path = next(iter(study.grid))
@@ -337,7 +339,8 @@ def summary_view(summary: pd.DataFrame) -> pd.DataFrame:
     """:func:`summarize_sweep`'s table to read, the answers first: the solver (a chapter network by
     its name), the largest grid value up to which every episode succeeds ("none": not even the
     smallest) beside the scenario's own value, successes in % with their 95 % interval, episodes
-    run and finished, the median real-time factor (RTF, simulated s per wall s)."""
+    run and finished, the median real-time factor (RTF, simulated s per wall s), and where episodes
+    ran in batches, the largest batch (a batched episode's wall time is its share of the batch's)."""
     view = pd.DataFrame({"scenario": summary["scenario"], "solver": summary["network"]})
     if "holds_up_to" in summary:
         view["holds up to"] = [("none" if math.isnan(v) else v) for v in summary["holds_up_to"]]
@@ -348,6 +351,8 @@ def summary_view(summary: pd.DataFrame) -> pd.DataFrame:
     ]
     view["runs"], view["done"] = summary["episodes"], summary["finished"]
     view["RTF"] = summary["median_real_time_factor"].round(1)
+    if "batch" in summary and (summary["batch"] > 1).any():  # a batched episode's time is its share of the batch's
+        view["batch"] = summary["batch"]
     return view
 
 
