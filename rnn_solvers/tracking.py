@@ -157,7 +157,7 @@ class TrackingRNN(Solver):
             if outcome == NOT_APPLICABLE:
                 return None
             if outcome == NOT_A_SADDLE:  # the step rule needs the rate's eigenvalues: LAPACK from Python
-                outcome = self._tick_with_eigenvalues(form, buffers[size], (P, q, A, b, G, h, lb, ub), xi, rk4)
+                outcome = self.tick_with_eigenvalues(form, buffers[size], (P, q, A, b, G, h, lb, ub), xi, rk4)
             if outcome == kernels.DIVERGED:
                 return None
             self._store(n, self._blocks, xi)
@@ -181,9 +181,13 @@ class TrackingRNN(Solver):
         blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
         return form is not None and _laid_out_as(blocks, qp.n_eq, qp.n_ineq, form.blocks)
 
-    def _tick_with_eigenvalues(self, form, buffers: tuple, arrays: tuple, xi: np.ndarray, rk4: bool) -> int:
+    def tick_with_eigenvalues(self, form, buffers: tuple, arrays: tuple, xi: np.ndarray, rk4: bool) -> int:
         """One control period as :func:`~qpbench.rnn.compiled.tracking_tick` runs it, for a rate that
-        is no saddle: the step rule of :func:`~qpbench.rnn.network.stable_step_of_rate` (LAPACK)."""
+        is no saddle: the step rule of :func:`~qpbench.rnn.network.stable_step_of_rate` (LAPACK).
+
+        ``buffers`` are ``(K, W, c, lower, upper)`` of the state's size, written here; ``arrays``
+        the QP's ``(P, q, A, b, G, h, lb, ub)``; ``xi`` is advanced in place. Returns the loop's outcome.
+        """
         K, W, c, lower, upper = buffers
         form.fill(*arrays, K, c, lower, upper, W)
         rate = K - identity(K.shape[0])

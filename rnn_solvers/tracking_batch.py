@@ -7,10 +7,11 @@ them by one control period in one call of :func:`~qpbench.rnn.compiled.tracking_
 episode, the :func:`~qpbench.rnn.compiled.tracking_tick` its own loop's array path runs, on the
 same arrays and the same carried state, so each episode's commands are its own loop's, bit for bit.
 
-A batch runs only what that tick runs: a network with a compiled form on a saddle rate
-(:mod:`~qpbench.rnn.saddle`), on QPs laid out as the form's. An episode whose tick it does not
-run (the network does not apply, the rate is no saddle, the state diverged) is marked in the
-outcome; the caller takes it out of the batch and runs it the plain way.
+Where an episode's rate is no saddle (the LVI network), the step rule needs LAPACK's
+eigenvalues: that episode's tick runs as its array path runs it then,
+:meth:`~qpbench.rnn.tracking.TrackingRNN.tick_with_eigenvalues` from Python. An episode whose
+tick neither runs (the network does not apply to its QP, or its state diverged) leaves the
+batch: the caller runs it the plain way.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from .network import MAX_STEP, SAFETY
 from .tracking import TrackingRNN
 
 #: Outcomes of a tick the batch does not answer: the episode leaves the batch.
-LEAVES = (NOT_APPLICABLE, NOT_A_SADDLE, kernels.DIVERGED)
+LEAVES = (NOT_APPLICABLE, kernels.DIVERGED)
 
 
 class TrackingBatch:
@@ -40,28 +41,33 @@ class TrackingBatch:
 
     Parameters
     ----------
+    solvers :
+        One network per episode, their episodes started (their ``dt`` set), all of one variant,
+        method and step cap.
     form :
-        The network's compiled form.
-    rk4 :
-        RK4 rather than Euler.
-    max_steps :
-        :attr:`TrackingRNN.max_steps_per_tick`.
-    period_eps : (B,)
-        Each episode's control period over its network's time constant, ``dt / eps``.
+        Their compiled form.
     size :
         The state's length ``N = n + m + k``.
     """
 
-    def __init__(self, form: ArrayForm, rk4: bool, max_steps: int, period_eps: np.ndarray, size: int) -> None:
-        self.form, self.rk4, self.max_steps = form, rk4, max_steps
-        self.period_eps = np.asarray(period_eps, dtype=float)
-        self.xi = np.zeros((self.period_eps.shape[0], size))
-        self.outcome = np.zeros(self.period_eps.shape[0], dtype=np.int64)
+    def __init__(self, solvers: Sequence[TrackingRNN], form: ArrayForm, size: int) -> None:
+        first = solvers[0]
+        self.solvers, self.form, self.rk4, self.max_steps = (
+            list(solvers),
+            form,
+            first.method == "rk4",
+            first.max_steps_per_tick,
+        )
+        self.period_eps = np.array([s.dt / s.eps for s in solvers if s.dt is not None])  # dt / eps of each episode
+        self.xi = np.zeros((len(solvers), size))
+        self.outcome = np.zeros(len(solvers), dtype=np.int64)
+        self._buffers = (np.empty((size, size)), np.empty((size, size)), *(np.empty(size) for _ in range(3)))
 
     @classmethod
     def for_solvers(cls, solvers: Sequence[Solver], dt: float, size: int) -> TrackingBatch | None:
-        """The batch of ``solvers`` (one per episode) on ticks of ``dt`` seconds, or None where they are
-        not all :class:`TrackingRNN` of one variant, method and step cap with a compiled form."""
+        """The batch of ``solvers`` (one per episode, each started here on ticks of ``dt`` seconds), or
+        None where they are not all :class:`TrackingRNN` of one variant, method and step cap with a
+        compiled form."""
         tracking = [s for s in solvers if cls.takes(s)]
         if not solvers or len(tracking) < len(solvers):
             return None
@@ -70,8 +76,9 @@ class TrackingBatch:
         setting = (first.variant, first.method, first.max_steps_per_tick)
         if form is None or any((s.variant, s.method, s.max_steps_per_tick) != setting for s in tracking):
             return None
-        period_eps = np.array([dt / s.eps for s in tracking])
-        return cls(form, first.method == "rk4", first.max_steps_per_tick, period_eps, size)
+        for solver in tracking:
+            solver.start_episode(dt)
+        return cls(tracking, form, size)
 
     @staticmethod
     def takes(solver: Solver) -> TypeGuard[TrackingRNN]:
@@ -85,4 +92,9 @@ class TrackingBatch:
         P, q, A, b, G, h, lb, ub = problem
         tracking_ticks(self.form.form, self.form.has_W, P, q, A, b, G, h, lb, ub, self.xi, self.period_eps,
                        self.max_steps, self.rk4, SAFETY, MAX_STEP, active, self.outcome)  # fmt: skip
+        for e in np.flatnonzero(active & (self.outcome == NOT_A_SADDLE)):  # the step rule from LAPACK
+            arrays = tuple(array[e] for array in problem)
+            self.outcome[e] = self.solvers[e].tick_with_eigenvalues(
+                self.form, self._buffers, arrays, self.xi[e], self.rk4
+            )
         return active & ~np.isin(self.outcome, LEAVES)

@@ -83,9 +83,10 @@ def assert_same(batched, alone) -> None:
         (lambda: [*draws(5, 0), get_scenario("ch4-single-obstacle", duration=0.5)], network("rnn-ch4-printed")),
         (mixed, network("rnn-ch4-printed")),
         (mixed, network("rnn-generic", "rk4")),
+        (lambda: [*draws(2, 4), get_scenario("ch4-single-obstacle", duration=0.5)], network("rnn-lvi")),  # LAPACK
         (lambda: [replace(s, duration=0.1) for s in spatial_chains()], network("rnn-generic")),
     ],
-    ids=["random-draws", "mixed-eps-class-k-paths", "rk4-generic", "spatial-chain"],
+    ids=["random-draws", "mixed-eps-class-k-paths", "rk4-generic", "lvi", "spatial-chain"],
 )
 def test_a_batch_gives_each_episode_its_own_loops_trajectory_bit_for_bit(make, solver):
     scenarios = make()
@@ -126,13 +127,12 @@ def test_an_episode_whose_first_qp_does_not_build_leaves_the_batch():
     "scenarios, solvers",
     [
         (draws(2, 3, 0.05), ["daqp", "daqp"]),  # no network
-        (draws(2, 3, 0.05), ["rnn-lvi", "rnn-lvi"]),  # its rate is no saddle: its tick needs LAPACK
         (draws(2, 3, 0.05), ["rnn-ch4-printed", "rnn-lvi-equilibrated"]),  # two networks
         ([*draws(1, 3, 0.05), *draws(1, 3, 0.06)], ["rnn-ch4-printed"] * 2),  # two durations
         ([get_scenario("ch5-wall", duration=0.05)] * 2, ["rnn-ch5-corrected"] * 2),  # no tick engine
         (draws(1, 3, 0.05), ["rnn-ch4-printed"]),  # one episode
     ],
-    ids=["daqp", "lvi", "two-networks", "two-durations", "chapter-5", "one"],
+    ids=["daqp", "two-networks", "two-durations", "chapter-5", "one"],
 )
 def test_what_a_batch_cannot_run_it_leaves_to_simulate(scenarios, solvers):
     trajectories, _ = simulate_batch(scenarios, [loop_solver(name, s) for name, s in zip(solvers, scenarios)])
