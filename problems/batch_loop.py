@@ -1,22 +1,23 @@
-"""Batched closed loops: many episodes of one scenario and one network advanced together (issue 12).
+"""Batched closed loops: many episodes of one scenario and one solver advanced together (issue 12).
 
-A sweep runs hundreds of episodes of one scenario with one network, each a closed loop
+A sweep runs hundreds of episodes of one scenario with one solver, each a closed loop
 (:func:`~qpbench.problems.simulation.simulate`). :func:`simulate_batch` runs B of them together:
 each tick, every episode's kinematics come from Pinocchio, then one compiled call writes all
-the QPs (:class:`~qpbench.problems.ch4_batch.Ch4BatchTick`) and one advances all the networks
-(:class:`~qpbench.rnn.tracking_batch.TrackingBatch`), and the joint angles of all of them move
-in one NumPy operation. Each episode's trajectory is the one :func:`simulate` gives it, bit for
-bit: the same operations on the same numbers.
+the QPs (:class:`~qpbench.problems.ch4_batch.Ch4BatchTick`), the solvers answer every episode
+(:mod:`~qpbench.problems.batch_solvers`: the networks in one compiled call, other solvers on
+their array paths one after the other), and the joint angles of all of them move in one NumPy
+operation. Each episode's trajectory is the one :func:`simulate` gives it, bit for bit: the same
+operations on the same numbers.
 
 What a batch does not run, the caller runs with :func:`simulate`, episode by episode, from its start:
 
-- every episode, where the episodes cannot be batched: another solver than a tracking network
-  with a compiled form, a scenario without a chapter-4 tick engine, QPs of different shapes,
-  different control periods or durations;
-- an episode that leaves the batch: its first tick's QP (built and validated by ``build_qp``) is
-  not the engine's or not laid out as the network's, or a tick needs the QP's value checks, or the
-  network does not apply, its rate is no saddle, or its state diverges (the plain loop then reports
-  and handles that tick). The batch goes on with the others.
+- every episode, where the episodes cannot be batched: a solver without an array path (or
+  tracking networks of several variants without it), a scenario without a chapter-4 tick
+  engine, QPs of different shapes, different control periods or durations;
+- an episode that leaves the batch: its first QP (built and validated by ``build_qp``) is not the
+  engine's arrays or not laid out as its network's, a tick needs the QP's value checks, its solver
+  gives no command (no solution, a divergence, an exception, a NaN), or its network does not
+  apply. Its own loop then reports and handles that tick; the batch goes on with the others.
 """
 
 from __future__ import annotations
@@ -27,17 +28,21 @@ from collections.abc import Sequence
 import numpy as np
 
 from qpbench.exceptions import QPBenchError, ScenarioError
+from qpbench.qp import QP
 from qpbench.result import SolveStatus
-from qpbench.rnn.tracking_batch import TrackingBatch
 from qpbench.solvers import Solver
+from qpbench.tolerances import Profile
 
+from .batch_solvers import batch_solvers
 from .ch4_batch import Ch4BatchTick
-from .simulation import Trajectory, tick_count
+from .simulation import Trajectory, quiet_solvers, tick_count
 
 
-def simulate_batch(scenarios: Sequence, solvers: Sequence[Solver]) -> tuple[list[Trajectory | None], float]:
+def simulate_batch(
+    scenarios: Sequence, solvers: Sequence[Solver], profile: Profile
+) -> tuple[list[Trajectory | None], float]:
     """The closed loops of ``scenarios``, each with its solver (``start_episode`` not yet called),
-    advanced together (module docstring).
+    advanced together (module docstring); ``profile`` is the solvers' accuracy profile.
 
     Returns each episode's :class:`~qpbench.problems.simulation.Trajectory`, the one
     :func:`~qpbench.problems.simulation.simulate` gives it, or None for an episode the batch did
@@ -46,17 +51,17 @@ def simulate_batch(scenarios: Sequence, solvers: Sequence[Solver]) -> tuple[list
     """
     if len(scenarios) != len(solvers):
         raise QPBenchError(f"simulate_batch: {len(scenarios)} scenarios but {len(solvers)} solvers")
-    batched = _run_batch(scenarios, solvers) if len(scenarios) > 1 else None
+    batched = _run_batch(scenarios, solvers, profile) if len(scenarios) > 1 else None
     return batched or ([None] * len(scenarios), 0.0)
 
 
-def _run_batch(scenarios: Sequence, solvers: Sequence[Solver]) -> tuple[list[Trajectory | None], float] | None:
+def _run_batch(
+    scenarios: Sequence, solvers: Sequence[Solver], profile: Profile
+) -> tuple[list[Trajectory | None], float] | None:
     """The trajectories of the episodes the batch ran to their end (None for the others) and its wall
     seconds, from the first tick (the compiled kernels loaded before); None where the episodes
     cannot be batched."""
     first = scenarios[0]
-    if not all(TrackingBatch.takes(s) for s in solvers):
-        return None
     if any((s.dt, s.duration) != (first.dt, first.duration) for s in scenarios):
         return None
     try:
@@ -66,30 +71,31 @@ def _run_batch(scenarios: Sequence, solvers: Sequence[Solver]) -> tuple[list[Tra
     ticks = Ch4BatchTick.for_scenarios(scenarios, steps)
     if ticks is None:
         return None
-    _, q, A, _, G, _, _, _ = ticks.problem
-    B, n = q.shape
-    network = TrackingBatch.for_solvers(solvers, first.dt, n + A.shape[1] + G.shape[1])
-    if network is None:
+    batch = batch_solvers(solvers, ticks.problem, profile, first.dt)
+    if batch is None:
         return None
+    B, n = batch.commands.shape
     times = np.arange(steps) * first.dt
     theta = np.stack([s.initial_state()["theta"] for s in scenarios])
     thetas, commands = np.zeros((B, steps, n)), np.zeros((B, steps, n))
     active = np.zeros(B, dtype=bool)
     ticks.fill(0, theta, 0.0, active)  # no episode: numba compiles or loads the kernels, untimed
-    network.advance(ticks.problem, active)
+    batch.advance(ticks.problem, active)
     start = time.perf_counter()
     active[:] = True
-    for tick, t in enumerate(times.tolist()):
-        ticks.fill(tick, theta, t, active)
-        if tick == 0:
-            active &= [_first_tick_agrees(ticks, e, s, solver) for e, (s, solver) in enumerate(zip(scenarios, solvers))]
-        active = network.advance(ticks.problem, active & ticks.plain)
-        u = network.xi[:, :n]
-        active &= np.isfinite(u).all(axis=1)  # no command: the plain loop reports the tick
-        thetas[:, tick], commands[:, tick] = theta, u
-        theta = theta + first.dt * u  # the kinematic plant of each episode (Ch4SingleObstacle.advance)
-        if not active.any():
-            break
+    with quiet_solvers(f"a batch of {B} {first.name} episodes"):
+        for tick, t in enumerate(times.tolist()):
+            ticks.fill(tick, theta, t, active)
+            if tick == 0:
+                qps = [_first_qp(ticks, e, scenario) for e, scenario in enumerate(scenarios)]
+                built = np.array([qp is not None for qp in qps])
+                active = batch.first_tick(qps, ticks.problem, active & built & ticks.plain)
+            else:
+                active = batch.advance(ticks.problem, active & ticks.plain)
+            thetas[:, tick], commands[:, tick] = theta, batch.commands
+            theta = theta + first.dt * batch.commands  # each episode's kinematic plant (Ch4SingleObstacle.advance)
+            if not active.any():
+                break
     statuses = [SolveStatus.SOLVED] * steps
     trajectories = [
         Trajectory(times, thetas[e], commands[e], list(statuses), ticks.measures(e)) if active[e] else None
@@ -98,11 +104,11 @@ def _run_batch(scenarios: Sequence, solvers: Sequence[Solver]) -> tuple[list[Tra
     return trajectories, time.perf_counter() - start
 
 
-def _first_tick_agrees(ticks: Ch4BatchTick, e: int, scenario, solver: Solver) -> bool:
-    """Whether episode ``e``'s first QP, as ``build_qp`` builds and validates it, is the batch's, bit
-    for bit, and laid out as the network's compiled form (else the episode runs alone)."""
+def _first_qp(ticks: Ch4BatchTick, e: int, scenario) -> QP | None:
+    """Episode ``e``'s first QP as ``build_qp`` builds and validates it, if it is the batch's arrays bit
+    for bit (else None: the episode runs alone, and its loop reports what went wrong)."""
     try:
         qp = scenario.build_qp({"theta": scenario.initial_state()["theta"]}, 0.0, f"{scenario.name}-t{0.0:06.3f}")
-    except QPBenchError:  # the plain loop reports it
-        return False
-    return ticks.matches(e, qp) and TrackingBatch.takes(solver) and solver.takes_arrays_of(qp)
+    except QPBenchError:
+        return None
+    return qp if ticks.matches(e, qp) else None

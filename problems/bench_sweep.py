@@ -13,7 +13,9 @@ finishing episodes of this length.
 
 Then the same draws with the book's network in the loop, in this process: one episode after the
 other, and all of them advanced together in one batch
-(:func:`~qpbench.problems.sweep.run_episodes`); the ratio of their episodes per second.
+(:func:`~qpbench.problems.sweep.run_episodes`), and DAQP's in one batch; the ratios of their
+episodes per second to one by one. A DAQP episode that fails a tick leaves its batch and runs
+alone, in the batch's time.
 """
 
 from __future__ import annotations
@@ -76,9 +78,10 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
     start = time.perf_counter()
     alone = [run_episode(network, episode) for episode in draws]
     rows.append(_row("this process, the book's network", 0, alone, time.perf_counter() - start))
-    start = time.perf_counter()
-    together = run_episodes(network, draws)
-    rows.append(_row("this process, the book's network, one batch", 0, together, time.perf_counter() - start))
+    for engine, chosen, episodes_of in (("the book's network", network, draws), ("DAQP", study, todo)):
+        start = time.perf_counter()
+        together = run_episodes(chosen, episodes_of)
+        rows.append(_row(f"this process, {engine}, one batch", 0, together, time.perf_counter() - start))
     table = pd.DataFrame(rows)
     one, two = table["episodes_per_s"].iloc[1], table["episodes_per_s"].iloc[2]
     speedup = two / one
@@ -94,6 +97,7 @@ def bench_sweep(episodes: int = 16, duration: float = 0.5) -> tuple[pd.DataFrame
         "speedup_at_100_workers": 1 / (fraction + (1 - fraction) / 100),
         "scheduler_load_at_100_workers": 100 * overhead / episode_s,
         "batched_over_alone": table["episodes_per_s"].iloc[4] / table["episodes_per_s"].iloc[3],
+        "daqp_batched_over_alone": table["episodes_per_s"].iloc[5] / table["episodes_per_s"].iloc[0],
     }
     return table, figures
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,8 +137,7 @@ def simulate(
     first: QP | None = None  # the first tick's QP, validated in full: the layout of the engine's
     # The next ticks' QPs have the first one's layout, and only their values are checked.
     layout: contextlib.AbstractContextManager = contextlib.nullcontext()
-    with captured_output(stderr=False) as output, warnings.catch_warnings():  # what solvers print and warn
-        warnings.filterwarnings("ignore", module="qpsolvers")  # as solve() records them, the fast path drops them
+    with quiet_solvers(f"{scenario.name} with {getattr(solver, 'name', solver)}"):
         solver.start_episode(scenario.dt)
         ticks = times.tolist()  # Python floats: a tick's scalar arithmetic is quicker on them
         for tick, t in enumerate(progress_bar(ticks, desc=scenario.name, unit="tick", enabled=progress)):
@@ -147,7 +147,7 @@ def simulate(
                 engine.fill(tick, state["theta"], t)
                 if first is not None and engine.is_plain():
                     if solve_arrays is not None and not harvest:
-                        u = _solve_arrays(solve_arrays, engine.problem, n)
+                        u = command_from_arrays(solve_arrays, engine.problem, n)
                     if u is None:  # the tick as a QP object, for the solver's result and the fallback
                         qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
             if u is None:  # the plain tick: the solver's result, the fallback
@@ -161,7 +161,7 @@ def simulate(
                             log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
                             engine = None
                 result = solver.solve(qp, profile)
-                u, status = _command(result.x, n) if result.found else None, result.status
+                u, status = as_command(result.x, n) if result.found else None, result.status
                 if result.found and u is None:  # a "solution" that is no command: the solver misbehaved
                     status = SolveStatus.SOLVER_ERROR
                 if u is None:
@@ -178,10 +178,19 @@ def simulate(
                 for key, value in tick_measures.items():
                     measures.setdefault(key, []).append(value)
             state = scenario.advance(state, u, t, scenario.dt)
-    if output[0].strip():
-        log.debug("%s with %s printed:\n%s", scenario.name, getattr(solver, "name", solver), output[0].rstrip())
     series = engine.measures() if engine is not None else {k: np.array(v) for k, v in measures.items()}
     return Trajectory(times, thetas, commands, statuses, series, harvested)
+
+
+@contextlib.contextmanager
+def quiet_solvers(what: str) -> Iterator[None]:
+    """What solvers print, logged at debug level under ``what`` at the end, and qpsolvers' warnings
+    dropped (``solve()`` records them in its result; an array path has none to record)."""
+    with captured_output(stderr=False) as output, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", module="qpsolvers")
+        yield
+    if output[0].strip():
+        log.debug("%s printed:\n%s", what, output[0].rstrip())
 
 
 def tick_count(scenario) -> int:
@@ -211,20 +220,20 @@ def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
     relaxed = solver.solve(relax_equalities(qp), profile)
-    u = _command(relaxed.x, qp.n) if relaxed.found else None
+    u = as_command(relaxed.x, qp.n) if relaxed.found else None
     return u if u is not None else np.zeros(qp.n)
 
 
-def _solve_arrays(solve_arrays: ArraySolver, problem, n: int) -> np.ndarray | None:
+def command_from_arrays(solve_arrays: ArraySolver, problem, n: int) -> np.ndarray | None:
     """The array path's command, or None (the tick then goes through ``solve()``, which gives it a
     status): for no answer, an answer that is no command, and an exception (a plug-in's bug)."""
     try:
-        return _command(solve_arrays(problem), n)
+        return as_command(solve_arrays(problem), n)
     except Exception:  # noqa: BLE001 - solve() reports the tick; an array path never ends the loop
         return None
 
 
-def _command(x, n: int) -> np.ndarray | None:
+def as_command(x, n: int) -> np.ndarray | None:
     """``x`` as a joint-velocity command, if it is one: a finite real vector of shape ``(n,)``; else None."""
     if not isinstance(x, np.ndarray) or x.shape != (n,) or x.dtype.kind not in "fiu":
         return None

@@ -82,7 +82,7 @@ def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
     try:
         built = [scenario_at(e.scenario, e.params, study.duration) for e in episodes]
         solvers = [loop_solver(row["solver_run"], scenario) for row, scenario in zip(rows, built)]
-        trajectories, seconds = simulate_batch(built, solvers)
+        trajectories, seconds = simulate_batch(built, solvers, get_profile(study.profile))
         scenarios = built
     except Exception:  # noqa: BLE001 - each episode alone then says what went wrong with it
         log.warning("%s: a batch of %d episodes failed; running them one by one", study.name, len(episodes),

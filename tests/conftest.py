@@ -1,6 +1,9 @@
-"""Shared fixtures: small QPs, the default suite, the chapter-4 closed loop."""
+"""Shared fixtures: small QPs, the default suite, the chapter-4 closed loop; the ``qpbench``
+logger as it was before each test."""
 
 from __future__ import annotations
+
+import logging
 
 import numpy as np
 import pytest
@@ -12,6 +15,19 @@ from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
+
+
+@pytest.fixture(autouse=True)
+def qpbench_logger():
+    """The ``qpbench`` logger's level, propagation and handlers restored after each test: a command
+    run by ``main()`` sets them for its process (``-q``: errors only, not propagated), which would
+    hide later tests' records from ``caplog``."""
+    logger = logging.getLogger("qpbench")
+    saved = logger.level, logger.propagate, list(logger.handlers)
+    yield
+    logger.setLevel(saved[0])
+    logger.propagate = saved[1]
+    logger.handlers[:] = saved[2]
 
 
 @pytest.fixture

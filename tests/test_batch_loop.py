@@ -26,6 +26,7 @@ from qpbench.problems.sweep import run_sweep, summarize_sweep, summary_view
 from qpbench.rnn import TrackingRNN
 from qpbench.tolerances import PROFILES
 
+MID = PROFILES["mid"]
 #: Row columns that depend on the wall clock or on how the episode ran.
 TIMING = {"wall_time_s", "real_time_factor", "host", "batch"}
 
@@ -65,7 +66,17 @@ def spatial_chains() -> list:
 
 
 def network(name: str, method: str = "euler", max_steps: int = 10_000):
-    return lambda scenario: TrackingRNN(name, scenario.eps, method, max_steps)
+    """Episode ``e``'s network ``name`` on its scenario's eps."""
+    return lambda scenario, e: TrackingRNN(name, scenario.eps, method, max_steps)
+
+
+def solvers(*names: str):
+    """Episode ``e``'s loop solver: ``names`` in turn."""
+    return lambda scenario, e: loop_solver(names[e % len(names)], scenario)
+
+
+def each(solver, scenarios: list) -> list:
+    return [solver(scenario, e) for e, scenario in enumerate(scenarios)]
 
 
 def assert_same(batched, alone) -> None:
@@ -85,15 +96,30 @@ def assert_same(batched, alone) -> None:
         (mixed, network("rnn-generic", "rk4")),
         (lambda: [*draws(2, 4), get_scenario("ch4-single-obstacle", duration=0.5)], network("rnn-lvi")),  # LAPACK
         (lambda: [replace(s, duration=0.1) for s in spatial_chains()], network("rnn-generic")),
+        (lambda: [*draws(3, 5), get_scenario("ch4-single-obstacle", duration=0.5)], solvers("daqp")),
+        (lambda: [*draws(2, 7), get_scenario("ch4-single-obstacle", duration=0.5)], solvers("osqp")),
+        (
+            lambda: [*draws(2, 6), get_scenario("ch4-single-obstacle", duration=0.5)],
+            solvers("rnn-ch4-printed", "rnn-lvi"),
+        ),
     ],
-    ids=["random-draws", "mixed-eps-class-k-paths", "rk4-generic", "lvi", "spatial-chain"],
+    ids=[
+        "random-draws",
+        "mixed-eps-class-k-paths",
+        "rk4-generic",
+        "lvi",
+        "spatial-chain",
+        "daqp",
+        "osqp",
+        "two-networks",
+    ],
 )
 def test_a_batch_gives_each_episode_its_own_loops_trajectory_bit_for_bit(make, solver):
     scenarios = make()
-    trajectories, seconds = simulate_batch(scenarios, [solver(s) for s in scenarios])
+    trajectories, seconds = simulate_batch(scenarios, each(solver, scenarios), MID)
     assert seconds > 0 and all(trajectory is not None for trajectory in trajectories)
-    for scenario, batched in zip(scenarios, trajectories):
-        assert_same(batched, simulate(scenario, solver(scenario), PROFILES["mid"]))
+    for e, (scenario, batched) in enumerate(zip(scenarios, trajectories)):
+        assert_same(batched, simulate(scenario, solver(scenario, e), MID))
     closest = min(trajectory.measures["min_distance"].min() for trajectory in trajectories)
     assert closest < scenarios[0].d + 1e-6 or scenarios[0].robot.n == 7  # an obstacle row was active
 
@@ -104,12 +130,25 @@ def test_an_episode_that_diverges_leaves_the_batch_and_the_others_go_on():
     scenarios = draws(3, 1, duration=0.2)
     scenarios[1] = get_scenario("ch4-single-obstacle", duration=0.2, eps=1e-5)
     solver = network("rnn-ch4-printed", max_steps=5)
-    trajectories, _ = simulate_batch(scenarios, [solver(s) for s in scenarios])
+    trajectories, _ = simulate_batch(scenarios, each(solver, scenarios), MID)
     assert trajectories[1] is None
-    alone = simulate(scenarios[1], solver(scenarios[1]), PROFILES["mid"])
+    alone = simulate(scenarios[1], solver(scenarios[1], 1), MID)
     assert "diverged" in {status.value for status in alone.status}
     for e in (0, 2):
-        assert_same(trajectories[e], simulate(scenarios[e], solver(scenarios[e]), PROFILES["mid"]))
+        assert_same(trajectories[e], simulate(scenarios[e], solver(scenarios[e], e), MID))
+
+
+def test_an_episode_whose_solver_finds_no_solution_leaves_the_batch():
+    """ch4-two-obstacles starts inside d: DAQP finds no solution on its first tick (its loop falls
+    back, every tick); the other episode, the book's obstacle and one far away, stays."""
+    far = (PointObstacle(np.array([-0.1, 0.2])), PointObstacle(np.array([1.0, -0.5])))
+    scenarios = [
+        get_scenario("ch4-two-obstacles", duration=0.4),
+        get_scenario("ch4-single-obstacle", duration=0.4, obstacles=far),
+    ]
+    trajectories, _ = simulate_batch(scenarios, [loop_solver("daqp", s) for s in scenarios], MID)
+    assert trajectories[0] is None and simulate(scenarios[0], loop_solver("daqp", scenarios[0]), MID).failures > 0
+    assert_same(trajectories[1], simulate(scenarios[1], loop_solver("daqp", scenarios[1]), MID))
 
 
 def test_an_episode_whose_first_qp_does_not_build_leaves_the_batch():
@@ -119,29 +158,29 @@ def test_an_episode_whose_first_qp_does_not_build_leaves_the_batch():
         raise ProblemError("G", "a NaN")
 
     scenarios[2].build_qp = raises
-    trajectories, _ = simulate_batch(scenarios, [loop_solver("rnn-ch4-printed", s) for s in scenarios])
+    trajectories, _ = simulate_batch(scenarios, [loop_solver("rnn-ch4-printed", s) for s in scenarios], MID)
     assert trajectories[2] is None and trajectories[0] is not None and trajectories[1] is not None
 
 
 @pytest.mark.parametrize(
     "scenarios, solvers",
     [
-        (draws(2, 3, 0.05), ["daqp", "daqp"]),  # no network
-        (draws(2, 3, 0.05), ["rnn-ch4-printed", "rnn-lvi-equilibrated"]),  # two networks
+        (draws(2, 3, 0.05), ["daqp", "rnn-lvi-equilibrated"]),  # a network without an array path
+        (draws(2, 3, 0.05), ["daqp", "jmpi"]),  # a solver without one
         ([*draws(1, 3, 0.05), *draws(1, 3, 0.06)], ["rnn-ch4-printed"] * 2),  # two durations
         ([get_scenario("ch5-wall", duration=0.05)] * 2, ["rnn-ch5-corrected"] * 2),  # no tick engine
         (draws(1, 3, 0.05), ["rnn-ch4-printed"]),  # one episode
     ],
-    ids=["daqp", "two-networks", "two-durations", "chapter-5", "one"],
+    ids=["equilibrated", "jmpi", "two-durations", "chapter-5", "one"],
 )
 def test_what_a_batch_cannot_run_it_leaves_to_simulate(scenarios, solvers):
-    trajectories, _ = simulate_batch(scenarios, [loop_solver(name, s) for name, s in zip(solvers, scenarios)])
+    trajectories, _ = simulate_batch(scenarios, [loop_solver(name, s) for name, s in zip(solvers, scenarios)], MID)
     assert trajectories == [None] * len(scenarios)
 
 
 def test_a_batch_needs_one_solver_per_scenario():
     with pytest.raises(QPBenchError, match="2 scenarios but 1 solvers"):
-        simulate_batch(draws(2, 0, 0.05), [loop_solver("daqp", get_scenario("ch4-single-obstacle"))])
+        simulate_batch(draws(2, 0, 0.05), [loop_solver("daqp", get_scenario("ch4-single-obstacle"))], MID)
 
 
 def study(**fields):
@@ -152,7 +191,7 @@ def study(**fields):
             "solvers": ["daqp", "network"],
             "duration": 0.2,
             "criteria": ["min_obstacle_distance >= 0.099"],
-            "random": {"count": 3, "obstacles.0.position.1": {"uniform": [0.15, 0.25]}},
+            "random": {"count": 3, "obstacles.0.position.1": {"uniform": [0.05, 0.09]}},  # DAQP solves every tick
             **fields,
         }
     )
@@ -164,10 +203,10 @@ def test_a_batched_sweep_writes_the_rows_of_one_by_one(tmp_path):
     columns = [c for c in alone.columns if c not in TIMING]
     assert batched[columns].equals(alone[columns]) and (batched["status"] == "done").all()
     network = batched["solver"] == "network"
-    assert list(batched.loc[network, "batch"]) == [2, 2, 1] and (batched.loc[~network, "batch"] == 1).all()
+    assert list(batched.loc[network, "batch"]) == [2, 2, 1] == list(batched.loc[~network, "batch"])
     assert (alone["batch"] == 1).all()
     assert "batch" not in summary_view(summarize_sweep(study(), alone))
-    assert list(summary_view(summarize_sweep(study(), batched))["batch"]) == [1, 2]
+    assert list(summary_view(summarize_sweep(study(), batched))["batch"]) == [2, 2]
 
 
 def test_a_batch_that_raises_runs_its_episodes_one_by_one(tmp_path, monkeypatch, caplog):

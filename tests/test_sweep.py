@@ -116,8 +116,7 @@ def test_an_episode_that_raises_is_an_error_row_and_the_sweep_goes_on(tmp_path):
 
 @pytest.mark.parametrize("batch", [1, 2], ids=["alone", "batched"])
 def test_a_sweep_on_a_two_worker_cluster_gives_the_serial_metrics(tmp_path, batch):
-    """With ``batch = 2`` a task is two network episodes advanced together (or two DAQP ones run
-    one by one)."""
+    """With ``batch = 2`` a task is two episodes advanced together (one that leaves the batch, alone)."""
     study = study_from_dict(
         tiny(solvers=["daqp", "network"], random={"count": 2, "obstacles.0.position.1": {"uniform": [0.15, 0.25]}})
     )
@@ -126,8 +125,8 @@ def test_a_sweep_on_a_two_worker_cluster_gives_the_serial_metrics(tmp_path, batc
     assert list(cluster["episode"]) == list(serial["episode"]) and (cluster["status"] == "done").all()
     assert cluster[TRAJECTORY_METRICS].equals(serial[TRAJECTORY_METRICS])
     assert cluster["host"].notna().all()
-    network = cluster["solver"] == "network"
-    assert (cluster.loc[network, "batch"] == batch).all() and (cluster.loc[~network, "batch"] == 1).all()
+    network = cluster["solver"] == "network"  # DAQP fails ticks here: those episodes leave their batch
+    assert (cluster.loc[network, "batch"] == batch).all() and (cluster["batch"] <= batch).all()
 
 
 @pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])
@@ -233,7 +232,7 @@ def test_bench_sweep_measures_one_and_two_workers_in_one_run(tmp_path, capsys):
     assert main(["bench", "sweep", "--episodes", "4", "--duration", "0.05", "--out", str(tmp_path), "-q"]) == 0
     printed = capsys.readouterr().out
     assert "2 workers / 1 worker:" in printed and "Dask per task:" in printed and "At 100 workers:" in printed
-    assert "The book's network, 4 episodes in one batch / one by one:" in printed
+    assert "4 episodes in one batch / one by one: the book's network" in printed
     table = pd.read_csv(tmp_path / "bench-sweep.csv")
     assert list(table["workers"].iloc[:3]) == [0, 1, 2] and list(table["episodes"].iloc[:3]) == [4, 4, 4]
     assert (table["episodes_per_s"].iloc[:3] > 0).all()
@@ -241,6 +240,7 @@ def test_bench_sweep_measures_one_and_two_workers_in_one_run(tmp_path, capsys):
     assert 0 <= figures["serial_fraction"] <= 1 and figures["speedup_2_over_1"] > 0
     assert figures["task_round_trip_ms"] > 0 and figures["scheduler_cpu_per_task_ms"] > 0
     assert list(table["batch"].iloc[3:5]) == [1, 4] and figures["batched_over_alone"] > 0
+    assert figures["daqp_batched_over_alone"] > 0
 
 
 @pytest.mark.parametrize("damage", ["parquet", "study"], ids=["bad-parquet", "no-study-file"])

@@ -177,8 +177,8 @@ def _bench_sweep(args: argparse.Namespace) -> int:
         "proportionally less)."
     )
     say(
-        f"The book's network, {int(table['batch'].iloc[4])} episodes in one batch / one by one: "
-        f"{figures['batched_over_alone']:.2f}x the episodes per second."
+        f"{int(table['episodes'].iloc[4])} episodes in one batch / one by one: the book's network "
+        f"{figures['batched_over_alone']:.2f}x the episodes per second, DAQP {figures['daqp_batched_over_alone']:.2f}x."
     )
     return 0
 

@@ -116,7 +116,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         type=positive_int,
         default=1,
         metavar="N",
-        help="advance up to N episodes of one scenario and chapter network together (same rows, faster; "
-        "wall_time_s is then the batch's share; default: 1, each alone)",
+        help="advance up to N episodes of one scenario and solver together (the same rows, faster; a batched "
+        "episode's wall_time_s is its share of the batch's; 1: each alone)",
     )
     add_cluster_options(p, what="run the episodes", serial="in this process (default: one worker per core)")
