@@ -30,6 +30,7 @@ import pandas as pd
 
 from qpbench.cache import write_atomically
 from qpbench.distributed import DaskExecutor
+from qpbench.environment import cpu_model
 from qpbench.progress import progress_bar
 from qpbench.results import Journal, locked, write_frame
 from qpbench.solvers import get_solver
@@ -113,6 +114,7 @@ def _finished(study: Study, row: dict[str, Any], scenario, trajectory, seconds: 
         "status": DONE,
         "reason": verdicts.pop("reason"),
         "host": socket.gethostname(),
+        "cpu": cpu_model(),
         "batch": batch,
     }
 

@@ -28,6 +28,7 @@ import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import cast
 
+from .environment import cpu_model
 from .exceptions import QPBenchError
 from .execution import GRACE, Item, failed, time_solve
 from .qp import QP
@@ -54,13 +55,14 @@ POLL = 0.2
 def solve_problem(
     solver: Solver, qp: QP, profiles: list[Profile], repeats: int
 ) -> tuple[str, list[tuple[dict, list[float]]]]:
-    """In a worker: :func:`time_solve` of ``qp`` at each profile; the host and each result's fields."""
+    """In a worker: :func:`time_solve` of ``qp`` at each profile; the host and each result's fields
+    (its ``extras`` with the worker's ``host`` and ``cpu``)."""
     host = socket.gethostname()
     outcomes = []
     for profile in profiles:
         result, times = time_solve(solver, qp, profile, repeats)
         fields = {k: v for k, v in result.__dict__.items() if k != "problem"}
-        fields["extras"] = {**fields["extras"], "host": host}
+        fields["extras"] = {**fields["extras"], "host": host, "cpu": cpu_model()}
         outcomes.append((fields, times))
     return host, outcomes
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -29,6 +30,21 @@ PACKAGES = (
     "pandas",
     "pyarrow",
 )
+
+
+@functools.cache
+def cpu_model() -> str:
+    """This machine's CPU model, recorded with each timed row (a cluster's rows come from several
+    machines): ``model name`` of ``/proc/cpuinfo`` on Linux (no probe, no subprocess: it runs in
+    Dask's worker processes too), else :func:`platform.processor`."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace").splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name" and value.strip():
+                return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
 
 
 def _cpu() -> str:

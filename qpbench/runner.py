@@ -14,6 +14,7 @@ from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
 from .distributed import DaskExecutor
+from .environment import cpu_model
 from .execution import OUTPUT_KEY, make_executor
 from .progress import progress_bar
 from .qp import QP
@@ -107,6 +108,7 @@ def result_row(
         "wall_time_max": max(times),
         "repeats": len(times),
         "host": result.extras.get("host") or HOST,  # where it was timed (a cluster's worker)
+        "cpu": result.extras.get("cpu") or cpu_model(),
         "reference_solver": reference.solver,
         "reference_certified": reference.certified,
         "reference_status": reference.status,

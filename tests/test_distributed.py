@@ -7,6 +7,7 @@ import faulty_solvers as faulty
 import pytest
 
 from qpbench.cli import main
+from qpbench.environment import cpu_model
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.runner import RunConfig, run
@@ -33,6 +34,7 @@ def test_a_distributed_run_gives_the_serial_answers(problems, tmp_path):
     assert distributed[COMPARED].equals(serial[COMPARED])
     assert (distributed["objective"].round(9).fillna(0) == serial["objective"].round(9).fillna(0)).all()
     assert distributed["host"].notna().all() and set(distributed["host"]) == set(serial["host"])
+    assert set(distributed["cpu"]) == set(serial["cpu"]) == {cpu_model()} != {""}  # the worker's CPU, per row
 
 
 def test_the_journal_is_the_same_whichever_engine_ran(problems, tmp_path):

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from qpbench.cli import main
+from qpbench.environment import cpu_model
 from qpbench.exceptions import ResultsError
 from qpbench.problems.study import Criterion, StudyError, load_study, scenario_at, study_from_dict
 from qpbench.problems.sweep import SWEEPS, holds_up_to, run_sweep, summarize_sweep
@@ -124,7 +125,7 @@ def test_a_sweep_on_a_two_worker_cluster_gives_the_serial_metrics(tmp_path, batc
     cluster = run_sweep(study, tmp_path / "dask", workers=2, progress=False, batch=batch)
     assert list(cluster["episode"]) == list(serial["episode"]) and (cluster["status"] == "done").all()
     assert cluster[TRAJECTORY_METRICS].equals(serial[TRAJECTORY_METRICS])
-    assert cluster["host"].notna().all()
+    assert cluster["host"].notna().all() and (cluster["cpu"] == cpu_model()).all()
     network = cluster["solver"] == "network"  # DAQP fails ticks here: those episodes leave their batch
     assert (cluster.loc[network, "batch"] == batch).all() and (cluster["batch"] <= batch).all()
 
