@@ -2,10 +2,10 @@
 
 One task per (solver, problem): every profile of the problem asked of that solver, each timed
 as :func:`~qpbench.execution.time_solve` times it (a warm-up, then the repeats), in a worker
-process that runs one task at a time with one BLAS/OpenMP thread, so that a time measured on a
-cluster is a time measured alone on a core. The results come back to this process, which
-certifies them and writes the journal as for any other executor; a resumed run works the same
-whichever executor ran the tasks.
+process that runs one task at a time with one BLAS/OpenMP thread and a quiet event loop
+(:data:`DASK_CONFIG`), so that a time measured on a cluster is a time measured alone on a core.
+The results come back to this process, which certifies them and writes the journal as for any
+other executor; a resumed run works the same whichever executor ran the tasks.
 
 A misbehaving solver costs its own results, as in :class:`~qpbench.execution.IsolatedExecutor`:
 
@@ -45,7 +45,19 @@ SINGLE_THREAD = {
 }
 #: Dask settings of a qpbench run: no retry of a task whose worker died (that is the result),
 #: and no task queued on a worker behind a running one (a restart costs only the overdue task).
-DASK_CONFIG = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+#: And a quiet worker: a task runs in a thread beside the worker's event loop, and each time the
+#: loop wakes it takes the GIL from the task. Dask's defaults wake it every 10 ms (the statistical
+#: profiler), 20 ms (the tick) and 100 ms (the memory monitor): a 0.5 s chapter-4 episode then took
+#: 1.7x its time in a plain process (36 against 21 ms), a DAQP solve 1.1x. With the profiler off and
+#: the rest once a second, a worker's episode takes the plain process's time (21-24 ms).
+DASK_CONFIG = {
+    "distributed.scheduler.allowed-failures": 0,
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "1s",
+}
 #: One task of :meth:`DaskExecutor.map`: a key (unique in the call), the arguments, the hard limit (s).
 Task = tuple[str, tuple, float]
 #: Seconds between two looks at an overdue task.

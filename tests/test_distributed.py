@@ -7,6 +7,7 @@ import faulty_solvers as faulty
 import pytest
 
 from qpbench.cli import main
+from qpbench.distributed import DASK_CONFIG, DaskExecutor
 from qpbench.environment import cpu_model
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
@@ -92,3 +93,20 @@ class _no_exit:
 
     def __exit__(self, *exc):
         return False
+
+
+def _worker_settings() -> dict:
+    import dask
+
+    return {key: dask.config.get(key) for key in DASK_CONFIG}
+
+
+def test_a_worker_runs_with_qpbenchs_quiet_settings():
+    """The settings that keep a worker's event loop from slowing the task it times (the
+    profiler off, the monitors once a second) reach the worker processes themselves."""
+    executor = DaskExecutor(1)
+    try:
+        settings = executor.client.submit(_worker_settings, pure=False).result()
+    finally:
+        executor.close()
+    assert settings == DASK_CONFIG and settings["distributed.worker.profile.enabled"] is False
