@@ -9,7 +9,8 @@ written to ``sweeps/NAME.parquet`` at the end, with the study beside it (``NAME.
 
 A misbehaving episode costs its own row: an exception is an ``error`` row with its reason; on a
 cluster, an episode past its hard limit is a ``timeout`` row and one whose worker died a
-``crashed`` row (:meth:`~qpbench.distributed.DaskExecutor.map`).
+``crashed`` row (:meth:`~qpbench.distributed.DaskExecutor.map`). With ``batch > 1`` a task is a
+batch of episodes (:func:`run_episodes`): an overrun or a dead worker costs the batch's rows.
 """
 
 from __future__ import annotations
@@ -42,10 +43,10 @@ from .metrics import compute_metrics
 from .simulation import loop_solver, simulate
 from .study import Episode, Study, StudyError, parameter_value, scenario_at, solver_for
 
-#: Where a sweep writes, under ``--out``.
-SWEEPS = "sweeps"
 log = logging.getLogger(__name__)
 
+#: Where a sweep writes, under ``--out``.
+SWEEPS = "sweeps"
 #: What names an episode's row, then what must match for it to be resumed.
 EPISODE_KEY = ("study", "episode", "solver", "fingerprint", "solver_version")
 #: Hard limit of one episode on a cluster: this many wall seconds per simulated second, at least
@@ -72,10 +73,11 @@ def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
 
 
 def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
-    """The rows of ``episodes`` (of one scenario and solver), those of a chapter network run together
-    in one batch (:func:`~qpbench.problems.batch_loop.simulate_batch`), the others one by one
-    (:func:`run_episode`). A batched episode's ``wall_time_s`` is the batch's over the episodes it
-    finished, and its ``batch`` that number (1 for an episode run alone)."""
+    """The rows of ``episodes`` (of one scenario and solver), advanced together in one batch where
+    they can be (:func:`~qpbench.problems.batch_loop.simulate_batch`), the others, and those that
+    leave the batch, one by one (:func:`run_episode`): the rows of one by one. A batched episode's
+    ``wall_time_s`` is the batch's over the episodes it finished, and its ``batch`` that number (1
+    for an episode run alone)."""
     if len(episodes) < 2 or study.reference:  # a reference solves each tick alongside: the plain loop
         return [run_episode(study, episode) for episode in episodes]
     rows = [episode_row(study, episode) for episode in episodes]
@@ -178,8 +180,8 @@ def run_sweep(
 
     ``workers = 0`` runs the episodes here, one after the other; otherwise on a local Dask
     cluster of ``workers`` processes, or on the cluster at ``scheduler``. ``batch > 1`` advances
-    up to that many episodes of one scenario and chapter network together (:func:`run_episodes`;
-    on a cluster, one task each): the same rows, in less time.
+    up to that many episodes of one scenario and solver together (:func:`run_episodes`; on a
+    cluster, one task each): the same rows, in less time.
 
     Raises
     ------

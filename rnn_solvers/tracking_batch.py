@@ -42,23 +42,20 @@ class TrackingBatch:
     Parameters
     ----------
     solvers :
-        One network per episode, their episodes started (their ``dt`` set), all of one variant,
-        method and step cap.
+        One network per episode, their episodes started, all of one variant, method and step cap.
     form :
         Their compiled form.
     size :
         The state's length ``N = n + m + k``.
+    dt :
+        The control period (s).
     """
 
-    def __init__(self, solvers: Sequence[TrackingRNN], form: ArrayForm, size: int) -> None:
+    def __init__(self, solvers: Sequence[TrackingRNN], form: ArrayForm, size: int, dt: float) -> None:
         first = solvers[0]
-        self.solvers, self.form, self.rk4, self.max_steps = (
-            list(solvers),
-            form,
-            first.method == "rk4",
-            first.max_steps_per_tick,
-        )
-        self.period_eps = np.array([s.dt / s.eps for s in solvers if s.dt is not None])  # dt / eps of each episode
+        self.solvers, self.form = list(solvers), form
+        self.rk4, self.max_steps = first.method == "rk4", first.max_steps_per_tick
+        self.period_eps = np.array([dt / s.eps for s in solvers])  # each episode's dt / eps
         self.xi = np.zeros((len(solvers), size))
         self.outcome = np.zeros(len(solvers), dtype=np.int64)
         self._buffers = (np.empty((size, size)), np.empty((size, size)), *(np.empty(size) for _ in range(3)))
@@ -78,7 +75,7 @@ class TrackingBatch:
             return None
         for solver in tracking:
             solver.start_episode(dt)
-        return cls(tracking, form, size)
+        return cls(tracking, form, size, dt)
 
     @staticmethod
     def takes(solver: Solver) -> TypeGuard[TrackingRNN]:

@@ -23,6 +23,7 @@ from qpbench.problems.scaling import loop_scenario
 from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.problems.study import study_from_dict
 from qpbench.problems.sweep import run_sweep, summarize_sweep, summary_view
+from qpbench.result import SolveStatus
 from qpbench.rnn import TrackingRNN
 from qpbench.tolerances import PROFILES
 
@@ -230,3 +231,28 @@ def test_a_bad_batch_size_is_one_error_line(tmp_path, capsys, value):
     assert error.startswith("qpbench sweep: error: argument --batch: expected a positive integer, got")
     assert value in error
     assert not list(tmp_path.iterdir())
+
+
+def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    """On a cluster a batch is one task: its worker's death is a ``crashed`` row for each of its
+    episodes (Dask's report, :meth:`DaskExecutor.map`, stood in for here); the other tasks' rows stay."""
+
+    class DiesOnFirstTask:
+        def __init__(self, workers, scheduler):
+            pass
+
+        def map(self, function, tasks):
+            for i, (key, args, limit) in enumerate(tasks):
+                assert limit >= 2 * 120.0 or len(args[1]) == 1  # a batch's limit: its episodes' together
+                if i == 0:
+                    yield key, None, SolveStatus.CRASHED, "the worker died"
+                else:
+                    yield key, function(*args), SolveStatus.SOLVED, ""
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr("qpbench.problems.sweep.DaskExecutor", DiesOnFirstTask)
+    frame = run_sweep(study(solvers=["network"]), tmp_path, workers=2, progress=False, batch=2)
+    assert list(frame["status"]) == ["crashed", "crashed", "done"]
+    assert list(frame["reason"].iloc[:2]) == ["the worker died"] * 2 and frame["batch"].iloc[2] == 1
