@@ -17,11 +17,14 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import qpsolvers
 from numba import njit
 
+from qpbench.qp import QP
 from qpbench.validation import MAX_MAGNITUDE
 
 from .ch4_tick import Ch4TickEngine, ch4_measures, compute_frame_kinematics, fill_ch4_arrays
+from .tick_engine import arrays_match
 
 
 @njit(cache=True)
@@ -107,11 +110,10 @@ class Ch4BatchTick:
         self.plain &= np.abs(h).max(axis=1) <= MAX_MAGNITUDE
         self._filled = tick + 1
 
-    def matches(self, e: int, qp) -> bool:
+    def matches(self, e: int, qp: QP) -> bool:
         """Whether episode ``e``'s arrays, as last written, are ``qp``'s, bit for bit (the first tick's check)."""
         P, q, A, b, G, h, lb, ub = (array[e] for array in self.problem)
-        mine = {"P": P, "q": q, "A": A, "b": b, "G": G, "h": h, "lb": lb, "ub": ub}
-        return all(np.array_equal(value, getattr(qp, name)) for name, value in mine.items())
+        return arrays_match(qpsolvers.Problem(P, q, G, h, A, b, lb, ub), qp)
 
     def measures(self, e: int) -> dict[str, np.ndarray]:
         """Episode ``e``'s measures over the ticks filled, as its engine's

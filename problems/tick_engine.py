@@ -63,7 +63,12 @@ class TickEngine(ABC):
 
     def matches(self, qp: QP) -> bool:
         """Whether the arrays written are ``qp``'s, bit for bit (the first tick's check)."""
-        p = self.problem
-        return all(
-            np.array_equal(getattr(p, name), getattr(qp, name)) for name in ("P", "q", "G", "h", "A", "b", "lb", "ub")
-        )
+        return arrays_match(self.problem, qp)
+
+
+def arrays_match(problem, qp: QP) -> bool:
+    """Whether ``problem``'s ``P, q, G, h, A, b, lb, ub`` (attributes, as a :class:`qpsolvers.Problem`
+    has them) are ``qp``'s, bit for bit."""
+    return all(
+        np.array_equal(getattr(problem, name), getattr(qp, name)) for name in ("P", "q", "G", "h", "A", "b", "lb", "ub")
+    )
