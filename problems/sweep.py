@@ -53,6 +53,8 @@ EPISODE_KEY = ("study", "episode", "solver", "fingerprint", "solver_version")
 #: :data:`MIN_EPISODE_LIMIT` (a loop 100 times slower than real time is not worth waiting for).
 LIMIT_PER_SIMULATED_SECOND = 100.0
 MIN_EPISODE_LIMIT = 120.0
+#: Ticks of the untimed warm-up a process runs the first time it meets a scenario and solver.
+WARM_UP_TICKS = 5
 #: Episode statuses: finished (whatever its metrics say), raised, overran, lost its worker.
 DONE, ERROR = "done", "error"
 
@@ -65,6 +67,7 @@ def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
         scenario = scenario_at(episode.scenario, episode.params, study.duration)
         solver = loop_solver(row["solver_run"], scenario)
         reference = get_solver(study.reference) if study.reference else None
+        warm_up(episode.scenario, row["solver_run"], study.profile)
         start = time.perf_counter()
         trajectory = simulate(scenario, solver, get_profile(study.profile), reference=reference)
         return _finished(study, row, scenario, trajectory, time.perf_counter() - start, 1)
@@ -85,6 +88,7 @@ def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
     try:
         built = [scenario_at(e.scenario, e.params, study.duration) for e in episodes]
         solvers = [loop_solver(row["solver_run"], scenario) for row, scenario in zip(rows, built)]
+        warm_up(episodes[0].scenario, rows[0]["solver_run"], study.profile)
         trajectories, seconds = simulate_batch(built, solvers, get_profile(study.profile))
         scenarios = built
     except Exception:  # noqa: BLE001 - each episode alone then says what went wrong with it
@@ -102,6 +106,19 @@ def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
         except Exception as error:  # noqa: BLE001 - as in run_episode
             done.append(_failed(row, error))
     return done
+
+
+@functools.cache
+def warm_up(scenario: str, solver: str, profile: str) -> None:
+    """A few ticks of ``scenario`` with ``solver`` in the loop, untimed, the first time this process
+    meets the pair (a worker's first task): imports, numba's cache loads and first calls then stay
+    out of the episodes' wall times (a worker's first episode took up to 12x the median). What goes
+    wrong here is the episode's to report, not the warm-up's."""
+    try:
+        short = scenario_at(scenario, {}, WARM_UP_TICKS * scenario_at(scenario, {}).dt)
+        simulate(short, loop_solver(solver, short), get_profile(profile))
+    except Exception:  # noqa: BLE001 - the episode itself runs next and says what is wrong
+        log.debug("warm-up of %s with %s failed", scenario, solver, exc_info=True)
 
 
 def _finished(study: Study, row: dict[str, Any], scenario, trajectory, seconds: float, batch: int) -> dict[str, Any]:

@@ -115,6 +115,23 @@ def test_an_episode_that_raises_is_an_error_row_and_the_sweep_goes_on(tmp_path):
     assert summary.loc[0, "finished"] == 1 and summary.loc[0, "successes"] == 1
 
 
+def test_a_process_warms_up_once_per_scenario_and_solver_before_it_times_an_episode(tmp_path, monkeypatch):
+    from qpbench.problems import sweep
+
+    sweep.warm_up.cache_clear()
+    ticks, simulate = [], sweep.simulate
+
+    def counted(scenario, *args, **kwargs):
+        ticks.append(round(scenario.duration / scenario.dt))
+        return simulate(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(sweep, "simulate", counted)
+    run_sweep(study_from_dict(tiny()), tmp_path / "a", progress=False)
+    run_sweep(study_from_dict(tiny(name="again")), tmp_path / "b", progress=False)
+    assert ticks == [sweep.WARM_UP_TICKS, 50, 50, 50, 50]
+    assert sweep.warm_up("ch4-single-obstacle", "no-such-solver", "mid") is None  # the episode says what is wrong
+
+
 @pytest.mark.parametrize("batch", [1, 2], ids=["alone", "batched"])
 def test_a_sweep_on_a_two_worker_cluster_gives_the_serial_metrics(tmp_path, batch):
     """With ``batch = 2`` a task is two episodes advanced together (one that leaves the batch, alone)."""
