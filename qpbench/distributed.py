@@ -3,7 +3,8 @@
 One task per (solver, problem): every profile of the problem asked of that solver, each timed
 as :func:`~qpbench.execution.time_solve` times it (a warm-up, then the repeats), in a worker
 process that runs one task at a time with one BLAS/OpenMP thread and a quiet event loop
-(:data:`DASK_CONFIG`), so that a time measured on a cluster is a time measured alone on a core.
+(:data:`DASK_CONFIG`), on a core of its own on a local cluster (:func:`pin_to_core`), so that a
+time measured on a cluster is a time measured alone on a core.
 The results come back to this process, which certifies them and writes the journal as for any
 other executor; a resumed run works the same whichever executor ran the tasks.
 
@@ -49,7 +50,8 @@ SINGLE_THREAD = {
 #: loop wakes it takes the GIL from the task. Dask's defaults wake it every 10 ms (the statistical
 #: profiler), 20 ms (the tick) and 100 ms (the memory monitor): a 0.5 s chapter-4 episode then took
 #: 1.7x its time in a plain process (36 against 21 ms), a DAQP solve 1.1x. With the profiler off and
-#: the rest once a second, a worker's episode takes the plain process's time (21-24 ms).
+#: the rest once a second, six episodes in one task take the plain process's time (21-24 ms).
+#: Back-to-back tasks on a lone worker took 1.5-1.8x until the worker was pinned to a core.
 DASK_CONFIG = {
     "distributed.scheduler.allowed-failures": 0,
     "distributed.scheduler.worker-saturation": 1.0,
@@ -77,6 +79,40 @@ def solve_problem(
         fields["extras"] = {**fields["extras"], "host": host, "cpu": cpu_model()}
         outcomes.append((fields, times))
     return host, outcomes
+
+
+def local_cores() -> list[int]:
+    """The cores this process may run on (a container's share, not the machine's count)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return sorted(affinity(0)) if affinity else list(range(os.cpu_count() or 1))
+
+
+def pin_to_core(name: object, cores: Sequence[int]) -> set[int] | None:
+    """Pin this worker process, every thread of it, to one core of ``cores``: the ``name``-th (a
+    local cluster names its workers 0, 1, ...); the cores it now runs on, or None where the
+    platform cannot pin (not Linux) or the name is no number."""
+    if not isinstance(name, int) or not hasattr(os, "sched_setaffinity") or not os.path.isdir("/proc/self/task"):
+        return None
+    core = {cores[name % len(cores)]}
+    for thread in os.listdir("/proc/self/task"):  # threads started later inherit their starter's cores
+        try:
+            os.sched_setaffinity(int(thread), core)
+        except OSError:  # a thread that has just ended
+            pass
+    return os.sched_getaffinity(0)
+
+
+def _pin_plugin(cores: Sequence[int]):
+    """A worker plugin that runs :func:`pin_to_core` on each worker as it starts, restarted ones too."""
+    from distributed import WorkerPlugin
+
+    class PinToCore(WorkerPlugin):
+        name = "qpbench-pin-to-core"
+
+        def setup(self, worker) -> None:
+            pin_to_core(worker.name, cores)
+
+    return PinToCore()
 
 
 class DaskExecutor:
@@ -109,6 +145,7 @@ class DaskExecutor:
                 silence_logs=50,  # logging.CRITICAL: a worker killed on purpose is not news
             )
             self.client = Client(self._cluster)
+            self.client.register_plugin(_pin_plugin(local_cores()))  # one worker per core
         log.info("Dask cluster: %s (dashboard %s)", self.client.scheduler.address, self.client.dashboard_link)
 
     @property

@@ -7,7 +7,7 @@ import faulty_solvers as faulty
 import pytest
 
 from qpbench.cli import main
-from qpbench.distributed import DASK_CONFIG, DaskExecutor
+from qpbench.distributed import DASK_CONFIG, DaskExecutor, local_cores, pin_to_core
 from qpbench.environment import cpu_model
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
@@ -95,18 +95,32 @@ class _no_exit:
         return False
 
 
-def _worker_settings() -> dict:
+def _worker_settings() -> tuple[dict, list[int]]:
+    import os
+
     import dask
 
-    return {key: dask.config.get(key) for key in DASK_CONFIG}
+    return {key: dask.config.get(key) for key in DASK_CONFIG}, sorted(os.sched_getaffinity(0))
 
 
-def test_a_worker_runs_with_qpbenchs_quiet_settings():
+def test_a_local_worker_runs_quiet_on_a_core_of_its_own():
     """The settings that keep a worker's event loop from slowing the task it times (the
-    profiler off, the monitors once a second) reach the worker processes themselves."""
-    executor = DaskExecutor(1)
+    profiler off, the monitors once a second) reach the worker processes themselves, and each
+    local worker runs on one core of its own, its task threads too (Linux)."""
+    executor = DaskExecutor(2)
     try:
-        settings = executor.client.submit(_worker_settings, pure=False).result()
+        futures = [executor.client.submit(_worker_settings, pure=False, key=f"settings-{i}") for i in range(4)]
+        answers = executor.client.gather(futures)
+        loops = executor.client.run(lambda: sorted(__import__("os").sched_getaffinity(0)))
     finally:
         executor.close()
-    assert settings == DASK_CONFIG and settings["distributed.worker.profile.enabled"] is False
+    assert all(settings == DASK_CONFIG for settings, _ in answers)
+    assert answers[0][0]["distributed.worker.profile.enabled"] is False
+    cores = local_cores()
+    if len(cores) >= 2:
+        assert sorted(loops.values()) == [[cores[0]], [cores[1]]]  # one core each, not the same one
+        assert {tuple(affinity) for _, affinity in answers} <= {(cores[0],), (cores[1],)}
+
+
+def test_pinning_is_by_worker_name_and_declines_a_name_that_is_no_number():
+    assert pin_to_core("worker-a", [0]) is None
