@@ -112,8 +112,9 @@ def run_episodes(study: Study, episodes: list[Episode]) -> list[dict[str, Any]]:
 def warm_up(scenario: str, solver: str, profile: str) -> None:
     """A few ticks of ``scenario`` with ``solver`` in the loop, untimed, the first time this process
     meets the pair (a worker's first task): imports, numba's cache loads and first calls then stay
-    out of the episodes' wall times (a worker's first episode took up to 12x the median). What goes
-    wrong here is the episode's to report, not the warm-up's."""
+    out of the episodes' wall times (a process's first 1 s DAQP episode took 0.26 s, the next ones
+    0.04; the book network's 2.2x). What goes wrong here is the episode's to report, not the
+    warm-up's."""
     try:
         short = scenario_at(scenario, {}, WARM_UP_TICKS * scenario_at(scenario, {}).dt)
         simulate(short, loop_solver(solver, short), get_profile(profile))
