@@ -256,3 +256,11 @@ def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path
     frame = run_sweep(study(solvers=["network"]), tmp_path, workers=2, progress=False, batch=2)
     assert list(frame["status"]) == ["crashed", "crashed", "done"]
     assert list(frame["reason"].iloc[:2]) == ["the worker died"] * 2 and frame["batch"].iloc[2] == 1
+
+
+def test_a_sweep_with_a_reference_runs_its_episodes_one_by_one(tmp_path):
+    """A reference solver answers every tick beside the one in the loop (the plain loop's job):
+    ``--batch`` then leaves each episode alone, and its rows have the per-tick gap."""
+    frame = run_sweep(study(solvers=["network"], reference="daqp"), tmp_path, progress=False, batch=3)
+    assert (frame["status"] == "done").all() and (frame["batch"] == 1).all()
+    assert frame["gap_to_optimum_max"].notna().all()
