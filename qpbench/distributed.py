@@ -4,9 +4,9 @@ One task per (solver, problem): every profile of the problem asked of that solve
 as :func:`~qpbench.execution.time_solve` times it (a warm-up, then the repeats), in a worker
 process that runs one task at a time with one BLAS/OpenMP thread and a quiet event loop
 (:data:`DASK_CONFIG`), on a core of its own on a local cluster (:func:`pin_to_core`), so that a
-time measured on a cluster is a time measured alone on a core.
-The results come back to this process, which certifies them and writes the journal as for any
-other executor; a resumed run works the same whichever executor ran the tasks.
+time measured on a cluster is a time measured alone on a core. The results come back to this
+process, which certifies them and writes the journal as for any other executor; a resumed run
+works the same whichever executor ran the tasks.
 
 A misbehaving solver costs its own results, as in :class:`~qpbench.execution.IsolatedExecutor`:
 

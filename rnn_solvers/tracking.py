@@ -107,7 +107,7 @@ class TrackingRNN(Solver):
         if network is None:
             result.status, result.reason = SolveStatus.UNSUPPORTED, why
             return result
-        blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
+        blocks = _blocks_of(qp)
         xi = self._initial_state(qp.n, blocks, network.size)
         tau, steps = self._steps(network.linear_rate(), qp.n)
         integration = integrate(network, xi, tau, steps, 0.0, self.method)
@@ -178,7 +178,7 @@ class TrackingRNN(Solver):
         """Whether the ticks after a first one on ``qp`` can run on their arrays alone: a compiled
         form whose blocks ``qp`` has (one equality block, one inequality block, named as the form's)."""
         form = self.compiled_form()
-        blocks = [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
+        blocks = _blocks_of(qp)
         return form is not None and _laid_out_as(blocks, qp.n_eq, qp.n_ineq, form.blocks)
 
     def tick_with_eigenvalues(self, form, buffers: tuple, arrays: tuple, xi: np.ndarray, rk4: bool) -> int:
@@ -195,6 +195,11 @@ class TrackingRNN(Solver):
         (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W) if form.has_W else no_W()
         outcome, _, _ = kernels.run_loop(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, form.has_W, xi, tau, steps, 0.0, rk4)
         return int(outcome)
+
+
+def _blocks_of(qp: QP) -> Blocks:
+    """``qp``'s blocks after ``x`` as a state carries them: ``((kind, name), rows)``, equalities first."""
+    return [((block.kind, block.name), block.size) for block in qp.eq_blocks + qp.ineq_blocks]
 
 
 def _laid_out_as(blocks: Blocks, m: int, k: int, names: tuple[str, ...] | None) -> bool:

@@ -22,7 +22,7 @@ from qpbench.problems.robots.chain import chain
 from qpbench.problems.scaling import loop_scenario
 from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.problems.study import study_from_dict
-from qpbench.problems.sweep import run_sweep, summarize_sweep, summary_view
+from qpbench.problems.sweep import MIN_EPISODE_LIMIT, run_sweep, summarize_sweep, summary_view
 from qpbench.result import SolveStatus
 from qpbench.rnn import TrackingRNN
 from qpbench.tolerances import PROFILES
@@ -243,7 +243,7 @@ def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path
 
         def map(self, function, tasks):
             for i, (key, args, limit) in enumerate(tasks):
-                assert limit >= 2 * 120.0 or len(args[1]) == 1  # a batch's limit: its episodes' together
+                assert limit == len(args[1]) * MIN_EPISODE_LIMIT  # a batch's limit: its episodes' together
                 if i == 0:
                     yield key, None, SolveStatus.CRASHED, "the worker died"
                 else:

@@ -117,9 +117,9 @@ def test_a_local_worker_runs_quiet_on_a_core_of_its_own():
     assert all(settings == DASK_CONFIG for settings, _ in answers)
     assert answers[0][0]["distributed.worker.profile.enabled"] is False
     cores = local_cores()
-    if len(cores) >= 2:
-        assert sorted(loops.values()) == [[cores[0]], [cores[1]]]  # one core each, not the same one
-        assert {tuple(affinity) for _, affinity in answers} <= {(cores[0],), (cores[1],)}
+    mine = [[cores[i % len(cores)]] for i in range(2)]  # worker i on core i (of as many as there are)
+    assert sorted(loops.values()) == sorted(mine)
+    assert {tuple(affinity) for _, affinity in answers} <= {tuple(core) for core in mine}
 
 
 def test_pinning_is_by_worker_name_and_declines_a_name_that_is_no_number():
