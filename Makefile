@@ -1,19 +1,26 @@
 # Two entry points: `make run` (default suite, then its report) and `make test`.
-# Both create or reuse a local virtual environment in .venv and install qpbench into it.
+# Both create or reuse a local virtual environment in .venv and install qpbench into it, with
+# the exact versions the tests pass with (requirements/constraints.txt, written by `make lock`).
 PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= results/default
 REPORT ?= results/report
 STUDIES ?= results/studies
+LOCK := requirements/constraints.txt
+LATEST ?= .venv-latest
 
-.PHONY: run test studies clean
+.PHONY: run test test-latest lock studies clean
 
-$(BIN)/.installed: pyproject.toml
+define need_python
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python >= 3.11 needed; set PYTHON=...)"; exit 1; }
+endef
+
+$(BIN)/.installed: pyproject.toml $(LOCK)
+	$(need_python)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet -c $(LOCK) -e ".[test]"
 	@touch $@
 
 # The experiments write their artefacts into $(OUT); the report reads them (and runs nothing).
@@ -32,5 +39,27 @@ studies: $(BIN)/.installed
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -n 2
 
+# The tests on the newest versions that pyproject.toml allows, in a venv of their own.
+test-latest:
+	$(need_python)
+	rm -rf $(LATEST)
+	$(PYTHON) -m venv $(LATEST)
+	$(LATEST)/bin/python -m pip install --quiet --upgrade pip
+	$(LATEST)/bin/python -m pip install --quiet --upgrade -e ".[test]"
+	$(LATEST)/bin/python -m pip freeze --exclude-editable
+	$(LATEST)/bin/python -m pytest -q -n 2
+
+# Refresh the lock: the newest allowed versions, resolved in a scratch venv (then run `make test`).
+lock:
+	$(need_python)
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e ".[test]"
+	{ echo "# The exact versions the tests pass with (Python 3.11, Linux x86-64), installed by \`make run\` and \`make test\`"; \
+	  echo "# as pip constraints. Written by \`make lock\` (newest versions the bounds in pyproject.toml allow); do not edit."; \
+	  .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v "^pip==" | sort -f; } > $(LOCK)
+	rm -rf .venv-lock
+
 clean:
-	rm -rf $(VENV) results .pytest_cache
+	rm -rf $(VENV) $(LATEST) .venv-lock results .pytest_cache

@@ -178,9 +178,7 @@ def compute_certificate(
         If a candidate vector has the wrong shape (the field names the vector).
     """
     x = as_vector(x, "x", qp.n)
-    y = _dual(y, "y", qp.n_eq)
-    z = _dual(z, "z", qp.n_ineq)
-    z_box = _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
+    y, z, z_box = absent_as_empty(qp, y, z, z_box)
     has_duals = y is not None and z is not None and z_box is not None
     P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
     eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = compute_kkt_terms(
@@ -248,6 +246,18 @@ def compute_certificate(
         primal_distance=primal_distance,
         objective_gap=objective_gap,
     )
+
+
+def absent_as_empty(
+    qp: QP, y: np.ndarray | None, z: np.ndarray | None, z_box: np.ndarray | None
+) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """``(y, z, z_box)`` in qpbench's one convention for multipliers.
+
+    The multipliers of a block the QP does not have (no equalities, no inequalities, no box)
+    are an empty array, whatever a solver returned for them; ``None`` means only "not
+    returned" (a primal-only answer), for a block the QP has.
+    """
+    return _dual(y, "y", qp.n_eq), _dual(z, "z", qp.n_ineq), _dual(z_box, "z_box", qp.n if qp.lb is not None else 0)
 
 
 def _dual(v: np.ndarray | None, name: str, size: int) -> np.ndarray | None:

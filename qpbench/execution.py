@@ -4,8 +4,9 @@ A solver that qpbench times is someone else's code: it may raise, return garbage
 abort, segfault or exit. :class:`IsolatedExecutor` runs each timed solve (warm-up and repeats,
 :func:`time_solve`) in a worker process of a `loky <https://loky.readthedocs.io>`_ executor, so
 
-- a hang or a busy loop past the hard limit (``(1 + repeats) * time_limit + GRACE`` seconds)
-  becomes a ``timeout`` result, the worker is killed and replaced;
+- a hang or a busy loop past the hard limit (``(1 + repeats) * time_limit + GRACE`` seconds,
+  counted once the worker has started: its start gets ``STARTUP_LIMIT``) becomes a
+  ``timeout`` result, the worker is killed and replaced;
 - a crash (signal, ``os._exit``, ``sys.exit``) becomes a ``crashed`` result with the signal or
   exit code, and the next solve gets a fresh worker;
 - times are measured inside the worker, exactly as in this process.
@@ -33,6 +34,11 @@ from .tolerances import Profile
 
 #: Seconds a worker gets beyond the time limits of its solves before it is killed.
 GRACE = 2.0
+#: Seconds a new worker gets to start (spawn, imports, the solver unpickled) before its first
+#: item's clock starts: on a busy machine a start took longer than a short item's hard limit.
+STARTUP_LIMIT = 120.0
+#: What a worker sends when its batch starts (before the first solve).
+_READY = "ready"
 #: Key of :attr:`SolveResult.extras` that holds what the solver printed (banners, logs).
 OUTPUT_KEY = "solver_output"
 
@@ -136,7 +142,9 @@ class InProcessExecutor:
 
 
 def _worker_batch(solver: Solver, items: list[Item], repeats: int, queue) -> None:
-    """In the worker: time each item and send its result's fields (not the problem) as soon as it is done."""
+    """In the worker: say it is ready, then time each item and send its result's fields (not the
+    problem) as soon as it is done."""
+    queue.put(_READY)
     for index, (qp, profile) in enumerate(items):
         result, times = time_solve(solver, qp, profile, repeats)
         queue.put((index, {k: v for k, v in result.__dict__.items() if k != "problem"}, times))
@@ -185,11 +193,12 @@ class IsolatedExecutor:
         while done < len(items):
             executor, queue = self._start()
             future = executor.submit(_worker_batch, solver, items[done:], repeats, queue)
+            started = _next_result(queue, future, STARTUP_LIMIT)  # the items' clocks start once it runs
             while done < len(items):
                 qp, profile = items[done]
                 limit = (1 + max(repeats, 1)) * profile.time_limit + GRACE
                 start = time.perf_counter()
-                outcome = _next_result(queue, future, limit)
+                outcome = _next_result(queue, future, limit) if started == _READY else started
                 elapsed = time.perf_counter() - start
                 if isinstance(outcome, tuple):
                     _, fields, times = outcome
@@ -200,7 +209,9 @@ class IsolatedExecutor:
                     self._kill()
                     status, reason = (
                         SolveStatus.TIMEOUT,
-                        f"no answer within the hard limit of {limit:.3g} s: worker killed",
+                        f"no answer within the hard limit of {limit:.3g} s: worker killed"
+                        if started == _READY
+                        else f"the worker did not start within {STARTUP_LIMIT:g} s: worker killed",
                     )
                 elif isinstance(outcome, BrokenProcessPool):
                     self._kill()

@@ -34,7 +34,7 @@ import numpy as np
 from scipy.linalg import null_space
 
 from .cache import cache_dir, write_atomically
-from .certificate import compute_certificate
+from .certificate import absent_as_empty, compute_certificate
 from .qp import QP
 from .solvers import get_solver, reference_backends
 from .solvers.qpsolvers_backend import FAMILIES
@@ -43,7 +43,7 @@ from .tolerances import CHECKS, PROFILES
 #: Solvers tried for the reference, in order (exact active-set first, then one of each family).
 REFERENCE_SOLVERS = ("daqp", "proxqp", "clarabel", "piqp", "quadprog", "osqp")
 #: Changes whenever the way a reference is obtained changes (part of the cache key).
-REFERENCE_VERSION = 3
+REFERENCE_VERSION = 4
 
 _MEMORY: dict[str, Reference] = {}
 
@@ -55,8 +55,9 @@ class Reference:
     Attributes
     ----------
     x, y, z, z_box :
-        The reference answer (qpsolvers' dual convention); ``x`` is ``None`` when no solver
-        found a solution (or the QP is not convex).
+        The reference answer (qpsolvers' dual convention; the multipliers of a block the QP
+        does not have are empty arrays, :func:`~qpbench.certificate.absent_as_empty`); ``x`` is
+        ``None`` when no solver found a solution (or the QP is not convex).
     solver :
         Whose answer it is (``daqp``); ``+polish`` when the active-set polish improved it.
     certified :
@@ -202,10 +203,7 @@ def polish(qp: QP, answer: _Answer) -> _Answer | None:
     duals = {"y": np.zeros(qp.n_eq), "z": np.zeros(qp.n_ineq), "z_box": np.zeros(qp.n)}
     for (kind, i), value in zip(kinds, multipliers):
         duals[kind][i] += value
-    y = duals["y"] if qp.A is not None else None
-    z = duals["z"] if qp.G is not None else None
-    z_box = duals["z_box"] if qp.lb is not None else None
-    polished = _certify(qp, answer.solver + "+polish", x, y, z, z_box)
+    polished = _certify(qp, answer.solver + "+polish", x, duals["y"], duals["z"], duals["z_box"])
     return polished if polished.certified and polished.error <= answer.error else None
 
 
@@ -235,6 +233,7 @@ def is_strict_minimum(qp: QP, answer: _Answer) -> bool:
 
 
 def _certify(qp: QP, solver: str, x, y, z, z_box) -> _Answer:
+    y, z, z_box = absent_as_empty(qp, y, z, z_box)  # an absent block's multipliers: empty, never None
     cert = compute_certificate(qp, x, y, z, z_box)
     error = max(cert.primal_residual, cert.dual_residual, cert.duality_gap)
     return _Answer(

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from .exceptions import ProfileNotFound
 
 
@@ -140,4 +142,14 @@ CHECKS: dict[str, float] = {
     "claim_force_error": 0.1,
     # Compiled and pure-NumPy integration of the same network: same trajectory (max-norm).
     "compiled_vs_python": 1e-12,
+    # Two code paths that write the same arrays (a compiled tick against the NumPy builder):
+    # equal up to this many ulps of the array's largest entry (at least 1). Their sums run in
+    # another order and their exp/log/tanh come from another library (LLVM's libm, NumPy's).
+    "two_paths_ulps": 8.0,
 }
+
+
+def rounding_tolerance(expected: object) -> float:
+    """The absolute difference allowed between two code paths' ``expected`` array (``two_paths_ulps``)."""
+    largest = float(np.max(np.abs(expected), initial=1.0))
+    return CHECKS["two_paths_ulps"] * float(np.finfo(float).eps) * largest

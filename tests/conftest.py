@@ -1,9 +1,12 @@
 """Shared fixtures: small QPs, the default suite, the chapter-4 closed loop; the ``qpbench``
-logger as it was before each test."""
+logger as it was before each test; a cache of the test run's own."""
 
 from __future__ import annotations
 
 import logging
+import os
+import shutil
+import tempfile
 
 import numpy as np
 import pytest
@@ -15,6 +18,21 @@ from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
+
+#: The test run's own cache of suites and references (``$QPBENCH_CACHE``), empty at its start and
+#: shared by pytest-xdist's workers (they inherit the variable), so that no result depends on
+#: what an earlier run, another checkout or the user left in ``~/.cache/qpbench``.
+if "QPBENCH_TEST_CACHE" not in os.environ:
+    os.environ["QPBENCH_CACHE"] = os.environ["QPBENCH_TEST_CACHE"] = tempfile.mkdtemp(prefix="qpbench-test-cache-")
+    _OWN_CACHE = os.environ["QPBENCH_CACHE"]
+else:
+    _OWN_CACHE = None
+
+
+def pytest_unconfigure(config):
+    """The process that made the run's cache removes it at the end."""
+    if _OWN_CACHE is not None:
+        shutil.rmtree(_OWN_CACHE, ignore_errors=True)
 
 
 @pytest.fixture(autouse=True)

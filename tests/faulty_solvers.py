@@ -117,3 +117,11 @@ class Chatty(Faulty):
 def fault_problems(problems: list[QP], count: int = 3) -> list[QP]:
     """The first ``count`` of ``problems`` renamed ``fault-0``, ``fault-1``, ...: apart from the suite's rows."""
     return [qp.with_metadata(problem_id=f"fault-{i}") for i, qp in enumerate(problems[:count])]
+
+
+class SlowToStart(Faulty):
+    """Well behaved, but its worker takes 4 s to start (unpickling it sleeps): a busy machine's start."""
+
+    def __setstate__(self, state):
+        time.sleep(4.0)
+        self.__dict__.update(state)

@@ -23,7 +23,7 @@ from qpbench.problems.simulation import loop_solver, simulate
 from qpbench.qp import QP, Constraint, same_layout
 from qpbench.rnn import VARIANTS, TrackingRNN
 from qpbench.solvers import QpsolversSolver, get_solver
-from qpbench.tolerances import PROFILES
+from qpbench.tolerances import PROFILES, rounding_tolerance
 
 
 def plain_loop(scenario, solver, ticks: int) -> tuple[np.ndarray, np.ndarray]:
@@ -112,7 +112,9 @@ ENGINE_SCENARIOS = {
 
 
 @pytest.mark.parametrize("make", ENGINE_SCENARIOS.values(), ids=ENGINE_SCENARIOS.keys())
-def test_the_tick_engine_writes_build_qps_arrays_bit_for_bit(make):
+def test_the_tick_engine_writes_build_qps_arrays_up_to_rounding(make):
+    """The compiled tick and the NumPy builder are two code paths: their arrays agree to a few ulps
+    (sums in another order, another libm's sigmoid), not bit for bit."""
     scenario = make()
     engine = scenario.tick_engine(200)
     rng = np.random.default_rng(0)
@@ -121,9 +123,10 @@ def test_the_tick_engine_writes_build_qps_arrays_bit_for_bit(make):
         t = 0.037 * tick
         engine.fill(tick, theta, t)
         qp = scenario.build_qp({"theta": theta}, t, "x")
-        assert engine.matches(qp), tick
         for name in FIELDS:
-            assert np.array_equal(getattr(engine.problem, name), getattr(qp, name)), (tick, name)
+            got, expected = getattr(engine.problem, name), getattr(qp, name)
+            atol = rounding_tolerance(expected)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=atol, err_msg=f"tick {tick}, {name}")
         assert engine.is_plain()
         expected = scenario.measure({"theta": theta}, t)
         assert list(engine.measures()) == list(expected)

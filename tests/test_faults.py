@@ -112,3 +112,9 @@ def test_the_command_line_run_ends_with_its_results_after_a_segfault(fault_suite
     assert "6 results for 3 problems" in capsys.readouterr().out
     assert main(args) == 0  # resumed: nothing redone, the rows are keyed by the name asked for
     assert "6 results for 3 problems" in capsys.readouterr().out
+
+
+def test_a_workers_start_is_not_charged_to_its_first_solve(fault_suite, tmp_path):
+    """A 4 s start against a hard limit of 3 s a solve (time limit 0.5 s): every solve is on time."""
+    mine = _run(fault_suite, faulty.SlowToStart(), tmp_path)
+    assert list(mine[mine["solver"] == "slowtostart"]["status"]) == ["solved"] * 3

@@ -79,3 +79,33 @@ def test_show_prints_the_reference_and_its_provenance(capsys):
     assert main(["show", "ch4-single-obstacle-t03.000"]) == 0
     out = capsys.readouterr().out
     assert "reference optimum: agreed by two solver families" in out and "x* = [" in out
+
+
+def test_an_absent_blocks_multipliers_are_empty_fresh_from_the_cache_and_in_the_kernel(tmp_path, monkeypatch):
+    """One convention for a block the QP does not have: an empty array, from every reference
+    solver (polished or not), through the cache, into the certificate and its compiled kernel;
+    the certificate takes ``None`` there the same way."""
+    from qpbench import kkt
+    from qpbench.certificate import compute_certificate, kernel_arrays
+
+    monkeypatch.setenv("QPBENCH_CACHE", str(tmp_path))
+    equality_only = QP(np.eye(3), np.array([1.0, -2.0, 0.5]), A=np.array([[1.0, 1.0, 1.0]]), b=np.array([0.3]))
+    inequality_only = QP(np.eye(2), np.array([-1.0, -1.0]), np.array([[1.0, 1.0]]), np.array([1.0]))
+    for qp, absent in ((equality_only, ("z", "z_box")), (inequality_only, ("y", "z_box"))):
+        for solvers in (("daqp",), ("proxqp",), ("clarabel",)):
+            monkeypatch.setattr(reference_module, "_MEMORY", {})
+            fresh = compute_reference(qp, solvers)
+            monkeypatch.setattr(reference_module, "_MEMORY", {})
+            cached = compute_reference(qp, solvers)
+            for reference in (fresh, cached):
+                assert reference.certified, (solvers, reference.status)
+                for name in absent:
+                    assert getattr(reference, name).shape == (0,), (solvers, name)
+            duals = (fresh.y, fresh.z, fresh.z_box)
+            as_none = [None if name in absent else v for name, v in zip(("y", "z", "z_box"), duals)]
+            with_empty, with_none = compute_certificate(qp, fresh.x, *duals), compute_certificate(qp, fresh.x, *as_none)
+            assert with_empty == with_none and with_empty.passes(PROFILES["high"])
+            P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
+            terms = kkt.compute_kkt_terms(P, q, A, b, G, h, lb, ub, fresh.x, *duals, False, True, True, True,
+                                          eq_stops, ineq_stops)  # fmt: skip
+            assert kkt.passes(*terms, False, np.array([1e-9] * 5), 1e-9)
