@@ -31,6 +31,11 @@ REFERENCES = ("daqp", "osqp", "proxqp")
 
 #: The benchmark's tables: title and the file ``qpbench bench rnn --out DIR`` writes each to.
 BENCH_FILES = {
+    "gate": (
+        "The speed gate of `qpbench check --baseline` (max slowdown 1.5) with no change and with the solver "
+        "made 3x slower: runs that passed, the slowdowns measured and the lower ends of their intervals",
+        "bench-gate.csv",
+    ),
     "cold": (
         "Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run)",
         "bench-cold.csv",

@@ -42,8 +42,7 @@ def check_solver(
     """Everything ``solver`` (an object, a registered name or ``module:callable``) fails on the problems."""
     solver = get_solver(solver) if isinstance(solver, str) else solver
     problems = list(problems) if problems is not None else suite_problems(suite, chapters)
-    _, findings = run_checks(problems, {solver.name: solver}, get_profile(profile), in_process=True)
-    return findings
+    return run_checks(problems, {solver.name: solver}, get_profile(profile), in_process=True).findings
 
 
 def assert_certified(

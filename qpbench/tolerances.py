@@ -149,7 +149,7 @@ CHECKS: dict[str, float] = {
 }
 
 
-def rounding_tolerance(expected: object) -> float:
+def rounding_tolerance(expected: np.ndarray) -> float:
     """The absolute difference allowed between two code paths' ``expected`` array (``two_paths_ulps``)."""
     largest = float(np.max(np.abs(expected), initial=1.0))
     return CHECKS["two_paths_ulps"] * float(np.finfo(float).eps) * largest

@@ -39,11 +39,13 @@ def test_baseline_saved_then_checked_and_a_worse_time_ratio_fails(tmp_path, caps
     baseline = json.loads(path.read_text())
     assert baseline["anchor"] == "daqp" and baseline["solvers"][GOOD]["time_ratio"] > 0
     assert main(["check", "--solver", GOOD, "--baseline", str(path), "--max-slowdown", "100", *CHAPTER]) == 0
-    baseline["solvers"][GOOD]["time_ratio"] /= 1000.0  # as if the baseline had been 1000 x faster
+    ratios = baseline["solvers"][GOOD]["ratios"]
+    baseline["solvers"][GOOD]["ratios"] = {p: r / 1000.0 for p, r in ratios.items()}  # as if 1000 x faster then
     path.write_text(json.dumps(baseline))
     capsys.readouterr()
     assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER]) == 1
-    assert "time ratio to daqp" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "time ratio to daqp" in out and f"{len(ratios)} problems" in out
 
 
 def test_a_malformed_baseline_is_an_error(tmp_path, capsys):
@@ -93,7 +95,8 @@ def test_the_anchor_added_for_a_baseline_is_timed_not_checked(tmp_path):
 
     problems = suite_problems(chapters=(6,))  # where DAQP itself fails certificates
     baseline = {"anchor": "daqp", "solvers": {}}
-    rows, findings = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
+    outcome = run_checks(problems, {"my-piqp": get_solver(GOOD)}, PROFILES["mid"], baseline=baseline)
+    rows, findings = outcome.rows, outcome.findings
     assert (rows["solver"] == "daqp").sum() == len(problems)  # timed beside the checked solver
     assert all(f.solver != "daqp" for f in findings)
 
@@ -117,6 +120,7 @@ def test_unsupported_is_not_a_failure(default_suite):
 
     problems = [qp for qp in default_suite if qp.metadata.chapter == 2][:2]
     problems += [qp for qp in default_suite if qp.metadata.chapter == 4][:2]
-    rows, findings = run_checks(problems, {"rnn-ch4-printed": get_solver("rnn-ch4-printed")}, PROFILES["mid"])
+    outcome = run_checks(problems, {"rnn-ch4-printed": get_solver("rnn-ch4-printed")}, PROFILES["mid"])
+    rows, findings = outcome.rows, outcome.findings
     assert (rows["status"] == "unsupported").sum() == 2
     assert findings == []

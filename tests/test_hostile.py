@@ -148,7 +148,15 @@ def test_a_module_that_raises_on_import_is_one_error(tmp_path, monkeypatch, caps
     [
         (b"\xff\xfe\x00binary", "not a readable text file"),
         (b'{"anchor": "daqp", "solvers": []}', "'solvers' an object"),
-        (b'{"anchor": "daqp", "solvers": {"x": {"time_ratio": "fast"}}}', "time_ratio must be a positive number"),
+        (
+            b'{"qpbench_baseline": 2, "anchor": "daqp", "solvers": {"x": {"ratios": {"p": "fast"}}}}',
+            "solvers.x.ratios must map problems to positive numbers",
+        ),
+        (b'{"qpbench_baseline": 1, "anchor": "daqp", "solvers": {}}', "format 1, expected 2: save it again"),
+        (b'{"anchor": "sys:exit", "solvers": {}}', "anchor 'sys:exit' is not a registered solver"),
+        (b'{"anchor": "builtins:breakpoint", "solvers": {}}', "is not a registered solver"),
+        (b"[" * 100_000 + b"]" * 100_000, "not valid JSON"),
+        (b'{"anchor": "daqp", "solvers": {}, "x": ' + b"9" * 5000 + b"}", "not valid JSON"),
     ],
 )
 def test_malformed_baselines_are_one_error(tmp_path, capsys, content, text):

@@ -58,7 +58,8 @@ def test_a_non_convex_qp_is_never_certified_nor_a_reference_and_refusing_it_is_n
     reference = compute_reference(qp)
     assert reference.x is None and not reference.certified and "not convex" in reference.status
     solvers = {name: get_solver(name) for name in ("daqp", "proxqp", "clarabel", "rnn-generic")}
-    rows, findings = run_checks([qp], solvers, MID)
+    outcome = run_checks([qp], solvers, MID)
+    rows, findings = outcome.rows, outcome.findings
     assert not rows["certified"].any()
     assert (rows.loc[rows["status"] == "solved", "failed_fields"].str.contains("convexity")).all()
     assert findings == []  # DAQP refusing it is right; the others' KKT points are not judged optimal

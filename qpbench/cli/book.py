@@ -103,6 +103,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return _bench_sweep(args)
     if args.what == "scaling":
         return _bench_scaling(args)
+    if args.what == "gate":
+        return _bench_gate(args)
     problems = load_problems(args.suite or "default")[0]
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
     tables = {
@@ -141,6 +143,31 @@ def _bench_scaling(args: argparse.Namespace) -> int:
         write_frame(times, Path(args.out) / BENCH_FILES["scaling-times"][1])
     print(f"{title}:\n")
     print(terminal_table(fits, full=full))
+    return 0
+
+
+def _bench_gate(args: argparse.Namespace) -> int:
+    """``qpbench bench gate``: unchanged and slowed solvers through ``check --baseline``, ``--runs`` times each."""
+    from pathlib import Path
+
+    from ..problems.bench_gate import bench_gate, summarise_gate
+    from ..problems.benchmark import BENCH_FILES
+    from ..results import write_frame
+    from ..summary import terminal_table
+    from ..tolerances import get_profile
+
+    chapter = 4
+    problems = [qp for qp in load_problems(args.suite or "default")[0] if qp.metadata.chapter == chapter]
+    solver = (args.solver or ["rnn-generic-anderson"])[0]
+    runs = bench_gate(
+        problems, solver, get_profile("mid"), args.suite or "default", [chapter], runs=args.runs,
+        load=not args.no_load, progress=not args.no_progress,
+    )  # fmt: skip
+    title, name = BENCH_FILES["gate"]
+    full = str(write_frame(runs, Path(args.out) / name)) if args.out else ""
+    load = "another process keeping one core busy" if not args.no_load else "no other load"
+    print(f"{title} ({solver}, chapter {chapter}, {len(problems)} problems, {load}):\n")
+    print(terminal_table(summarise_gate(runs), full=full))
     return 0
 
 
@@ -360,14 +387,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "what",
-        choices=("rnn", "sweep", "scaling"),
+        choices=("rnn", "sweep", "scaling", "gate"),
         help="rnn: neural solvers against DAQP; sweep: a sweep on 1 and 2 Dask workers; scaling: cost growth in n "
-        "and rows (suite scaling)",
+        "and rows (suite scaling); gate: `check --baseline` unchanged and with the solver 3x slower, --runs times",
     )
     p.add_argument(
         "--solver",
         action="append",
-        help="`bench scaling`: solver (repeat; default: every reference solver, rnn-generic and rnn-lvi)",
+        help="`bench scaling`: solver (repeat; default: every reference solver, rnn-generic and rnn-lvi); "
+        "`bench gate`: the solver gated (default rnn-generic-anderson)",
     )
     p.add_argument(
         "--suite", help="suite name or directory of .npz files (default: default; scaling for `bench scaling`)"
@@ -379,4 +407,6 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="simulated time of each closed loop (s; default: each scenario's full duration, 0.5 s for sweep)",
     )
     p.add_argument("--episodes", type=positive_int, default=16, help="episodes of `bench sweep` per engine")
+    p.add_argument("--runs", type=positive_int, default=20, help="`bench gate`: check runs per change")
+    p.add_argument("--no-load", action="store_true", help="`bench gate`: no busy process beside the checks")
     p.add_argument("--out", type=writable_dir, help="directory for the tables (bench-*.csv), which the report shows")

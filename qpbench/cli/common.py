@@ -181,6 +181,22 @@ def _integer_at_least(minimum: int, name: str) -> Callable[[str], int]:
 
 #: An integer >= 1 (argparse type).
 positive_int = _integer_at_least(1, "a positive integer")
+
+
+def bounded_int(minimum: int, maximum: int, name: str) -> Callable[[str], int]:
+    """An argparse type: an integer from ``minimum`` to ``maximum``, refused with ``expected NAME``."""
+    at_least = _integer_at_least(minimum, name)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if value > maximum:
+            raise argparse.ArgumentTypeError(f"expected {name}, got {text}")
+        return value
+
+    parse.__name__ = name.replace(" ", "_")
+    return parse
+
+
 #: An integer >= 0 (argparse type).
 nonnegative_int = _integer_at_least(0, "an integer >= 0")
 

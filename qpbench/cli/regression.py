@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import sys
+import logging
 
 from ..defaults import ANCHOR, MAX_SLOWDOWN
 from .common import (
@@ -13,32 +13,49 @@ from .common import (
     add_profile_option,
     add_repeats_option,
     add_selection_options,
+    bounded_int,
     positive_float,
     profile_from_args,
     selected_problems,
 )
 
+log = logging.getLogger("qpbench")
 
-def _setup(args: argparse.Namespace) -> tuple[list, dict]:
-    """The problems selected and the solvers by the names asked for."""
+EXIT_STATUS = """exit status:
+  0  every check passed
+  1  a regression: an answer not certified (or not the optimum), or slower than the baseline
+  2  bad input (unknown solver, malformed or mismatched baseline, unwritable file): nothing checked"""
+
+
+def _setup(args: argparse.Namespace) -> tuple[list, dict, dict]:
+    """The problems selected, the solvers by the names asked for, and what a baseline measures."""
+    from ..baseline import describe_measurement
     from ..runner import unique
     from ..solvers import default_solvers, get_solver
 
     names = unique(args.solver) if args.solver else tuple(default_solvers())
     solvers = {name: get_solver(name) for name in names}  # unknown names fail here, before any work
-    return selected_problems(args)[0], solvers
+    problems = selected_problems(args)[0]
+    profile = profile_from_args(args, args.profile)
+    measurement = describe_measurement(
+        args.suite, problems, profile, list(solvers), args.chapter, args.problem, args.rounds
+    )
+    return problems, solvers, measurement
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Exit 1 if an answer fails its certificate, an RNN misses the optimum, or a time ratio worsens."""
-    from ..check import check_baseline_matches, load_baseline, run_checks
+    from ..baseline import check_baseline_matches, load_baseline
+    from ..check import run_checks
+    from ..verdicts import describe_outcome, write_json, write_junit
 
-    profile = profile_from_args(args, args.profile)
+    junit, json_file = (_writable(path) if path else None for path in (args.junit, args.json))
     baseline = load_baseline(args.baseline) if args.baseline else None
+    problems, solvers, measurement = _setup(args)
     if baseline is not None:
-        check_baseline_matches(baseline, args.baseline, args.suite, profile, args.chapter, args.problem)
-    problems, solvers = _setup(args)
-    rows, findings = run_checks(
+        check_baseline_matches(baseline, args.baseline, measurement)
+    profile = profile_from_args(args, args.profile)
+    outcome = run_checks(
         problems,
         solvers,
         profile,
@@ -47,46 +64,87 @@ def cmd_check(args: argparse.Namespace) -> int:
         max_slowdown=args.max_slowdown,
         progress=not args.no_progress,
         in_process=args.in_process,
+        rounds=args.rounds,
     )
-    for finding in findings:
+    for finding in outcome.findings:
         print(finding)
-    verdict = f"{len(findings)} failure(s)" if findings else "all passed"
-    answers = rows[rows["solver"].isin(solvers)]
-    skipped = int(((answers["status"] == "unsupported") | ~answers["convex"].astype(bool)).sum())
+    for solver, estimate in outcome.ratios.items():
+        slowdown = outcome.slowdowns.get(solver)
+        against = f"; against the baseline {slowdown} (fails above {args.max_slowdown:g})" if slowdown else ""
+        print(f"speed {solver}: time ratio to {ANCHOR} {estimate}{against}")
+    document = describe_outcome(outcome, list(solvers), profile.name, args.suite)
+    if json_file:
+        write_json(document, json_file)
+    if junit:
+        write_junit(document, junit)
+    verdict = f"{len(outcome.findings)} failure(s)" if outcome.findings else "all passed"
+    skipped = sum(case["verdict"] == "skipped" for case in document["cases"])
     if skipped:
-        verdict += f" ({skipped} of {len(answers)} answers not checked: unsupported or non-convex)"
-    print(
-        f"qpbench check: {len(solvers)} solver(s) x {len(problems)} problems at profile {profile.name}: {verdict}",
-        file=sys.stderr if findings else sys.stdout,
-    )
-    return 1 if findings else 0
+        verdict += f" ({skipped} of {len(document['cases'])} answers not checked: unsupported or non-convex)"
+    print(f"qpbench check: {len(solvers)} solver(s) x {len(problems)} problems at profile {profile.name}: {verdict}")
+    return document["exit_code"]
 
 
 def cmd_baseline_save(args: argparse.Namespace) -> int:
-    """Write the time ratios (to DAQP) and certified counts of this run as a baseline file."""
-    from ..check import collect_rows, make_baseline, save_baseline
+    """Write the paired time ratios (to DAQP) and certified counts of this run as a baseline file."""
+    from ..baseline import ensure_writable, make_baseline, measure_ratios, save_baseline
+    from ..check import check_rows, collect_rows
     from ..solvers import get_solver
 
-    problems, solvers = _setup(args)
+    path = ensure_writable(args.file)  # before any solve: nothing is lost to a bad destination
+    problems, solvers, measurement = _setup(args)
     if ANCHOR not in solvers:
         solvers[ANCHOR] = get_solver(ANCHOR)
     profile = profile_from_args(args, args.profile)
     rows = collect_rows(
         problems, solvers, profile, args.repeats, progress=not args.no_progress, in_process=args.in_process
     )
-    baseline = make_baseline(rows, profile, args.suite, chapters=args.chapter, problem_ids=args.problem)
-    save_baseline(args.file, baseline)
-    print(f"wrote {args.file}: {len(baseline['solvers'])} solvers, profile {profile.name}, anchor {ANCHOR}")
+    against_reference = {name for name, solver in solvers.items() if solver.checked_against_reference}
+    findings = check_rows(rows[rows["solver"] != ANCHOR], profile, against_reference)
+    if findings:
+        for finding in findings:
+            print(finding)
+        failing = sorted({f.solver for f in findings})
+        if not args.allow_failing:
+            print(
+                f"qpbench baseline save: not written: {len(findings)} answer(s) of {', '.join(failing)} are not "
+                "correct; a baseline of a failing solver gates nothing (--allow-failing saves it anyway)"
+            )
+            return 1
+        log.warning("baseline of %s with %d answer(s) that are not correct (--allow-failing)", failing, len(findings))
+    estimates = measure_ratios(rows, problems, solvers, solvers[ANCHOR], profile, args.rounds)
+    save_baseline(path, make_baseline(rows, estimates, measurement))
+    for solver, estimate in estimates.items():
+        print(f"speed {solver}: time ratio to {ANCHOR} {estimate}")
+    print(
+        f"wrote {path}: {len(solvers)} solvers x {len(problems)} problems of suite {args.suite}, "
+        f"profile {profile.name}, anchor {ANCHOR}"
+    )
     return 0
 
 
+def _writable(path: str) -> str:
+    """``path``, checked writable before any solve (:func:`qpbench.baseline.ensure_writable`)."""
+    from ..baseline import ensure_writable
+
+    return str(ensure_writable(path))
+
+
 def _common(p: argparse.ArgumentParser) -> None:
+    from ..speed import SPEED_ROUNDS
+
     add_selection_options(p)
     p.add_argument(
         "--solver", action="append", help="solver name or module:callable (repeat; default: every default solver)"
     )
     add_profile_option(p)
     add_repeats_option(p)
+    p.add_argument(
+        "--rounds",
+        type=bounded_int(1, 1000, "an integer from 1 to 1000"),
+        default=SPEED_ROUNDS,
+        help=f"paired rounds per problem of the speed check (solver and {ANCHOR} in turn)",
+    )
     p.add_argument("--absolute", action="store_true", help=ABSOLUTE_HELP)
     add_execution_options(p)
 
@@ -97,17 +155,20 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         sub,
         "check",
         "fail (exit 1) when an answer is not certified or a time ratio worsens",
-        "qpbench check --solver daqp --chapter 4 --baseline baseline.json",
+        "qpbench check --solver daqp --chapter 4 --baseline baseline.json --junit check.xml",
         cmd_check,
     )
+    p.epilog = f"{p.epilog}\n\n{EXIT_STATUS}"
     _common(p)
     p.add_argument("--baseline", metavar="FILE", help="baseline from `qpbench baseline save` to compare times to")
     p.add_argument(
         "--max-slowdown",
         type=positive_float,
         default=MAX_SLOWDOWN,
-        help=f"largest accepted growth of a time ratio to {ANCHOR}",
+        help=f"largest accepted growth of a time ratio to {ANCHOR} (failed when the whole interval is above it)",
     )
+    p.add_argument("--junit", metavar="FILE", help="also write the verdicts as JUnit XML (one test case per answer)")
+    p.add_argument("--json", metavar="FILE", help="also write the verdicts, rows and speed as JSON")
 
     p = add_command(
         sub,
@@ -119,3 +180,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("action", choices=("save",))
     p.add_argument("file", help="baseline file to write (JSON)")
     _common(p)
+    p.add_argument(
+        "--allow-failing",
+        action="store_true",
+        help="save even when a solver has answers that are not correct (they are listed)",
+    )
