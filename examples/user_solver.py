@@ -6,7 +6,8 @@ Run it from the command line as ``module:callable``::
     qpbench run --solver examples.user_solver:PiqpViaQpsolvers --profile mid
 
 or from Python (``qpbench.testing.assert_certified(PiqpViaQpsolvers())``). The certificate
-needs the duals in qpsolvers' convention (``P x + q + A^T y + G^T z + z_box = 0``).
+takes the duals in qpsolvers' convention (``P x + q + A^T y + G^T z + z_box = 0``); a solver
+that returns ``x`` alone (:class:`PrimalOnly`) gets the multipliers that best certify it.
 :class:`Sloppy` is the same solver with its answer nudged by 1e-3 rad/s, which ``qpbench check``
 must catch.
 """
@@ -69,3 +70,16 @@ class Sloppy(PiqpViaQpsolvers):
     def perturb(self, x: np.ndarray) -> np.ndarray:
         """Nudge every component by 1e-3."""
         return x + 1e-3
+
+
+class PrimalOnly(PiqpViaQpsolvers):
+    """A solver that returns ``x`` alone, as many published networks do: qpbench recovers the
+    multipliers that best certify ``x`` (:mod:`qpbench.duals`), and its rows say ``duals = recovered``."""
+
+    name = "primal-only-piqp"
+
+    def solve(self, qp: QP, profile: Profile) -> SolveResult:
+        """PIQP's answer without its multipliers."""
+        result = super().solve(qp, profile)
+        result.y = result.z = result.z_box = None
+        return result

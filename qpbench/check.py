@@ -26,6 +26,9 @@ from .solvers import Solver, get_solver
 from .speed import SPEED_ROUNDS, RatioEstimate
 from .tolerances import Profile
 
+#: The certificate's fields that need multipliers.
+DUAL_FIELDS = ("dual_residual", "dual_infeasibility", "complementarity", "duality_gap")
+
 __all__ = ["CheckOutcome", "Finding", "check_rows", "collect_rows", "run_checks"]
 
 
@@ -126,7 +129,13 @@ def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]
         if row["status"] == "unsupported" or not row.get("convex", True):
             continue
         if row["status"] == "solved":
-            for field, value, limit in json.loads(row.get("violations") or "[]"):
+            violations = json.loads(row.get("violations") or "[]")
+            if row.get("duals") == "none":  # the dual fields are NaN: say why once
+                violations = [v for v in violations if v[0] not in DUAL_FIELDS]
+                findings.append(
+                    Finding(solver, problem, "duals", "no duals returned", "y, z, z_box for the certificate")
+                )
+            for field, value, limit in violations:
                 findings.append(Finding(solver, problem, field, _number(value), _number(limit)))
             if solver in against_reference and row["reference_certified"]:
                 findings += _optimum_findings(row, profile)
