@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from .certificate import Certificate, absent_as_empty, compute_certificate
 from .qp import QP
 
 
@@ -33,7 +34,10 @@ def recover_duals(qp: QP, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     if x.shape != (qp.n,) or not np.all(np.isfinite(x)):
         return None
     n, eye = qp.n, np.eye(qp.n)
-    columns, lower, upper, weights = [], [], [], []  # one multiplier a column, its bounds and slack
+    columns: list[np.ndarray] = []  # one multiplier a column, with its bounds and its slack
+    lower: list[float] = []
+    upper: list[float] = []
+    weights: list[float] = []
 
     def add(matrix: np.ndarray, low: float, high: float, slack: np.ndarray) -> None:
         columns.append(matrix)
@@ -61,3 +65,38 @@ def recover_duals(qp: QP, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     z_box[finite_lower] += w[: len(finite_lower)]
     z_box[finite_upper] += w[len(finite_lower) :]
     return y, z, z_box
+
+
+Duals = tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]
+
+
+def choose_duals(qp: QP, x: np.ndarray, y, z, z_box) -> tuple[Duals, str]:
+    """The multipliers to certify ``x`` with, and where they come from.
+
+    ``returned`` (all given), ``recovered`` (some block's missing: :func:`recover_duals` finds
+    all of them anew) or ``none`` (no finite ``x`` to recover them for: the certificate's dual
+    fields are then NaN). An absent block's multipliers are empty arrays either way.
+    """
+    duals: Duals = absent_as_empty(qp, y, z, z_box)
+    if all(v is not None for v in duals):
+        return duals, "returned"
+    recovered = recover_duals(qp, x)
+    return (recovered, "recovered") if recovered is not None else (duals, "none")
+
+
+def certify(
+    qp: QP,
+    x: np.ndarray,
+    y: np.ndarray | None = None,
+    z: np.ndarray | None = None,
+    z_box: np.ndarray | None = None,
+    x_ref: np.ndarray | None = None,
+) -> Certificate:
+    """The certificate of the answer ``x`` to ``qp``, with its multipliers where given.
+
+    Where a block's multipliers are missing (a primal-only answer), all of them are replaced
+    by those that best certify ``x`` (:func:`choose_duals`). Judge it with
+    :meth:`~qpbench.certificate.Certificate.passes` at a profile (``qpbench.PROFILES["mid"]``).
+    """
+    (y, z, z_box), _ = choose_duals(qp, x, y, z, z_box)
+    return compute_certificate(qp, x, y, z, z_box, x_ref=x_ref)

@@ -36,8 +36,11 @@ class SolverNotFound(QPBenchError):
     """No solver of that name is registered or installed."""
 
 
-class ProfileNotFound(QPBenchError):
-    """No tolerance profile of that name."""
+class ProfileNotFound(QPBenchError, KeyError):
+    """No tolerance profile of that name (a ``KeyError`` too: ``PROFILES["medium"]`` raises it)."""
+
+    def __str__(self) -> str:  # the message, not KeyError's quoted repr of it
+        return str(self.args[0]) if self.args else ""
 
 
 class ModelError(QPBenchError):

@@ -10,11 +10,11 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from .certificate import absent_as_empty, compute_certificate
+from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
 from .distributed import DaskExecutor
-from .duals import recover_duals
+from .duals import choose_duals
 from .environment import cpu_model
 from .execution import OUTPUT_KEY, make_executor
 from .progress import progress_bar
@@ -119,28 +119,14 @@ def result_row(
         "violations": "[]",
     }
     if result.x is not None and result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE):
-        duals, row["duals"] = answer_duals(result, profile)
-        cert = compute_certificate(qp, result.x, *duals, x_ref=reference.x)
+        (y, z, z_box), row["duals"] = choose_duals(qp, result.x, result.y, result.z, result.z_box)
+        cert = compute_certificate(qp, result.x, y, z, z_box, x_ref=reference.x)
         violations = cert.violations(profile)
         row.update(cert.as_dict())
         row["certified"] = result.found and not violations
         row["failed_fields"] = ",".join(cert.failures(profile))
         row["violations"] = json.dumps([[field, _finite(value), _finite(limit)] for field, value, limit in violations])
     return row
-
-
-def answer_duals(result: SolveResult, profile: Profile) -> tuple[tuple, str]:
-    """The multipliers to certify ``result`` with, and where they come from.
-
-    ``returned`` (the solver's own), ``recovered`` (it returned ``x`` alone, or some blocks'
-    multipliers only: :func:`~qpbench.duals.recover_duals` finds those that best certify ``x``)
-    or ``none`` (nothing to recover them for: the certificate's dual fields are then NaN).
-    """
-    duals = absent_as_empty(result.problem, result.y, result.z, result.z_box)
-    if all(v is not None for v in duals):
-        return duals, "returned"
-    recovered = recover_duals(result.problem, result.x)
-    return (recovered, "recovered") if recovered is not None else (duals, "none")
 
 
 def _finite(value: float) -> float | None:

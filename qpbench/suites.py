@@ -91,6 +91,22 @@ def load_suite(name: str = "default", use_cache: bool = True, invalid: list | No
     return problems
 
 
+def get_problem(problem_id: str, suite: str = "default") -> QP:
+    """The problem ``problem_id`` of ``suite`` (``qpbench list problems`` lists them).
+
+    Raises
+    ------
+    ProblemNotFound
+        If the suite has no such problem (the message names a few it has).
+    """
+    problems = load_suite(suite)
+    for qp in problems:
+        if qp.problem_id == problem_id:
+            return qp
+    some = ", ".join(qp.problem_id for qp in problems[:3])
+    raise ProblemNotFound(f"no problem {problem_id!r} in suite '{suite}' (it has {some}, ...: see `qpbench list`)")
+
+
 def _built_suite(name: str, use_cache: bool) -> list[QP]:
     """The registered suite ``name``, from the cache when its code has not changed."""
     builder = _SUITES[name]

@@ -3,7 +3,7 @@
 .. code-block:: python
 
     import pytest
-    from .testing import assert_certified, suite_problems
+    from qpbench.testing import assert_certified, suite_problems
 
     def test_my_solver_on_chapter_4():
         assert_certified(MySolver(), chapters=(4,), profile="mid")
@@ -24,7 +24,7 @@ from .defaults import DEFAULT_PROFILE
 from .qp import QP
 from .solvers import Solver, get_solver
 from .suites import load_suite
-from .tolerances import get_profile
+from .tolerances import Profile, get_profile
 
 
 def suite_problems(suite: str = "default", chapters: Sequence[int] | None = None) -> list[QP]:
@@ -37,12 +37,13 @@ def check_solver(
     problems: Sequence[QP] | None = None,
     suite: str = "default",
     chapters: Sequence[int] | None = None,
-    profile: str = DEFAULT_PROFILE,
+    profile: str | Profile = DEFAULT_PROFILE,
 ) -> list[Finding]:
     """Everything ``solver`` (an object, a registered name or ``module:callable``) fails on the problems."""
     solver = get_solver(solver) if isinstance(solver, str) else solver
     problems = list(problems) if problems is not None else suite_problems(suite, chapters)
-    return run_checks(problems, {solver.name: solver}, get_profile(profile), in_process=True).findings
+    chosen = get_profile(profile) if isinstance(profile, str) else profile
+    return run_checks(problems, {solver.name: solver}, chosen, in_process=True).findings
 
 
 def assert_certified(
@@ -50,11 +51,23 @@ def assert_certified(
     problems: Sequence[QP] | None = None,
     suite: str = "default",
     chapters: Sequence[int] | None = None,
-    profile: str = DEFAULT_PROFILE,
+    profile: str | Profile = DEFAULT_PROFILE,
 ) -> None:
-    """Raise ``AssertionError`` listing every failed check of ``solver`` (see :func:`check_solver`)."""
+    """Raise ``AssertionError`` listing every failed check of ``solver`` (see :func:`check_solver`).
+
+    ``profile`` is a profile's name (``mid``) or a :class:`~qpbench.tolerances.Profile`.
+    """
+    __tracebackhide__ = True  # pytest shows the caller's line, not qpbench's frames
     findings = check_solver(solver, problems, suite, chapters, profile)
     if findings:
         shown = "\n".join(str(f) for f in findings[:20])
         more = f"\n... and {len(findings) - 20} more" if len(findings) > 20 else ""
-        raise AssertionError(f"{len(findings)} failed check(s) at profile {profile}:\n{shown}{more}")
+        name = profile if isinstance(profile, str) else profile.name
+        raise AssertionError(
+            f"{solver_name(solver)}: {len(findings)} failed check(s) at profile {name}:\n{shown}{more}"
+        )
+
+
+def solver_name(solver: Solver | str) -> str:
+    """A solver's name, or the name it was asked for by."""
+    return solver if isinstance(solver, str) else solver.name

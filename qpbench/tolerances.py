@@ -85,11 +85,21 @@ class Profile:
 #: Suffix of a profile judged by absolute residuals only (``mid-absolute``).
 ABSOLUTE_SUFFIX = "-absolute"
 
-PROFILES: dict[str, Profile] = {
-    "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0, distance=1e-2, eps_rel=1e-3),
-    "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0, distance=1e-4, eps_rel=1e-6),
-    "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0, distance=1e-6, eps_rel=1e-9),
-}
+
+class _Profiles(dict[str, Profile]):
+    """The profiles by name; an unknown name raises :class:`ProfileNotFound` naming the known ones."""
+
+    def __missing__(self, name: str) -> Profile:
+        raise ProfileNotFound(f"unknown profile {name!r}, expected one of {sorted(self)} (or NAME{ABSOLUTE_SUFFIX})")
+
+
+PROFILES: dict[str, Profile] = _Profiles(
+    {
+        "low": Profile("low", primal=1e-3, dual=1e-3, gap=1e-3, time_limit=10.0, distance=1e-2, eps_rel=1e-3),
+        "mid": Profile("mid", primal=1e-6, dual=1e-6, gap=1e-6, time_limit=10.0, distance=1e-4, eps_rel=1e-6),
+        "high": Profile("high", primal=1e-9, dual=1e-9, gap=1e-9, time_limit=10.0, distance=1e-6, eps_rel=1e-9),
+    }
+)
 
 
 def get_profile(name: str, absolute: bool = False) -> Profile:
@@ -98,12 +108,11 @@ def get_profile(name: str, absolute: bool = False) -> Profile:
     ``absolute=True`` returns its absolute-residual form (:meth:`Profile.absolute`).
     """
     base = name[: -len(ABSOLUTE_SUFFIX)] if name.endswith(ABSOLUTE_SUFFIX) else name
-    try:
-        profile = PROFILES[base]
-    except KeyError:
+    if base not in PROFILES:
         raise ProfileNotFound(
             f"unknown profile '{name}', expected one of {sorted(PROFILES)} (or NAME{ABSOLUTE_SUFFIX})"
-        ) from None
+        )
+    profile = PROFILES[base]
     return profile.absolute() if absolute or base != name else profile
 
 

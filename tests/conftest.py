@@ -19,6 +19,8 @@ from qpbench.solvers import get_solver
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
 
+pytest_plugins = ["pytester"]  # tests/test_gate.py runs the qpbench plugin in a pytest of its own
+
 #: The test run's own cache of suites and references (``$QPBENCH_CACHE``), empty at its start and
 #: shared by pytest-xdist's workers (they inherit the variable), so that no result depends on
 #: what an earlier run, another checkout or the user left in ``~/.cache/qpbench``.
