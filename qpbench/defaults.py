@@ -14,6 +14,8 @@ DEFAULT_PROFILE = "mid"
 DEFAULT_REPEATS = 5
 #: Solver whose wall time the time ratios divide by (fast, exact on small QPs).
 ANCHOR = "daqp"
+#: Paired rounds per problem of the speed check (each: one solve of the solver, one of the anchor).
+SPEED_ROUNDS = 11
 #: Default largest accepted growth of a time ratio against the baseline (1.5: 50 % slower).
 MAX_SLOWDOWN = 1.5
 #: Formats of ``qpbench export``.

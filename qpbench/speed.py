@@ -24,13 +24,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .capture import captured_output
+from .defaults import SPEED_ROUNDS
 from .execution import solve_safely
 from .qp import QP
 from .solvers import Solver
 from .tolerances import Profile
 
-#: Paired rounds per problem (each: one solve of the solver, one of the anchor).
-SPEED_ROUNDS = 11
 #: Bootstrap resamples of the problems, and the interval's confidence.
 RESAMPLES = 2000
 CONFIDENCE = 0.95

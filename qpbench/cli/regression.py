@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 
-from ..defaults import ANCHOR, MAX_SLOWDOWN
+from ..defaults import ANCHOR, MAX_SLOWDOWN, SPEED_ROUNDS
 from .common import (
     ABSOLUTE_HELP,
     add_command,
@@ -131,8 +131,6 @@ def _writable(path: str) -> str:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from ..speed import SPEED_ROUNDS
-
     add_selection_options(p)
     p.add_argument(
         "--solver", action="append", help="solver name or module:callable (repeat; default: every default solver)"
