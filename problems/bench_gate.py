@@ -19,11 +19,10 @@ import pandas as pd
 
 from ..baseline import describe_measurement, make_baseline, measure_ratios
 from ..check import run_checks
-from ..defaults import ANCHOR, MAX_SLOWDOWN
+from ..defaults import ANCHOR, MAX_SLOWDOWN, SPEED_ROUNDS
 from ..progress import progress_bar
 from ..qp import QP
 from ..solvers import Solver, get_solver
-from ..speed import SPEED_ROUNDS
 from ..tolerances import Profile
 
 

@@ -78,15 +78,10 @@ def describe_measurement(
 
 
 def certified_problems(rows: pd.DataFrame, problems: Sequence[QP], anchor: str = ANCHOR) -> dict[str, list[QP]]:
-    """Per solver of ``rows``, the problems that it and ``anchor`` both certified (in suite order)."""
-    certified = rows[rows["certified"].astype(bool)]
-    by_solver = {name: set(group["problem"]) for name, group in certified.groupby("solver")}
-    anchor_set = by_solver.get(anchor, set())
-    return {
-        name: [qp for qp in problems if qp.problem_id in ids and qp.problem_id in anchor_set]
-        for name, ids in by_solver.items()
-        if name != anchor
-    } | {name: [] for name in set(rows["solver"]) - set(by_solver) - {anchor}}
+    """Per solver of ``rows`` other than ``anchor``, the problems it and ``anchor`` both certified (suite order)."""
+    certified = {name: set(group["problem"][group["certified"].astype(bool)]) for name, group in rows.groupby("solver")}
+    both = {name: ids & certified.get(anchor, set()) for name, ids in certified.items() if name != anchor}
+    return {name: [qp for qp in problems if qp.problem_id in ids] for name, ids in both.items()}
 
 
 def measure_ratios(
@@ -99,7 +94,8 @@ def measure_ratios(
 ) -> dict[str, RatioEstimate]:
     """Each solver's paired ratio to ``anchor`` on the problems both certified in ``rows``."""
     timed = certified_problems(rows, problems, ANCHOR)
-    return compute_paired_ratios({n: s for n, s in solvers.items() if n != ANCHOR}, anchor, timed, profile, rounds)
+    others = {name: solver for name, solver in solvers.items() if name != ANCHOR}
+    return compute_paired_ratios(others, anchor, timed, profile, rounds)
 
 
 def make_baseline(rows: pd.DataFrame, estimates: Mapping[str, RatioEstimate], measurement: dict) -> dict:
@@ -143,21 +139,6 @@ def _describe(key: str, value: object) -> str:
     if key == "solver_set":
         return f"solvers {value}"
     return f"{key} {value}"
-
-
-def ensure_writable(path: str | Path) -> Path:
-    """``path`` if a file can be written there (checked before any solve), else :class:`ResultsError`."""
-    path = Path(path)
-    if path.is_dir():
-        raise ResultsError(f"baseline {path}: is a directory, expected a file name")
-    if not path.parent.is_dir():
-        raise ResultsError(f"baseline {path}: no directory {path.parent}")
-    try:
-        write_atomically(path.parent / f".{path.name}.probe", lambda temporary: Path(temporary).write_bytes(b""))
-        (path.parent / f".{path.name}.probe").unlink()
-    except OSError as error:
-        raise ResultsError(f"baseline {path}: cannot write there ({error.strerror or error})") from None
-    return path
 
 
 def save_baseline(path: str | Path, baseline: dict) -> None:

@@ -42,6 +42,8 @@ class CheckOutcome:
         One row per solver and problem (:func:`~qpbench.runner.result_row`), the anchor's too.
     findings :
         Every failed check, certificate and speed.
+    speed_findings :
+        Those of ``findings`` that are the speed check's (one per solver at most).
     ratios :
         With a baseline: each checked solver's paired time ratio to the anchor, measured now.
     slowdowns :
@@ -50,6 +52,7 @@ class CheckOutcome:
 
     rows: pd.DataFrame
     findings: list[Finding]
+    speed_findings: list[Finding] = dataclass_field(default_factory=list)
     ratios: dict[str, RatioEstimate] = dataclass_field(default_factory=dict)
     slowdowns: dict[str, RatioEstimate] = dataclass_field(default_factory=dict)
 
@@ -103,8 +106,8 @@ def run_checks(
     if baseline is not None:
         timed = {name: solver for name, solver in solvers.items() if name in names}
         outcome.ratios = measure_ratios(rows, problems, timed, solvers[ANCHOR], profile, rounds)
-        outcome.slowdowns, speed = compare_to_baseline(outcome.ratios, baseline, max_slowdown)
-        outcome.findings += speed
+        outcome.slowdowns, outcome.speed_findings = compare_to_baseline(outcome.ratios, baseline, max_slowdown)
+        outcome.findings += outcome.speed_findings
     return outcome
 
 

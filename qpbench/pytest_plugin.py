@@ -45,14 +45,25 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
         raise pytest.UsageError(
             f"@pytest.mark.{MARKER}: unknown argument(s) {sorted(unknown)}; takes suite, chapters, ids"
         )
-    problems = suite_problems(options.get("suite", "default"), options.get("chapters"))
+    from .exceptions import QPBenchError
+
+    try:
+        problems = suite_problems(options.get("suite", "default"), options.get("chapters"))
+    except QPBenchError as error:
+        raise pytest.UsageError(f"@pytest.mark.{MARKER}: {error}") from None
     if options.get("ids") is not None:
         wanted = set(options["ids"])
         missing = wanted - {qp.problem_id for qp in problems}
         if missing:
             raise pytest.UsageError(f"@pytest.mark.{MARKER}: no problem {sorted(missing)} in the selection")
         problems = [qp for qp in problems if qp.problem_id in wanted]
+    if not problems:  # an empty parameter set would skip the test: a failure hidden
+        raise pytest.UsageError(f"@pytest.mark.{MARKER}({_arguments(options)}) selects no problem")
     metafunc.parametrize("qpbench_problem", problems, ids=[qp.problem_id for qp in problems])
+
+
+def _arguments(options: dict) -> str:
+    return ", ".join(f"{key}={value!r}" for key, value in options.items())
 
 
 @pytest.fixture(scope="session")

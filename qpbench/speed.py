@@ -10,7 +10,7 @@ percentile bootstrap interval over problems (:func:`estimate_ratio`). Load that 
 solvers of a pair cancels in the ratio, a preempted solve is outvoted by the median, and the
 interval says how far the problems disagree.
 
-:func:`qpbench.check.compare_to_baseline` fails a solver on speed only when the interval's
+:func:`qpbench.baseline.compare_to_baseline` fails a solver on speed only when the interval's
 *lower* end is above the allowed slowdown of the baseline's ratio.
 """
 
@@ -37,12 +37,14 @@ CONFIDENCE = 0.95
 
 @dataclass(frozen=True)
 class RatioEstimate:
-    """A solver's time ratio to the anchor over some problems.
+    """A geometric mean of per-problem ratios with its interval: a solver's time ratio to the
+    anchor, or a slowdown (that ratio now over the baseline's).
 
     Attributes
     ----------
     ratio :
-        Geometric mean over problems of (median solver time / median anchor time).
+        Geometric mean over problems of the per-problem ratios (median solver time / median
+        anchor time).
     low, high :
         The bootstrap interval of ``ratio`` (``CONFIDENCE``, resampling problems).
     rounds :

@@ -62,6 +62,7 @@ def describe_outcome(outcome: CheckOutcome, checked: Sequence[str], profile: str
         solver: {
             "ratio": estimate.as_dict(),
             "slowdown": outcome.slowdowns[solver].as_dict() if solver in outcome.slowdowns else None,
+            "findings": [f.as_dict() for f in outcome.speed_findings if f.solver == solver],
         }
         for solver, estimate in outcome.ratios.items()
     }
@@ -104,14 +105,12 @@ def write_junit(document: dict, path: str | Path) -> None:
         if case["verdict"] == "skipped":
             ET.SubElement(element, "skipped", message=case["skipped"])
             counts["skipped"] += 1
-    speed_findings = [Finding(**f) for f in document["findings"] if f["field"].startswith("time ratio")]
     for solver, measured in document["speed"].items():
         element = ET.SubElement(suite, "testcase", classname=solver, name=f"speed [{document['profile']}]")
         counts["tests"] += 1
-        failed = [f for f in speed_findings if f.solver == solver]
-        for finding in failed:
-            _failure(element, finding)
-        counts["failures"] += bool(failed)
+        for finding in measured["findings"]:
+            _failure(element, Finding(**finding))
+        counts["failures"] += bool(measured["findings"])
         if measured["slowdown"] is None:
             ET.SubElement(element, "skipped", message="no problem timed both now and in the baseline")
             counts["skipped"] += 1

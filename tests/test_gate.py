@@ -11,6 +11,7 @@ import pytest
 
 from qpbench.cli import main
 from qpbench.speed import estimate_ratio
+from qpbench.testing import suite_problems
 
 GOOD, SLOPPY = "examples.user_solver:PiqpViaQpsolvers", "examples.user_solver:Sloppy"
 CHAPTER = ["--chapter", "2", "--no-progress", "--repeats", "1", "--rounds", "3"]
@@ -21,11 +22,12 @@ def test_junit_and_json_name_every_answer_and_each_failure_field_value_and_limit
     args = ["check", "--solver", GOOD, "--solver", SLOPPY, *CHAPTER, "--junit", str(junit), "--json", str(document)]
     assert main(args) == 1
     out, err = capsys.readouterr()
-    assert "FAIL examples.user_solver:Sloppy on ch2-" in out and "2 solver(s) x 28 problems" in out  # one stream
-    assert "qpbench check" not in err
+    chapter_2 = len(suite_problems(chapters=(2,)))
+    assert "FAIL examples.user_solver:Sloppy on ch2-" in out and f"2 solver(s) x {chapter_2} problems" in out
+    assert "qpbench check" not in err  # one stream
     suite = ET.parse(junit).getroot()
     cases = suite.findall("testcase")
-    assert suite.tag == "testsuite" and int(suite.get("tests")) == len(cases) == 2 * 28
+    assert suite.tag == "testsuite" and int(suite.get("tests")) == len(cases) == 2 * chapter_2
     failed = [c for c in cases if c.find("failure") is not None]
     assert int(suite.get("failures")) == len(failed) > 0
     assert {c.get("classname") for c in failed} == {SLOPPY}
@@ -33,7 +35,7 @@ def test_junit_and_json_name_every_answer_and_each_failure_field_value_and_limit
     assert " = " in message and "(limit " in message
     assert all(c.get("name").endswith("[mid]") for c in cases)
     verdicts = json.loads(document.read_text())
-    assert verdicts["verdict"] == "fail" and verdicts["exit_code"] == 1 and len(verdicts["cases"]) == 56
+    assert verdicts["verdict"] == "fail" and verdicts["exit_code"] == 1 and len(verdicts["cases"]) == 2 * chapter_2
     assert {f["solver"] for f in verdicts["findings"]} == {SLOPPY}
     assert {"field", "value", "limit"} <= set(verdicts["findings"][0])
     assert main(["check", "--solver", GOOD, *CHAPTER, "--json", str(document)]) == 0
@@ -43,7 +45,22 @@ def test_junit_and_json_name_every_answer_and_each_failure_field_value_and_limit
 @pytest.mark.parametrize("flag", ["--junit", "--json"])
 def test_an_unwritable_verdict_file_is_refused_before_any_solve(tmp_path, capsys, flag):
     assert main(["check", "--solver", GOOD, *CHAPTER, flag, str(tmp_path / "no" / "such" / "dir.xml")]) == 2
-    assert "no directory" in capsys.readouterr().err
+    assert f"{flag} " in (err := capsys.readouterr().err) and "no directory" in err
+    assert main(["check", "--solver", GOOD, *CHAPTER, flag, str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
+def test_bench_gate_refuses_bad_runs_and_a_suite_without_chapter_4(tmp_path, capsys, default_suite):
+    from qpbench.io import save_qp
+
+    for value in ("0", "1001", "99999999999999999999999"):
+        with pytest.raises(SystemExit) as exit_:
+            main(["bench", "gate", "--runs", value])
+        assert exit_.value.code == 2 and "--runs: expected an integer from 1 to 1000" in capsys.readouterr().err
+    qp = next(qp for qp in default_suite if qp.metadata.chapter == 2)
+    save_qp(qp, tmp_path / qp.problem_id)
+    assert main(["bench", "gate", "--suite", str(tmp_path), "--no-progress"]) == 2
+    assert "has no chapter-4 problem" in capsys.readouterr().err
 
 
 def test_a_baseline_records_what_it_measured_and_refuses_another_solver_set(tmp_path, capsys):
@@ -58,8 +75,11 @@ def test_a_baseline_records_what_it_measured_and_refuses_another_solver_set(tmp_
     assert "was saved for solvers" in capsys.readouterr().err
     assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER[:-1], "5"]) == 2
     assert "was saved for rounds 3, this check runs rounds 5" in capsys.readouterr().err
-    assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER]) == 0
+    junit = tmp_path / "check.xml"
+    assert main(["check", "--solver", GOOD, "--baseline", str(path), *CHAPTER, "--junit", str(junit)]) == 0
     assert "against the baseline" in capsys.readouterr().out
+    speed = [c for c in ET.parse(junit).getroot().findall("testcase") if c.get("name") == "speed [mid]"]
+    assert [c.get("classname") for c in speed] == [GOOD] and speed[0].find("failure") is None
 
 
 def test_a_failing_solver_is_not_baselined_unless_allowed(tmp_path, capsys):
@@ -70,11 +90,17 @@ def test_a_failing_solver_is_not_baselined_unless_allowed(tmp_path, capsys):
     assert json.loads(path.read_text())["solvers"][SLOPPY]["certified"] == 0
 
 
-@pytest.mark.parametrize("where", ["dir", "missing", "/proc/qpbench-baseline.json"])
-def test_a_baseline_destination_is_checked_before_any_solve(tmp_path, capsys, where):
+@pytest.mark.parametrize(
+    "where, text",
+    [("dir", "is a directory"), ("missing", "no directory"), ("/proc/qpbench-baseline.json", "cannot write there")],
+)
+def test_a_baseline_destination_is_checked_before_any_solve(tmp_path, capsys, monkeypatch, where, text):
+    import qpbench.check
+
     path = {"dir": str(tmp_path), "missing": str(tmp_path / "no" / "b.json")}.get(where, where)
+    monkeypatch.setattr(qpbench.check, "collect_rows", lambda *a, **k: pytest.fail("solved before checking"))
     assert main(["baseline", "save", path, "--solver", GOOD, *CHAPTER]) == 2
-    assert "baseline" in capsys.readouterr().err
+    assert f"baseline {path}: {text}" in capsys.readouterr().err
 
 
 def test_bad_rounds_are_one_error_line(capsys):
@@ -156,10 +182,27 @@ def test_the_pytest_plugin_parametrises_per_problem_and_hides_qpbench_frames(pyt
         @pytest.mark.qpbench_problems(chapter=4)
         def test_misspelt(qpbench_problem):
             pass
-        """
+        """,
+        test_empty="""
+        import pytest
+
+        @pytest.mark.qpbench_problems(chapters=(99,))
+        def test_nothing(qpbench_problem):
+            pass
+        """,
+        test_no_suite="""
+        import pytest
+
+        @pytest.mark.qpbench_problems(suite="no-such-suite")
+        def test_nothing(qpbench_problem):
+            pass
+        """,
     )
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-v", "--continue-on-collection-errors")
     result.stdout.fnmatch_lines(["*test_good?ch2-circle-t00.500? PASSED*", "*test_good?ch2-random-00? PASSED*"])
     result.stdout.fnmatch_lines(["*sloppy-piqp: 3 failed check(s) at profile mid*", "*primal_residual = *(limit*"])
     result.stdout.fnmatch_lines(["*unknown argument(s)*chapter*takes suite, chapters, ids*"])
+    result.stdout.fnmatch_lines(["*qpbench_problems(chapters=(99,)) selects no problem*"])
+    result.stdout.fnmatch_lines(["*qpbench_problems: unknown suite 'no-such-suite'*"])
+    assert "SKIPPED" not in result.stdout.str()
     assert "qpbench/testing.py" not in result.stdout.str()

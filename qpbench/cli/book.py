@@ -8,6 +8,7 @@ from .common import (
     add_command,
     add_profile_option,
     add_repeats_option,
+    bounded_int,
     load_problems,
     positive_float,
     positive_int,
@@ -150,17 +151,20 @@ def _bench_gate(args: argparse.Namespace) -> int:
     """``qpbench bench gate``: unchanged and slowed solvers through ``check --baseline``, ``--runs`` times each."""
     from pathlib import Path
 
+    from ..exceptions import ProblemNotFound
     from ..problems.bench_gate import bench_gate, summarise_gate
     from ..problems.benchmark import BENCH_FILES
     from ..results import write_frame
     from ..summary import terminal_table
     from ..tolerances import get_profile
 
-    chapter = 4
-    problems = [qp for qp in load_problems(args.suite or "default")[0] if qp.metadata.chapter == chapter]
+    chapter, suite = 4, args.suite or "default"
+    problems = [qp for qp in load_problems(suite)[0] if qp.metadata.chapter == chapter]
+    if not problems:
+        raise ProblemNotFound(f"bench gate: suite '{suite}' has no chapter-{chapter} problem")
     solver = (args.solver or ["rnn-generic-anderson"])[0]
     runs = bench_gate(
-        problems, solver, get_profile("mid"), args.suite or "default", [chapter], runs=args.runs,
+        problems, solver, get_profile("mid"), suite, [chapter], runs=args.runs,
         load=not args.no_load, progress=not args.no_progress,
     )  # fmt: skip
     title, name = BENCH_FILES["gate"]
@@ -407,6 +411,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="simulated time of each closed loop (s; default: each scenario's full duration, 0.5 s for sweep)",
     )
     p.add_argument("--episodes", type=positive_int, default=16, help="episodes of `bench sweep` per engine")
-    p.add_argument("--runs", type=positive_int, default=20, help="`bench gate`: check runs per change")
+    p.add_argument(
+        "--runs", type=bounded_int(1, 1000, "an integer from 1 to 1000"), default=20,
+        help="`bench gate`: check runs per change",
+    )  # fmt: skip
     p.add_argument("--no-load", action="store_true", help="`bench gate`: no busy process beside the checks")
     p.add_argument("--out", type=writable_dir, help="directory for the tables (bench-*.csv), which the report shows")

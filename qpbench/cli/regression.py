@@ -6,6 +6,7 @@ import argparse
 import logging
 
 from ..defaults import ANCHOR, MAX_SLOWDOWN, SPEED_ROUNDS
+from ..tolerances import Profile
 from .common import (
     ABSOLUTE_HELP,
     add_command,
@@ -27,8 +28,9 @@ EXIT_STATUS = """exit status:
   2  bad input (unknown solver, malformed or mismatched baseline, unwritable file): nothing checked"""
 
 
-def _setup(args: argparse.Namespace) -> tuple[list, dict, dict]:
-    """The problems selected, the solvers by the names asked for, and what a baseline measures."""
+def _setup(args: argparse.Namespace) -> tuple[list, dict, Profile, dict]:
+    """The problems selected, the solvers by the names asked for, the profile, and what a baseline
+    of them measures (:func:`~qpbench.baseline.describe_measurement`)."""
     from ..baseline import describe_measurement
     from ..runner import unique
     from ..solvers import default_solvers, get_solver
@@ -40,21 +42,22 @@ def _setup(args: argparse.Namespace) -> tuple[list, dict, dict]:
     measurement = describe_measurement(
         args.suite, problems, profile, list(solvers), args.chapter, args.problem, args.rounds
     )
-    return problems, solvers, measurement
+    return problems, solvers, profile, measurement
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Exit 1 if an answer fails its certificate, an RNN misses the optimum, or a time ratio worsens."""
     from ..baseline import check_baseline_matches, load_baseline
+    from ..cache import check_writable
     from ..check import run_checks
     from ..verdicts import describe_outcome, write_json, write_junit
 
-    junit, json_file = (_writable(path) if path else None for path in (args.junit, args.json))
+    junit = check_writable(args.junit, "--junit") if args.junit else None  # before any solve
+    json_file = check_writable(args.json, "--json") if args.json else None
     baseline = load_baseline(args.baseline) if args.baseline else None
-    problems, solvers, measurement = _setup(args)
+    problems, solvers, profile, measurement = _setup(args)
     if baseline is not None:
         check_baseline_matches(baseline, args.baseline, measurement)
-    profile = profile_from_args(args, args.profile)
     outcome = run_checks(
         problems,
         solvers,
@@ -87,33 +90,37 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_baseline_save(args: argparse.Namespace) -> int:
     """Write the paired time ratios (to DAQP) and certified counts of this run as a baseline file."""
-    from ..baseline import ensure_writable, make_baseline, measure_ratios, save_baseline
-    from ..check import check_rows, collect_rows
+    from ..baseline import make_baseline, measure_ratios, save_baseline
+    from ..cache import check_writable
+    from ..check import run_checks
     from ..solvers import get_solver
 
-    path = ensure_writable(args.file)  # before any solve: nothing is lost to a bad destination
-    problems, solvers, measurement = _setup(args)
-    if ANCHOR not in solvers:
-        solvers[ANCHOR] = get_solver(ANCHOR)
-    profile = profile_from_args(args, args.profile)
-    rows = collect_rows(
-        problems, solvers, profile, args.repeats, progress=not args.no_progress, in_process=args.in_process
+    path = check_writable(args.file, "baseline")  # before any solve: nothing is lost to a bad destination
+    problems, solvers, profile, measurement = _setup(args)
+    baselined = [name for name in solvers if name != ANCHOR]
+    solvers.setdefault(ANCHOR, get_solver(ANCHOR))
+    outcome = run_checks(
+        problems,
+        solvers,
+        profile,
+        args.repeats,
+        checked=baselined,
+        progress=not args.no_progress,
+        in_process=args.in_process,
     )
-    against_reference = {name for name, solver in solvers.items() if solver.checked_against_reference}
-    findings = check_rows(rows[rows["solver"] != ANCHOR], profile, against_reference)
-    if findings:
-        for finding in findings:
+    if outcome.findings:
+        for finding in outcome.findings:
             print(finding)
-        failing = sorted({f.solver for f in findings})
+        failing = sorted({f.solver for f in outcome.findings})
         if not args.allow_failing:
             print(
-                f"qpbench baseline save: not written: {len(findings)} answer(s) of {', '.join(failing)} are not "
-                "correct; a baseline of a failing solver gates nothing (--allow-failing saves it anyway)"
+                f"qpbench baseline save: not written: {len(outcome.findings)} answer(s) of {', '.join(failing)} "
+                "are not correct; a baseline of a failing solver gates nothing (--allow-failing saves it anyway)"
             )
             return 1
-        log.warning("baseline of %s with %d answer(s) that are not correct (--allow-failing)", failing, len(findings))
-    estimates = measure_ratios(rows, problems, solvers, solvers[ANCHOR], profile, args.rounds)
-    save_baseline(path, make_baseline(rows, estimates, measurement))
+        log.warning("baseline of %s with %d answer(s) not correct (--allow-failing)", failing, len(outcome.findings))
+    estimates = measure_ratios(outcome.rows, problems, solvers, solvers[ANCHOR], profile, args.rounds)
+    save_baseline(path, make_baseline(outcome.rows, estimates, measurement))
     for solver, estimate in estimates.items():
         print(f"speed {solver}: time ratio to {ANCHOR} {estimate}")
     print(
@@ -121,13 +128,6 @@ def cmd_baseline_save(args: argparse.Namespace) -> int:
         f"profile {profile.name}, anchor {ANCHOR}"
     )
     return 0
-
-
-def _writable(path: str) -> str:
-    """``path``, checked writable before any solve (:func:`qpbench.baseline.ensure_writable`)."""
-    from ..baseline import ensure_writable
-
-    return str(ensure_writable(path))
 
 
 def _common(p: argparse.ArgumentParser) -> None:
