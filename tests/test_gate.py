@@ -61,6 +61,10 @@ def test_bench_gate_refuses_bad_runs_and_a_suite_without_chapter_4(tmp_path, cap
     save_qp(qp, tmp_path / qp.problem_id)
     assert main(["bench", "gate", "--suite", str(tmp_path), "--no-progress"]) == 2
     assert "has no chapter-4 problem" in capsys.readouterr().err
+    assert main(["bench", "gate", "--solver", "daqp", "--no-progress"]) == 2
+    assert "timed against daqp; name another solver" in capsys.readouterr().err
+    assert main(["bench", "gate", "--solver", "no-such-solver", "--no-progress"]) == 2
+    assert "no-such-solver" in capsys.readouterr().err
 
 
 def test_a_baseline_records_what_it_measured_and_refuses_another_solver_set(tmp_path, capsys):

@@ -151,7 +151,8 @@ def _bench_gate(args: argparse.Namespace) -> int:
     """``qpbench bench gate``: unchanged and slowed solvers through ``check --baseline``, ``--runs`` times each."""
     from pathlib import Path
 
-    from ..exceptions import ProblemNotFound
+    from ..defaults import ANCHOR
+    from ..exceptions import ProblemNotFound, QPBenchError
     from ..problems.bench_gate import bench_gate, summarise_gate
     from ..problems.benchmark import BENCH_FILES
     from ..results import write_frame
@@ -163,6 +164,8 @@ def _bench_gate(args: argparse.Namespace) -> int:
     if not problems:
         raise ProblemNotFound(f"bench gate: suite '{suite}' has no chapter-{chapter} problem")
     solver = (args.solver or ["rnn-generic-anderson"])[0]
+    if solver == ANCHOR:
+        raise QPBenchError(f"bench gate: the solver gated is timed against {ANCHOR}; name another solver")
     runs = bench_gate(
         problems, solver, get_profile("mid"), suite, [chapter], runs=args.runs,
         load=not args.no_load, progress=not args.no_progress,
