@@ -181,8 +181,9 @@ def bench_steps(problems: list[QP]) -> pd.DataFrame:
 
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
     """Real-time factor (``rtf``: simulated s per wall s) of every scenario with DAQP and with its
-    chapter's network (``net``) in the loop, the cost of a tick outside the solver (us) and the
-    failed ticks.
+    chapter's network (``net``) in the loop, the cost of a tick outside the solver (us), the
+    failed ticks, and the time a loop diverged (s; NaN when it ran to its end: its real-time
+    factor is then over the ticks it ran).
 
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
@@ -199,11 +200,12 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
             trajectory = simulate(scenario, watch, PROFILES["mid"])
             elapsed = time.perf_counter() - start
             outcomes[label] = (
-                scenario.duration / elapsed,
+                len(trajectory.t) * scenario.dt / elapsed,
                 1e6 * (elapsed - watch.seconds) / len(trajectory.t),
                 trajectory.failures,
+                trajectory.divergence.t if trajectory.divergence else np.nan,
             )
-        for i, quantity in enumerate(("rtf", "outside_us", "failed")):  # the real-time factors first
+        for i, quantity in enumerate(("rtf", "outside_us", "failed", "diverged_at")):  # the real-time factors first
             row.update({f"{quantity}_{label}": outcome[i] for label, outcome in outcomes.items()})
         row.update(network=chapter.loop_network, simulated_s=scenario.duration)
         rows.append(row)

@@ -2,7 +2,8 @@
 
 A run is two files in a directory: ``SCENARIO-SOLVER.parquet`` (one row per tick:
 :meth:`~qpbench.problems.simulation.Trajectory.to_frame`) and ``SCENARIO-SOLVER-metrics.json``
-(the scenario, the solver, the simulated duration, the failed ticks and the book's metrics).
+(the scenario, the solver, the simulated duration, the failed ticks, where the loop diverged if
+it did, and the book's metrics).
 """
 
 from __future__ import annotations
@@ -13,16 +14,18 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from qpbench.cache import write_atomically
 from qpbench.exceptions import ResultsError, ScenarioError
 from qpbench.results import write_frame
+from qpbench.validation import MAX_MAGNITUDE
 
 from .chapters import get_scenario
 from .metrics import compute_metrics
 from .scenario import Scenario
-from .simulation import Trajectory
+from .simulation import Divergence, Trajectory, tick_count
 
 SUFFIX = "-metrics.json"
 
@@ -58,6 +61,7 @@ def write_loop(
         "duration": scenario.duration,
         "section": scenario.section,
         "failed_ticks": trajectory.failures,
+        "divergence": trajectory.divergence.as_dict() if trajectory.divergence else None,
         "metrics": metrics,
     }
     text = json.dumps(meta, indent=2, default=_number)
@@ -65,26 +69,47 @@ def write_loop(
     return path
 
 
-def read_loops(directory: Path) -> list[LoopRun]:
+def read_loops(directory: Path, damaged: list[str] | None = None) -> list[LoopRun]:
     """Every run written into ``directory`` by :func:`write_loop`, sorted by scenario and solver.
+
+    A run is checked: its scenario known, its duration 1 to :data:`~qpbench.problems.simulation.MAX_TICKS`
+    control periods, one or more ticks, every number of its series finite-or-NaN and within
+    :data:`~qpbench.validation.MAX_MAGNITUDE`, its metrics a table. With ``damaged`` (a list), a run
+    that fails is left out and what is wrong with it appended there.
 
     Raises
     ------
     ResultsError
-        If a run's files are unreadable or name a scenario qpbench does not know.
+        Without ``damaged``: if a run's files are unreadable or fail the checks.
     """
     runs = []
     for meta_path in sorted(directory.glob(f"*{SUFFIX}")):
         try:
-            meta = json.loads(meta_path.read_text())
-            frame = pd.read_parquet(meta_path.with_name(meta_path.name[: -len(SUFFIX)] + ".parquet"))
-            scenario = get_scenario(meta["scenario"], duration=float(meta["duration"]))
-            runs.append(LoopRun(scenario, str(meta["solver"]), Trajectory.from_frame(frame), meta["metrics"]))
-        except (OSError, ValueError, KeyError, TypeError, ScenarioError) as error:
-            raise ResultsError(
-                f"{meta_path}: not a closed-loop run of qpbench ({type(error).__name__}: {error})"
-            ) from None
+            runs.append(_read_loop(meta_path))
+        except (OSError, ValueError, KeyError, TypeError, OverflowError, ScenarioError) as error:
+            problem = f"{meta_path}: not a closed-loop run of qpbench ({type(error).__name__}: {error})"
+            if damaged is None:
+                raise ResultsError(problem) from None
+            damaged.append(problem)
     return runs
+
+
+def _read_loop(meta_path: Path) -> LoopRun:
+    meta = json.loads(meta_path.read_text())
+    frame = pd.read_parquet(meta_path.with_name(meta_path.name[: -len(SUFFIX)] + ".parquet"))
+    scenario = get_scenario(meta["scenario"], duration=float(meta["duration"]))
+    tick_count(scenario)
+    numbers = frame.select_dtypes("number").to_numpy(dtype=float)
+    if frame.empty or not (np.abs(numbers[np.isfinite(numbers)]) <= MAX_MAGNITUDE).all():
+        raise ValueError(f"no tick, or a value beyond {MAX_MAGNITUDE:g}")
+    if np.isinf(numbers).any():
+        raise ValueError("an infinite value in its series")
+    if not isinstance(meta["metrics"], dict):
+        raise TypeError(f"metrics is a {type(meta['metrics']).__name__}, expected a table")
+    trajectory = Trajectory.from_frame(frame)
+    if meta.get("divergence"):
+        trajectory.divergence = Divergence(**meta["divergence"])
+    return LoopRun(scenario, str(meta["solver"]), trajectory, meta["metrics"])
 
 
 def _number(value: object) -> float | None:

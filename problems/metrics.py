@@ -18,7 +18,8 @@ def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEA
     joint speed, failed ticks. Where the scenario measures them: steady and final force error
     (N); the smallest distance to an obstacle overall and per key point (m); ``J_tau =
     int ||tau||^2 dt`` (N^2 m^2 s), steady ``||tau||`` (N m) and the torque-limit violation (N m);
-    the final value of every estimate (``*_hat``); the gap to the per-tick optimum (rad/s).
+    the final value of every estimate (``*_hat``); the gap to the per-tick optimum (rad/s). A loop
+    that diverged has them over the ticks before, and ``diverged_at_s``: the time it stopped (s).
     """
     t = trajectory.t
     error = trajectory.measures["tracking_error"]
@@ -35,6 +36,8 @@ def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEA
         "failed_ticks": trajectory.failures,
         "ticks": len(t),
     }
+    if trajectory.divergence is not None:
+        metrics["diverged_at_s"] = trajectory.divergence.t
     measures = trajectory.measures
     after = t > steady_after if np.any(t > steady_after) else t >= t[-1]
     if "force_error" in measures:
@@ -56,3 +59,25 @@ def compute_metrics(trajectory: Trajectory, scenario, steady_after: float = STEA
         metrics["gap_to_optimum_median"] = float(np.nanmedian(gap))
         metrics["gap_to_optimum_max"] = float(np.nanmax(gap))
     return metrics
+
+
+#: What a sweep's row adds to :func:`compute_metrics`'s numbers (wall s, simulated s per wall s, s).
+ROW_METRICS = ("wall_time_s", "real_time_factor", "duration")
+
+
+def metric_names(scenario, reference: bool = False) -> set[str]:
+    """Every metric a closed loop of ``scenario`` has (with a ``reference`` alongside, the gap's too),
+    those a diverged loop adds and a sweep's row (:data:`ROW_METRICS`): what a criterion may name.
+    Read off :func:`compute_metrics` of one tick at the initial state; nothing is solved."""
+    from qpbench.result import SolveStatus
+
+    from .simulation import Divergence
+
+    state = scenario.initial_state()
+    theta = np.atleast_2d(np.asarray(state["theta"], dtype=float))
+    measures = {key: np.array([value]) for key, value in scenario.measure(state, 0.0).items()}
+    if reference:
+        measures.update(gap=np.zeros(1), primal_residual=np.zeros(1))
+    tick = Trajectory(np.zeros(1), theta, np.zeros_like(theta), [SolveStatus.SOLVED], measures)
+    tick.divergence = Divergence(1, scenario.dt, "")
+    return {*compute_metrics(tick, scenario), *ROW_METRICS}

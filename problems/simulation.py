@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import time
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -13,7 +14,8 @@ import pandas as pd
 
 from qpbench.capture import captured_output
 from qpbench.certificate import compute_certificate
-from qpbench.exceptions import ScenarioError
+from qpbench.exceptions import ModelError, ProblemError, ScenarioError
+from qpbench.execution import solve_safely
 from qpbench.progress import progress_bar
 from qpbench.qp import QP, same_layout
 from qpbench.relaxation import relax_equalities
@@ -27,6 +29,31 @@ from .tick_engine import TickEngine
 MAX_TICKS = 3_600_000
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """Where and why a closed loop stopped before its end: the loop's state left what a QP can be
+    built from (an entry past :data:`~qpbench.validation.MAX_MAGNITUDE`, a NaN joint angle).
+
+    Attributes
+    ----------
+    tick, t :
+        The first tick that could not run, and its time (s).
+    reason :
+        What went wrong on it.
+    """
+
+    tick: int
+    t: float
+    reason: str
+
+    def as_dict(self) -> dict[str, object]:
+        """The divergence as JSON-ready fields."""
+        return {"tick": self.tick, "t": self.t, "reason": self.reason}
+
+    def __str__(self) -> str:
+        return f"diverged at tick {self.tick} (t = {self.t:g} s): {self.reason}"
 
 
 @dataclass
@@ -49,6 +76,8 @@ class Trajectory:
         ``primal_residual`` (certificate of the command actually sent).
     harvested :
         QPs kept every ``harvest_every`` ticks.
+    divergence :
+        Where the loop stopped before its end (the series then hold the ticks before), or None.
     """
 
     t: np.ndarray
@@ -57,6 +86,7 @@ class Trajectory:
     status: list[SolveStatus]
     measures: dict[str, np.ndarray]
     harvested: list[QP] = field(default_factory=list)
+    divergence: Divergence | None = None
 
     @property
     def failures(self) -> int:
@@ -91,6 +121,36 @@ def loop_solver(name: str, scenario) -> Solver:
     from .chapters import fixed_controller
 
     return fixed_controller(scenario) or get_solver(name).for_closed_loop(scenario.eps)
+
+
+#: Hard limit of one closed loop in a worker process: this many wall seconds per simulated second,
+#: at least :data:`MIN_LOOP_LIMIT` (a loop 100 times slower than real time is not worth waiting for).
+LIMIT_PER_SIMULATED_SECOND = 100.0
+MIN_LOOP_LIMIT = 120.0
+
+
+def loop_limit(duration: float) -> float:
+    """The hard limit (wall s) of a loop of ``duration`` simulated seconds run in a worker process."""
+    return max(MIN_LOOP_LIMIT, LIMIT_PER_SIMULATED_SECOND * duration)
+
+
+def run_scenario(
+    name: str, overrides: dict, solver: str, reference: str | None, profile: str, progress: bool
+) -> tuple[Trajectory, float]:
+    """Scenario ``name`` (``overrides`` applied) closed loop with solver ``solver`` (and
+    ``reference`` alongside): its trajectory and wall seconds. What ``qpbench simulate`` runs in a
+    worker process (:meth:`~qpbench.execution.IsolatedExecutor.map`), so everything goes by name."""
+    from qpbench.progress import set_progress
+    from qpbench.tolerances import get_profile
+
+    from .chapters import get_scenario
+
+    set_progress(progress)
+    scenario = get_scenario(name, **overrides)
+    solvers = loop_solver(solver, scenario), get_solver(reference) if reference else None
+    start = time.perf_counter()
+    trajectory = simulate(scenario, solvers[0], get_profile(profile), reference=solvers[1], progress=True)
+    return trajectory, time.perf_counter() - start
 
 
 def simulate(
@@ -137,49 +197,77 @@ def simulate(
     first: QP | None = None  # the first tick's QP, validated in full: the layout of the engine's
     # The next ticks' QPs have the first one's layout, and only their values are checked.
     layout: contextlib.AbstractContextManager = contextlib.nullcontext()
+    divergence, done = None, 0
     with quiet_solvers(f"{scenario.name} with {getattr(solver, 'name', solver)}"):
         solver.start_episode(scenario.dt)
         ticks = times.tolist()  # Python floats: a tick's scalar arithmetic is quicker on them
         for tick, t in enumerate(progress_bar(ticks, desc=scenario.name, unit="tick", enabled=progress)):
             harvest = bool(harvest_every and tick % harvest_every == 0)
             u, status, qp = None, SolveStatus.SOLVED, None
-            if engine is not None:
-                engine.fill(tick, state["theta"], t)
-                if first is not None and engine.is_plain():
-                    if solve_arrays is not None and not harvest:
-                        u = command_from_arrays(solve_arrays, engine.problem, n)
-                    if u is None:  # the tick as a QP object, for the solver's result and the fallback
-                        qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
-            if u is None:  # the plain tick: the solver's result, the fallback
-                if qp is None:
-                    with layout:
-                        qp = scenario.build_qp(state, t, f"{scenario.name}-t{t:06.3f}")
-                    layout = same_layout()
-                    if tick == 0 and engine is not None:
-                        first = qp if engine.matches(qp) else None
-                        if first is None:
-                            log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
-                            engine = None
-                result = solver.solve(qp, profile)
-                u, status = as_command(result.x, n) if result.found else None, result.status
-                if result.found and u is None:  # a "solution" that is no command: the solver misbehaved
-                    status = SolveStatus.SOLVER_ERROR
-                if u is None:
-                    u = _fallback(qp, solver, profile)
-                if harvest:
-                    harvested.append(qp)
+            try:
+                if engine is not None:
+                    engine.fill(tick, state["theta"], t)
+                    if first is not None and engine.is_plain():
+                        if solve_arrays is not None and not harvest:
+                            u = command_from_arrays(solve_arrays, engine.problem, n)
+                        if u is None:  # the tick as a QP object, for the solver's result and the fallback
+                            qp = engine.qp(first, f"{scenario.name}-t{t:06.3f}", state["theta"], t)
+                if u is None:  # the plain tick: the solver's result, the fallback
+                    if qp is None:
+                        with layout:
+                            qp = scenario.build_qp(state, t, f"{scenario.name}-t{t:06.3f}")
+                        layout = same_layout()
+                        if tick == 0 and engine is not None:
+                            first = qp if engine.matches(qp) else None
+                            if first is None:
+                                log.warning(
+                                    "%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name
+                                )  # noqa: E501
+                                engine = None
+                    u, status = _command(qp, solver, profile)
+                    if harvest:
+                        harvested.append(qp)
+                tick_measures = None
+                if engine is None:
+                    tick_measures = scenario.measure(state, t)
+                    if reference is not None:
+                        assert qp is not None  # no engine alongside a reference: every tick builds its QP
+                        tick_measures.update(_compare(qp, u, reference, profile))
+                following = scenario.advance(state, u, t, scenario.dt)
+                _check_state(following)
+            except (ProblemError, ScenarioError, ModelError, FloatingPointError, np.linalg.LinAlgError) as error:
+                if tick == 0:  # the loop's first QP is the scenario's, not the solver's doing
+                    raise
+                divergence = Divergence(tick, t, f"{type(error).__name__}: {error}")
+                log.info("%s with %s: %s", scenario.name, getattr(solver, "name", solver), divergence)
+                break
             thetas[tick], commands[tick] = state["theta"], u
             statuses.append(status)
-            if engine is None:
-                tick_measures = scenario.measure(state, t)
-                if reference is not None:
-                    assert qp is not None  # no engine alongside a reference: every tick builds its QP
-                    tick_measures.update(_compare(qp, u, reference, profile))
-                for key, value in tick_measures.items():
-                    measures.setdefault(key, []).append(value)
-            state = scenario.advance(state, u, t, scenario.dt)
+            for key, value in (tick_measures or {}).items():
+                measures.setdefault(key, []).append(value)
+            state, done = following, tick + 1
     series = engine.measures() if engine is not None else {k: np.array(v) for k, v in measures.items()}
-    return Trajectory(times, thetas, commands, statuses, series, harvested)
+    if divergence is None:
+        return Trajectory(times, thetas, commands, statuses, series, harvested)
+    series = {key: values[:done] for key, values in series.items()}
+    return Trajectory(times[:done], thetas[:done], commands[:done], statuses, series, harvested, divergence)
+
+
+def _command(qp: QP, solver: Solver, profile: Profile) -> tuple[np.ndarray, SolveStatus]:
+    """The tick's command and status: the solver's answer if it is a command, else the fallback
+    (:func:`simulate`). A solver that raises or returns no result costs the tick, not the loop."""
+    result = solve_safely(solver, qp, profile)
+    u, status = as_command(result.x, qp.n) if result.found else None, result.status
+    if result.found and u is None:  # a "solution" that is no command: the solver misbehaved
+        status = SolveStatus.SOLVER_ERROR
+    return (u if u is not None else _fallback(qp, solver, profile)), status
+
+
+def _check_state(state: dict) -> None:
+    """Raise :class:`ScenarioError` if the loop's next joint angles are not finite (the loop diverged)."""
+    theta = np.asarray(state["theta"], dtype=float)
+    if not np.isfinite(theta).all():
+        raise ScenarioError(f"joint angles not finite after the command: {theta}")
 
 
 @contextlib.contextmanager
@@ -219,7 +307,7 @@ def _fast_path(scenario, solver: Solver, profile: Profile, ticks: int) -> tuple[
 
 
 def _fallback(qp: QP, solver: Solver, profile: Profile) -> np.ndarray:
-    relaxed = solver.solve(relax_equalities(qp), profile)
+    relaxed = solve_safely(solver, relax_equalities(qp), profile)
     u = as_command(relaxed.x, qp.n) if relaxed.found else None
     return u if u is not None else np.zeros(qp.n)
 

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from qpbench.defaults import MAX_EPISODES
 from qpbench.exceptions import QPBenchError
 
 from .chapters import SCENARIOS, get_chapter, get_scenario
@@ -183,6 +184,10 @@ class Study:
             for i, params in enumerate(points)
         ]
 
+    def is_numeric(self, path: str) -> bool:
+        """Whether grid parameter ``path`` takes numbers (``eps``), not names (``g.kind``) or arrays."""
+        return all(isinstance(v, int | float) and not isinstance(v, bool) for v in self.grid.get(path, [None]))
+
     @property
     def parameters(self) -> tuple[str, ...]:
         """The parameter paths, grid ones first."""
@@ -212,8 +217,8 @@ class Study:
         return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def load_study(path: str | Path) -> Study:
-    """The study in the TOML file ``path``.
+def load_study(path: str | Path, max_episodes: int | None = MAX_EPISODES) -> Study:
+    """The study in the TOML file ``path`` (at most ``max_episodes`` episodes: :func:`study_from_dict`).
 
     Raises
     ------
@@ -228,13 +233,16 @@ def load_study(path: str | Path) -> Study:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise StudyError(f"{path}: not a TOML study file ({error})") from None
     try:
-        return study_from_dict({"name": path.stem, **data})
+        return study_from_dict({"name": path.stem, **data}, max_episodes)
     except StudyError as error:
         raise StudyError(f"{path}: {error}") from None
 
 
-def study_from_dict(data: Mapping[str, Any]) -> Study:
-    """The study of the TOML fields ``data`` (module docstring), checked.
+def study_from_dict(data: Mapping[str, Any], max_episodes: int | None = MAX_EPISODES) -> Study:
+    """The study of the TOML fields ``data`` (module docstring), checked: every grid value and
+    every ``choice`` value fits every scenario, a parameter's values are of one kind (numbers,
+    names or arrays: a column of one type), and the study has at most ``max_episodes`` episodes
+    (None: no limit; a study read back only to report on it).
 
     Raises
     ------
@@ -255,14 +263,26 @@ def study_from_dict(data: Mapping[str, Any]) -> Study:
     for path, values in grid.items():
         if not isinstance(values, list) or not values:
             raise StudyError(f"grid.{path}: expected a non-empty list of values, got {values!r}")
+        _one_kind(f"grid.{path}", values)
     random = dict(_table(data, "random"))
     count, seed = random.pop("count", 1), random.pop("seed", 0)
     for name, value in (("random.count", count), ("random.seed", seed)):
         if not isinstance(value, int) or isinstance(value, bool) or value < (1 if name == "random.count" else 0):
             raise StudyError(f"{name}: expected an integer >= {1 if name == 'random.count' else 0}, got {value!r}")
     distributions = {path: _distribution(path, spec) for path, spec in random.items()}
+    for path, (kind, args) in distributions.items():
+        if kind == "choice":
+            _one_kind(f"random.{path}", args)
+    episodes = len(scenarios) * len(solvers) * math.prod(len(values) for values in grid.values()) * count
+    if max_episodes is not None and episodes > max_episodes:
+        raise StudyError(
+            f"the study has {episodes:,} episodes, more than the limit of {max_episodes:,} "
+            "(qpbench sweep --max-episodes N raises it)"
+        )
     duration = data.get("duration")
-    if duration is not None and not (isinstance(duration, int | float) and 0 < duration <= 3600):
+    if duration is not None and not (
+        isinstance(duration, int | float) and not isinstance(duration, bool) and 0 < duration <= 3600
+    ):
         raise StudyError(f"duration: expected seconds in (0, 3600], got {duration!r}")
     profile = data.get("profile", "mid")
     if profile not in ("low", "mid", "high"):
@@ -291,12 +311,29 @@ def study_from_dict(data: Mapping[str, Any]) -> Study:
                 f"claims: '{key}' is measured on {list(claim.scenarios)}; a study judges the claims measured on "
                 f"one of its scenarios ({list(scenarios)})"
             )
+    first = replace(study, grid={path: values[:1] for path, values in grid.items()}, count=1).points()[0]
     for scenario in study.scenarios:  # every parameter path and value fits every scenario
         for path, values in grid.items():
             for value in values:
                 scenario_at(scenario, {path: value})
-        scenario_at(scenario, study.points()[0], study.duration)
+        for path, (kind, args) in distributions.items():
+            for value in args if kind == "choice" else ():
+                scenario_at(scenario, {path: value})
+        scenario_at(scenario, first, study.duration)  # the first point (and draw) as a whole
     return study
+
+
+def _one_kind(where: str, values: list) -> None:
+    """Refuse ``values`` of more than one kind (numbers, names, arrays): a parquet column has one type."""
+
+    def kind(value: Any) -> str:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            return "number"
+        return {str: "name", list: "array", bool: "true/false"}.get(type(value), type(value).__name__)
+
+    kinds = sorted({kind(value) for value in values})
+    if len(kinds) > 1:
+        raise StudyError(f"{where}: mixes {' and '.join(kinds)} values ({values!r}); expected values of one kind")
 
 
 def scenario_at(name: str, params: Mapping[str, Any], duration: float | None = None) -> Scenario:

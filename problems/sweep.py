@@ -7,9 +7,10 @@ factor, and a verdict per claim and criterion. Rows are appended to ``sweeps/NAM
 they finish, so a sweep interrupted resumes where it stopped (whichever engine ran it), and
 written to ``sweeps/NAME.parquet`` at the end, with the study beside it (``NAME.json``).
 
-A misbehaving episode costs its own row: an exception is an ``error`` row with its reason; on a
-cluster, an episode past its hard limit is a ``timeout`` row and one whose worker died a
-``crashed`` row (:meth:`~qpbench.distributed.DaskExecutor.map`). With ``batch > 1`` a task is a
+A misbehaving episode costs its own row: an exception is an ``error`` row with its reason, a
+loop that diverged a ``diverged`` row (its metrics the ticks' before); in a worker process (a
+serial sweep's, a cluster's), an episode past its hard limit is a ``timeout`` row and one whose
+worker died a ``crashed`` row (:meth:`~qpbench.distributed.DaskExecutor.map`). With ``batch > 1`` a task is a
 batch of episodes (:func:`run_episodes`): an overrun or a dead worker costs the batch's rows.
 """
 
@@ -32,6 +33,8 @@ import pandas as pd
 from qpbench.cache import write_atomically
 from qpbench.distributed import DaskExecutor
 from qpbench.environment import cpu_model
+from qpbench.exceptions import SolverNotFound
+from qpbench.execution import IsolatedExecutor
 from qpbench.progress import progress_bar
 from qpbench.results import Journal, locked, write_frame
 from qpbench.solvers import get_solver
@@ -39,8 +42,8 @@ from qpbench.tolerances import get_profile
 
 from .batch_loop import simulate_batch
 from .claims import CLAIMS
-from .metrics import compute_metrics
-from .simulation import loop_solver, simulate
+from .metrics import ROW_METRICS, compute_metrics, metric_names
+from .simulation import loop_limit, loop_solver, simulate
 from .study import Episode, Study, StudyError, parameter_value, scenario_at, solver_for
 
 log = logging.getLogger(__name__)
@@ -49,14 +52,11 @@ log = logging.getLogger(__name__)
 SWEEPS = "sweeps"
 #: What names an episode's row, then what must match for it to be resumed.
 EPISODE_KEY = ("study", "episode", "solver", "fingerprint", "solver_version")
-#: Hard limit of one episode on a cluster: this many wall seconds per simulated second, at least
-#: :data:`MIN_EPISODE_LIMIT` (a loop 100 times slower than real time is not worth waiting for).
-LIMIT_PER_SIMULATED_SECOND = 100.0
-MIN_EPISODE_LIMIT = 120.0
 #: Ticks of the untimed warm-up a process runs the first time it meets a scenario and solver.
 WARM_UP_TICKS = 5
-#: Episode statuses: finished (whatever its metrics say), raised, overran, lost its worker.
-DONE, ERROR = "done", "error"
+#: Episode statuses: finished (whatever its metrics say), stopped when the loop diverged (its
+#: metrics are the ticks' before), raised; on a worker, also overran and lost its worker.
+DONE, DIVERGED, ERROR = "done", "diverged", "error"
 
 
 def run_episode(study: Study, episode: Episode) -> dict[str, Any]:
@@ -123,16 +123,22 @@ def warm_up(scenario: str, solver: str, profile: str) -> None:
 
 
 def _finished(study: Study, row: dict[str, Any], scenario, trajectory, seconds: float, batch: int) -> dict[str, Any]:
-    """The row of an episode that ran to its end in ``seconds`` (wall), in a batch of ``batch``."""
+    """The row of an episode that ran to its end (or diverged) in ``seconds`` (wall), in a batch of
+    ``batch``. A diverged episode's verdicts are the ticks' before it, and it is no success."""
     metrics = compute_metrics(trajectory, scenario)
-    metrics.update(wall_time_s=seconds, real_time_factor=scenario.duration / seconds, duration=scenario.duration)
+    simulated = len(trajectory.t) * scenario.dt  # the scenario's duration, unless the loop diverged
+    metrics.update(wall_time_s=seconds, real_time_factor=simulated / seconds, duration=scenario.duration)
     verdicts = judge(study, row["scenario"], metrics, {row["scenario"]: (trajectory, scenario)})
+    reason = verdicts.pop("reason")
+    if trajectory.divergence is not None:
+        verdicts["success"] = False
+        reason = "; ".join(filter(None, (str(trajectory.divergence), reason)))
     return {
         **row,
         **metrics,
         **verdicts,
-        "status": DONE,
-        "reason": verdicts.pop("reason"),
+        "status": DONE if trajectory.divergence is None else DIVERGED,
+        "reason": reason,
         "host": socket.gethostname(),
         "cpu": cpu_model(),
         "batch": batch,
@@ -159,6 +165,24 @@ def episode_row(study: Study, episode: Episode) -> dict[str, Any]:
         "params": json.dumps(episode.params, sort_keys=True),
         **{f"param:{path}": _scalar(value) for path, value in episode.params.items()},
     }
+
+
+def check_criteria(study: Study) -> None:
+    """Refuse a criterion on a metric that its scenarios' loops do not have (it would fail every episode).
+
+    Raises
+    ------
+    StudyError
+        Naming the criterion, the scenario and the metrics there are.
+    """
+    for scenario in study.scenarios:
+        names = metric_names(scenario_at(scenario, {}), bool(study.reference))
+        for criterion in study.criteria:
+            if criterion.scenario in ("", scenario) and criterion.metric not in names:
+                raise StudyError(
+                    f"criteria: {criterion.text!r}: {scenario} has no metric '{criterion.metric}' "
+                    f"(its metrics: {', '.join(sorted(names))})"
+                )
 
 
 def judge(study: Study, scenario: str, metrics: dict[str, float], runs: dict) -> dict[str, Any]:
@@ -193,11 +217,15 @@ def run_sweep(
     scheduler: str | None = None,
     progress: bool = True,
     batch: int = 1,
+    in_process: bool = False,
 ) -> pd.DataFrame:
     """Run every episode of ``study`` not yet in ``out_dir/sweeps/NAME.jsonl``; return all its rows.
 
-    ``workers = 0`` runs the episodes here, one after the other; otherwise on a local Dask
-    cluster of ``workers`` processes, or on the cluster at ``scheduler``. ``batch > 1`` advances
+    ``workers = 0`` runs the episodes one after the other in a worker process
+    (:meth:`~qpbench.execution.IsolatedExecutor.map`: a solver that ends its process or hangs
+    costs its episode's row, ``crashed`` or ``timeout``), or here with ``in_process`` (no such
+    protection); otherwise on a local Dask cluster of ``workers`` processes, or on the cluster at
+    ``scheduler``. ``batch > 1`` advances
     up to that many episodes of one scenario and solver together (:func:`run_episodes`; on a
     cluster, one task each): the same rows, in less time.
 
@@ -209,17 +237,23 @@ def run_sweep(
     """
     directory = Path(out_dir) / SWEEPS
     episodes = study.episodes()
-    for episode in episodes:  # unknown solvers end the sweep before it starts
+    for episode in episodes:  # unknown solvers and metrics end the sweep before it starts
         get_solver(solver_for(episode.solver, episode.scenario))
+    if study.reference:
+        try:
+            get_solver(study.reference)
+        except SolverNotFound as error:
+            raise StudyError(f"reference: {error}") from None
+    check_criteria(study)
     with locked(directory, f".{study.name}.lock"):
-        journal = Journal(directory, f"{study.name}.jsonl", EPISODE_KEY)
+        journal = Journal(directory, f"{study.name}.jsonl", EPISODE_KEY, ROW_METRICS)
         todo = [e for e in episodes if not journal.has(_key(study, e))]
         write_atomically(
             directory / f"{study.name}.json",
             lambda path: Path(path).write_text(json.dumps(study.as_dict(), indent=2, default=str)),
         )
         with progress_bar(total=len(todo), desc=f"qpbench sweep {study.name}", unit="episode", enabled=progress) as bar:
-            for row in _rows(study, todo, workers, scheduler, batch):
+            for row in _rows(study, todo, workers, scheduler, batch, in_process):
                 journal.append(row)
                 bar.update()
         frame = _study_rows(journal.frame(), study, episodes)
@@ -228,16 +262,17 @@ def run_sweep(
 
 
 def _rows(
-    study: Study, episodes: list[Episode], workers: int, scheduler: str | None, batch: int
+    study: Study, episodes: list[Episode], workers: int, scheduler: str | None, batch: int, in_process: bool
 ) -> Iterator[dict[str, Any]]:
     if not episodes:
         return
     chunks = _chunks(episodes, batch)
-    if not workers and not scheduler:
+    serial = not workers and not scheduler
+    if serial and in_process:
         for chunk in chunks:
             yield from run_episodes(study, chunk)
         return
-    executor = DaskExecutor(workers or None, scheduler)
+    executor = IsolatedExecutor() if serial else DaskExecutor(workers or None, scheduler)
     try:
         tasks = [(_task_key(chunk), (study, chunk), sum(_limit(study, e) for e in chunk)) for chunk in chunks]
         for chunk, (_, value, status, reason) in zip(chunks, executor.map(run_episodes, tasks)):
@@ -268,8 +303,7 @@ def _task_key(chunk: list[Episode]) -> str:
 
 
 def _limit(study: Study, episode: Episode) -> float:
-    duration = study.duration or _default_duration(episode.scenario)
-    return max(MIN_EPISODE_LIMIT, LIMIT_PER_SIMULATED_SECOND * duration)
+    return loop_limit(study.duration or _default_duration(episode.scenario))
 
 
 @functools.cache
@@ -314,7 +348,7 @@ def read_sweep(path: str | Path) -> tuple[Study, pd.DataFrame]:
     path = Path(path)
     try:
         frame = pd.read_parquet(path)
-        study = study_from_dict(json.loads(path.with_suffix(".json").read_text(encoding="utf-8")))
+        study = study_from_dict(json.loads(path.with_suffix(".json").read_text(encoding="utf-8")), max_episodes=None)
     except (OSError, ValueError, StudyError) as error:
         raise ResultsError(f"{path}: not a readable sweep ({error})") from None
     missing = {"episode", "solver", "scenario", "status"} - set(frame.columns)
@@ -328,7 +362,8 @@ def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
     median real-time factor, the largest batch an episode ran in, and for a one-parameter grid
     ``holds_up_to``: the largest grid value up to which every episode succeeds (NaN if it fails at
     the smallest), beside the scenario's own value of the parameter (``scenario_value``: the book's
-    eps, gain, ...)."""
+    eps, gain, ...); on a grid of names (``g.kind``) or arrays ``holds_up_to`` has no order to follow
+    and is left out."""
     from scipy.stats import binomtest
 
     rows = []
@@ -342,6 +377,7 @@ def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
             "network": group["solver_run"].iloc[0],
             "episodes": len(group),
             "finished": len(done),
+            "diverged": int((group["status"] == DIVERGED).sum()),
             "successes": successes,
             "success_fraction": successes / len(group),
             "ci_low": low,
@@ -349,7 +385,7 @@ def summarize_sweep(study: Study, frame: pd.DataFrame) -> pd.DataFrame:
             "median_real_time_factor": float(done["real_time_factor"].median()) if len(done) else np.nan,
             "batch": int(done["batch"].max()) if "batch" in done and done["batch"].notna().any() else 1,
         }
-        if len(study.grid) == 1:
+        if len(study.grid) == 1 and study.is_numeric(next(iter(study.grid))):
             path = next(iter(study.grid))
             row["holds_up_to"] = holds_up_to(group, f"param:{path}")
             row["scenario_value"] = parameter_value(scenario, path)
@@ -372,6 +408,8 @@ def summary_view(summary: pd.DataFrame) -> pd.DataFrame:
         for f, lo, hi in zip(summary["success_fraction"], summary["ci_low"], summary["ci_high"])
     ]
     view["runs"], view["done"] = summary["episodes"], summary["finished"]
+    if "diverged" in summary and (summary["diverged"] > 0).any():
+        view["diverged"] = summary["diverged"]
     view["RTF"] = summary["median_real_time_factor"].round(1)
     if "batch" in summary and (summary["batch"] > 1).any():  # a batched episode's time is its share of the batch's
         view["batch"] = summary["batch"]

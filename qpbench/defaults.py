@@ -18,5 +18,10 @@ ANCHOR = "daqp"
 SPEED_ROUNDS = 11
 #: Default largest accepted growth of a time ratio against the baseline (1.5: 50 % slower).
 MAX_SLOWDOWN = 1.5
+#: Most episodes a study may have unless told otherwise (``qpbench sweep --max-episodes``): a
+#: 10^6-point grid took 736 MB before its first episode, a count of 10^8 draws 3.4 GB.
+MAX_EPISODES = 100_000
+#: Most timed solves per result (``--repeats``): more is a typo, not a measurement.
+MAX_REPEATS = 10_000
 #: Formats of ``qpbench export``.
 EXPORT_FORMATS = ("npz", "mat", "parquet")

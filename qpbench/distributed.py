@@ -31,7 +31,7 @@ from typing import cast
 
 from .environment import cpu_model
 from .exceptions import QPBenchError
-from .execution import GRACE, Item, failed, time_solve
+from .execution import GRACE, Item, Task, describe_error, failed, time_solve
 from .qp import QP
 from .result import SolveResult, SolveStatus
 from .solvers import Solver
@@ -60,8 +60,6 @@ DASK_CONFIG = {
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "1s",
 }
-#: One task of :meth:`DaskExecutor.map`: a key (unique in the call), the arguments, the hard limit (s).
-Task = tuple[str, tuple, float]
 #: Seconds between two looks at an overdue task.
 POLL = 0.2
 
@@ -237,4 +235,4 @@ def _describe(error: BaseException) -> str:
     """What ended a task: ``KilledWorker`` (its worker died) or the exception it raised."""
     if type(error).__name__ == "KilledWorker":
         return "worker died (Dask KilledWorker): the solver ended its process"
-    return f"{type(error).__name__}: {error}"
+    return describe_error(error)

@@ -18,15 +18,17 @@ returns before it is certified (:func:`checked_result`).
 
 from __future__ import annotations
 
+import math
 import re
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from queue import Empty
 
 import numpy as np
 
 from .capture import captured_output
+from .progress import use_thread_lock
 from .qp import QP
 from .result import SolveResult, SolveStatus
 from .solvers import Solver
@@ -41,6 +43,13 @@ STARTUP_LIMIT = 120.0
 _READY = "ready"
 #: Key of :attr:`SolveResult.extras` that holds what the solver printed (banners, logs).
 OUTPUT_KEY = "solver_output"
+#: Key of :attr:`SolveResult.extras` that holds the wall time (s) a solver not qpbench's reported.
+REPORTED_KEY = "reported_wall_time"
+
+
+def _times_itself(solver: Solver) -> bool:
+    """Whether ``solver`` is one of qpbench's own classes, whose reported wall time is measured code."""
+    return type(solver).__module__.split(".")[0] == "qpbench"
 
 
 def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> SolveResult:
@@ -48,7 +57,8 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
 
     Checked: the type, the status, and that ``x, y, z, z_box`` are ``None`` or finite-or-NaN
     float vectors of the problem's sizes (an answer with NaN is a result: the certificate fails
-    it). The error names the solver, the problem and the field.
+    it). The error names the solver, the problem and the field. What a solver reports beside its
+    answer (iterations, times) is kept where it is a count or seconds, else dropped.
     """
 
     def error(what: str) -> SolveResult:
@@ -75,9 +85,31 @@ def checked_result(value: object, qp: QP, solver: Solver, profile: Profile) -> S
         fields[name] = array
     if value.status is SolveStatus.SOLVED and "x" not in fields:
         return error("status 'solved' without an answer x")
+    wall_time = _seconds(value.wall_time)
     return replace(
-        value, problem=qp, x=fields.get("x"), y=fields.get("y"), z=fields.get("z"), z_box=fields.get("z_box")
+        value,
+        problem=qp,
+        x=fields.get("x"),
+        y=fields.get("y"),
+        z=fields.get("z"),
+        z_box=fields.get("z_box"),
+        iterations=value.iterations if _count(value.iterations) else None,
+        build_time=_seconds(value.build_time),
+        solve_time=_seconds(value.solve_time),
+        wall_time=np.nan if wall_time is None else wall_time,
+        extras=dict(value.extras) if isinstance(value.extras, dict) else {},
     )
+
+
+def _count(value: object) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool) and bool(value >= 0)
+
+
+def _seconds(value: object) -> float | None:
+    """A time a solver reported, if it is one (a finite number >= 0), else None."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating) or not 0 <= value < math.inf:
+        return None
+    return float(value)
 
 
 def solve_safely(solver: Solver, qp: QP, profile: Profile) -> SolveResult:
@@ -104,8 +136,10 @@ def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[
     """One warm-up solve, then ``repeats`` timed solves; return the last result and the wall times.
 
     A solve that finds no solution is timed once: repeating a failure measures nothing useful.
-    A solver that reports no wall time (a user's) is timed around its :meth:`solve` call. What
-    the solver printed meanwhile is kept in ``result.extras[OUTPUT_KEY]``, not on the terminal.
+    qpbench's own solvers time the backend's call themselves (without the problem's conversion);
+    any other solver is timed here around its :meth:`solve` call, and the wall time it reports, if
+    any, is kept as ``result.extras[REPORTED_KEY]``, never believed. What the solver printed
+    meanwhile is kept in ``result.extras[OUTPUT_KEY]``, not on the terminal.
     """
     with captured_output() as output:
         result = solve_safely(solver, qp, profile)  # the warm-up
@@ -116,7 +150,9 @@ def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[
             start = time.perf_counter()
             result = solve_safely(solver, qp, profile)
             elapsed = time.perf_counter() - start
-            if not result.wall_time >= 0:
+            if not (_times_itself(solver) and result.wall_time >= 0):
+                if result.wall_time >= 0:  # a figure of its own (checked_result kept only seconds): beside
+                    result.extras = {**result.extras, REPORTED_KEY: result.wall_time}
                 result.wall_time = elapsed
             times.append(result.wall_time)
             if not result.found:
@@ -127,6 +163,8 @@ def time_solve(solver: Solver, qp: QP, profile: Profile, repeats: int) -> tuple[
 
 
 Item = tuple[QP, Profile]
+#: One task of :meth:`IsolatedExecutor.map`: a key (unique in the call), the arguments, the hard limit (s).
+Task = tuple[str, tuple, float]
 
 
 class InProcessExecutor:
@@ -150,11 +188,28 @@ def _worker_batch(solver: Solver, items: list[Item], repeats: int, queue) -> Non
         queue.put((index, {k: v for k, v in result.__dict__.items() if k != "problem"}, times))
 
 
+def _worker_call(function: Callable, args: tuple, queue) -> object:
+    """In the worker: say it is ready, then ``function(*args)`` (:meth:`IsolatedExecutor.map`);
+    quiet (loky turns the fault handler on in its workers after their initializer)."""
+    _quiet_worker()
+    queue.put(_READY)
+    return function(*args)
+
+
+def describe_error(error: BaseException) -> str:
+    """What a function run in a worker raised, ``sys.exit`` included."""
+    if isinstance(error, SystemExit):
+        return f"the solver called sys.exit({error.code!r})"
+    return f"{type(error).__name__}: {error}"
+
+
 def _quiet_worker() -> None:
-    """Worker start-up: a crash is reported as a result, not as a traceback on the terminal."""
+    """Worker start-up: a crash is reported as a result, not as a traceback on the terminal; no
+    process-shared lock left behind by a worker killed (:func:`~qpbench.progress.use_thread_lock`)."""
     import faulthandler
 
     faulthandler.disable()
+    use_thread_lock()
 
 
 class IsolatedExecutor:
@@ -223,6 +278,41 @@ class IsolatedExecutor:
                 yield result, [elapsed]
                 done += 1
                 break  # the rest of the batch goes to a fresh worker
+
+    def map(self, function: Callable, tasks: Sequence[Task]) -> Iterator[tuple[str, object, SolveStatus, str]]:
+        """Run ``function(*args)`` in the worker for each ``(key, args, limit)`` of ``tasks``, one after
+        the other; yield ``(key, value, status, reason)`` as
+        :meth:`~qpbench.distributed.DaskExecutor.map` does: ``solved`` with the value, ``timeout``
+        past ``limit`` seconds (the worker killed), ``crashed`` when the worker died or the
+        function raised (``value`` None). The closed loops' isolation (``sweep --workers 0``,
+        ``simulate``)."""
+        from loky.process_executor import BrokenProcessPool
+
+        for key, args, limit in tasks:
+            executor, queue = self._start()
+            future = executor.submit(_worker_call, function, args, queue)
+            started = _next_result(queue, future, STARTUP_LIMIT)
+            if started != _READY:
+                self._kill()
+                if started is None:
+                    yield key, None, SolveStatus.TIMEOUT, f"the worker did not start within {STARTUP_LIMIT:g} s"
+                elif isinstance(started, BrokenProcessPool):
+                    yield key, None, SolveStatus.CRASHED, f"worker died: {_exit_codes(started)}"
+                else:
+                    yield key, None, SolveStatus.CRASHED, describe_error(started)
+                continue
+            value, status, reason = None, SolveStatus.CRASHED, ""
+            try:
+                value, status = future.result(timeout=limit), SolveStatus.SOLVED
+            except TimeoutError:
+                self._kill()
+                status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker killed"
+            except BrokenProcessPool as error:
+                self._kill()
+                reason = f"worker died: {_exit_codes(error)}"
+            except (Exception, SystemExit) as error:  # noqa: BLE001 - what the function raised is its result
+                reason = describe_error(error)
+            yield key, value, status, reason
 
     def close(self) -> None:
         """Stop the worker and the queue's manager."""

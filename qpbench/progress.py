@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 from collections.abc import Iterable
 from typing import TypeVar
 
@@ -17,6 +18,11 @@ def set_progress(enabled: bool) -> None:
     """Turn every progress bar of this process on or off (``qpbench -q`` / ``--no-progress``)."""
     global _enabled
     _enabled = enabled
+
+
+def progress_enabled() -> bool:
+    """Whether :func:`set_progress` left the bars of this process on."""
+    return _enabled
 
 
 def progress_bar(
@@ -36,3 +42,10 @@ def progress_bar(
         dynamic_ncols=True,
         disable=None if (enabled and _enabled) else True,
     )
+
+
+def use_thread_lock() -> None:
+    """Bars of this process lock with a thread lock, not tqdm's default process semaphore: a worker
+    process killed while it holds one would leave it to the resource tracker (a "leaked semaphore"
+    warning at the parent's exit)."""
+    tqdm.set_lock(threading.RLock())

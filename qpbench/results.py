@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import logging
 import math
 import os
 from collections.abc import Iterator
@@ -24,10 +25,17 @@ from .cache import write_atomically
 from .environment import describe_environment
 from .exceptions import ResultsError
 
+log = logging.getLogger(__name__)
+
 JOURNAL = "results.jsonl"
 #: What makes two results comparable: a journal row with the same first three and different
 #: others is not resumed but reported (:meth:`Journal.has`).
 KEY_FIELDS = ("problem", "solver", "profile", "problem_hash", "solver_version", "repeats_asked")
+#: Fields of a result that are numbers (or null) on every line of a results journal.
+NUMBER_FIELDS = (
+    "n", "n_eq", "n_ineq", "iterations", "build_time", "solve_time", "wall_time", "wall_time_min",
+    "wall_time_max", "reported_wall_time", "repeats",
+)  # fmt: skip
 LOCK = ".qpbench.lock"
 PARQUET = "results.parquet"
 ENVIRONMENT = "environment.json"
@@ -63,17 +71,28 @@ def locked(out_dir: str | Path, name: str = LOCK) -> Iterator[Path]:
 class Journal:
     """Append-only record of finished results in ``out_dir/results.jsonl``.
 
-    ``filename`` and ``key_fields`` serve other records (a sweep's episodes): the first three
-    key fields name a record, the others must match for it to be resumed.
+    ``filename``, ``key_fields`` and ``numbers`` serve other records (a sweep's episodes): the
+    first three key fields name a record, the others must match for it to be resumed; the
+    ``numbers`` fields of every line are numbers >= 0 or null. A line that repeats an earlier
+    line's record is dropped (with a warning): each record counts once. ``read_only`` (a report)
+    reads and never writes: a partial last line is left out, not repaired.
     """
 
-    def __init__(self, out_dir: str | Path, filename: str = JOURNAL, key_fields: tuple[str, ...] = KEY_FIELDS) -> None:
+    def __init__(
+        self,
+        out_dir: str | Path,
+        filename: str = JOURNAL,
+        key_fields: tuple[str, ...] = KEY_FIELDS,
+        numbers: tuple[str, ...] = NUMBER_FIELDS,
+        read_only: bool = False,
+    ) -> None:
         self.out_dir = Path(out_dir)
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        if not read_only:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
         self.path = self.out_dir / filename
-        self.key_fields = key_fields
+        self.key_fields, self.numbers, self.read_only = key_fields, numbers, read_only
+        self._keys: dict[tuple, dict] = {}
         self.rows: list[dict] = self._read()
-        self._keys = {self._short_key(r): r for r in self.rows}
 
     def _short_key(self, row: dict) -> tuple:
         return tuple(row.get(field) for field in self.key_fields[:3])
@@ -97,15 +116,30 @@ class Journal:
                     raise ResultsError(f"{self.path}: line {number} is not valid JSON") from None
                 # A run killed mid-write leaves a partial last line: drop it (it is redone), writing
                 # the repaired journal beside it and renaming it over: a kill now loses nothing.
-                text = "".join(json.dumps(row) + "\n" for row in rows)
-                write_atomically(self.path, partial(_write_synced, text=text))
+                if not self.read_only:
+                    text = "".join(json.dumps(row) + "\n" for row in rows)
+                    write_atomically(self.path, partial(_write_synced, text=text))
                 continue
             if not isinstance(row, dict) or not all(isinstance(row.get(k), str) for k in self.key_fields[:3]):
                 raise ResultsError(
                     f"{self.path}: line {number} is not a qpbench record (no {', '.join(self.key_fields[:3])})"
                 )
+            self._check_numbers(row, number)
+            key = self._short_key(row)
+            if key in self._keys:
+                log.warning("%s: line %d repeats the record of %s; counted once", self.path, number, " / ".join(key))
+                continue
+            self._keys[key] = row
             rows.append(row)
         return rows
+
+    def _check_numbers(self, row: dict, number: int) -> None:
+        for field in self.numbers:
+            value = row.get(field)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int | float) or value < 0):
+                raise ResultsError(
+                    f"{self.path}: line {number}: field '{field}' is {value!r}, expected a number >= 0 or null"
+                )
 
     def has(self, key: dict) -> bool:
         """Whether the record of ``key`` (the key fields, :data:`KEY_FIELDS` for results) is already recorded.
@@ -189,7 +223,7 @@ def load_results(path: str | Path) -> pd.DataFrame:
     """
     path = Path(path)
     if path.is_dir() and not (path / PARQUET).is_file() and (path / JOURNAL).is_file():
-        frame = Journal(path).frame()  # an interrupted run: what its journal holds
+        frame = Journal(path, read_only=True).frame()  # an interrupted run: what its journal holds
         if frame.empty:
             raise ResultsError(f"{path}: the run's journal holds no result yet")
         frame.attrs["environment"] = {}

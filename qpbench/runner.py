@@ -16,7 +16,7 @@ from .diagnostics import Diagnostics, compute_diagnostics
 from .distributed import DaskExecutor
 from .duals import choose_duals
 from .environment import cpu_model
-from .execution import OUTPUT_KEY, make_executor
+from .execution import OUTPUT_KEY, REPORTED_KEY, make_executor
 from .progress import progress_bar
 from .qp import QP
 from .reference import Reference, compute_reference
@@ -107,6 +107,7 @@ def result_row(
         "wall_time": statistics.median(times),
         "wall_time_min": min(times),
         "wall_time_max": max(times),
+        "reported_wall_time": result.extras.get(REPORTED_KEY),
         "repeats": len(times),
         "host": result.extras.get("host") or HOST,  # where it was timed (a cluster's worker)
         "cpu": result.extras.get("cpu") or cpu_model(),

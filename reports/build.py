@@ -19,14 +19,15 @@ from __future__ import annotations
 import inspect
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from qpbenchmark.shgeom import shgeom
 
-from qpbench.exceptions import ResultsError
+from qpbench.exceptions import QPBenchError, ResultsError
 from qpbench.problems.benchmark import BENCH_FILES
 from qpbench.problems.chapters import CHAPTERS
 from qpbench.problems.errata import ERRATA
@@ -41,6 +42,7 @@ from qpbench.tolerances import PROFILES
 from .document import Figure, Formula, Section, Table, Text, write_report
 from .figures import plot_closed_loop, plot_convergence, plot_time_distributions, render_formula
 from .scaling_figures import kkt_rate, plot_scaling
+from .schemas import check_frame
 from .sweep_figures import plot_sweep
 
 #: Profile of the summary and of the time distributions.
@@ -62,38 +64,43 @@ class Artefacts:
     errata: pd.DataFrame | None = None
     bench: dict[str, pd.DataFrame] = field(default_factory=dict)
     sweeps: dict[str, tuple[Study, pd.DataFrame]] = field(default_factory=dict)
+    left_out: list[str] = field(default_factory=list)  # damaged artefacts, each with what is wrong
 
 
 def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
-    """Read every artefact of ``directories``.
+    """Read every artefact of ``directories``; a damaged one (unreadable, or failing its schema:
+    :mod:`~qpbench.reports.schemas`) is left out and named in ``found.left_out``.
 
     Raises
     ------
     ResultsError
-        If a directory does not exist, holds none of the artefacts, or one of them is unreadable.
+        If a directory does not exist or holds none of the artefacts.
     """
     found = Artefacts()
     frames: list[pd.DataFrame] = []
     for directory in map(Path, directories):
         if not directory.is_dir():
             raise ResultsError(f"{directory}: no such run directory (write one with `qpbench run --out DIR`)")
-        before = _count(found) + len(frames)
+        before = _count(found) + len(frames) + len(found.left_out)
         if (directory / PARQUET).is_file() or (directory / JOURNAL).is_file():
-            frames.append(load_results(directory))
-            found.environment = found.environment or frames[-1].attrs.get("environment", {})
+            results = _checked(found, directory, "results", load_results)
+            if results is not None:
+                frames.append(results)
+                found.environment = found.environment or results.attrs.get("environment", {})
         for where in (directory, directory / "loops"):
-            found.loops.update({(run.scenario.name, run.solver): run for run in read_loops(where)})
-        found.claims = _read(directory / "claims.csv", pd.read_csv, found.claims)
-        found.verdicts = _read(directory / "rnn-verdicts.parquet", pd.read_parquet, found.verdicts)
-        found.curves = _read(directory / "rnn-curves.parquet", pd.read_parquet, found.curves)
-        found.errata = _read(directory / "errata-demos.csv", pd.read_csv, found.errata)
+            for run in _checked(found, where, "loops", lambda path: read_loops(path, found.left_out)) or []:
+                found.loops[run.scenario.name, run.solver] = run
+        found.claims = _read(found, directory / "claims.csv", pd.read_csv, found.claims)
+        found.verdicts = _read(found, directory / "rnn-verdicts.parquet", pd.read_parquet, found.verdicts)
+        found.curves = _read(found, directory / "rnn-curves.parquet", pd.read_parquet, found.curves)
+        found.errata = _read(found, directory / "errata-demos.csv", pd.read_csv, found.errata)
         for key, (_, name) in BENCH_FILES.items():
-            if (table := _read(directory / name, pd.read_csv, None)) is not None:
+            if (table := _read(found, directory / name, pd.read_csv, None)) is not None:
                 found.bench[key] = table
-        for path in sorted((directory / SWEEPS).glob("*.parquet")):
-            study, episodes = read_sweep(path)
-            found.sweeps[study.name] = study, episodes
-        if _count(found) + len(frames) == before:
+        for path in _listing(found, directory / SWEEPS, "*.parquet"):
+            if (sweep := _checked(found, path, "sweep", _read_sweep)) is not None:
+                found.sweeps[sweep[0].name] = sweep
+        if _count(found) + len(frames) + len(found.left_out) == before:
             raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
     if frames:
         frame = pd.concat(frames, ignore_index=True)
@@ -101,13 +108,42 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
     return found
 
 
-def _read(path: Path, reader, current):
+def _read(found: Artefacts, path: Path, reader, current):
+    """The table at ``path`` (``current`` if there is none, or it is damaged: then left out)."""
     if not path.is_file():
         return current
+    table = _checked(found, path, path.stem, reader)
+    return current if table is None else table
+
+
+def _checked(found: Artefacts, path: Path, artefact: str, reader):
+    """``reader(path)`` if it reads and its table passes the artefact's schema; else None, and the
+    path with what is wrong goes to ``found.left_out``."""
     try:
-        return reader(path)
-    except (OSError, ValueError) as error:
-        raise ResultsError(f"{path}: unreadable ({type(error).__name__}: {error})") from None
+        value = reader(path)
+    except (OSError, ValueError, KeyError, TypeError, OverflowError, QPBenchError) as error:
+        known = isinstance(error, QPBenchError)  # its message names the path already
+        found.left_out.append(str(error) if known else f"{path}: unreadable ({type(error).__name__}: {error})")
+        return None
+    table = value[1] if artefact == "sweep" else value
+    problem = check_frame(table, artefact) if isinstance(table, pd.DataFrame) else ""
+    if problem:
+        found.left_out.append(f"{path}: {problem}")
+        return None
+    return value
+
+
+def _read_sweep(path: Path) -> tuple[Study, pd.DataFrame]:
+    return read_sweep(path)
+
+
+def _listing(found: Artefacts, directory: Path, pattern: str) -> list[Path]:
+    """The files ``pattern`` in ``directory`` (none if it is missing; unreadable: left out)."""
+    try:
+        return sorted(directory.glob(pattern)) if directory.is_dir() else []
+    except OSError as error:
+        found.left_out.append(f"{directory}: unreadable ({type(error).__name__}: {error})")
+        return []
 
 
 def _count(found: Artefacts) -> int:
@@ -115,25 +151,42 @@ def _count(found: Artefacts) -> int:
     return len(found.loops) + len(found.bench) + len(found.sweeps) + sum(x is not None for x in tables)
 
 
-def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``index.html`` and ``report.md`` to ``out_dir`` from the artefacts; return their paths."""
+def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tuple[Path, Path, list[str]]:
+    """Write ``index.html`` and ``report.md`` to ``out_dir`` from the artefacts; return their paths
+    and what was left out: each damaged artefact (:func:`read_artefacts`), and each section that
+    could not be drawn from what was read, with why (the section then says so; the others render)."""
     found = read_artefacts(directories)
-    sections = [
-        summary_section(found),
-        environment_section(found),
-        suite_section(found.results),
-        success_section(found.results),
-        sgm_section(found.results),
-        times_section(found.results),
-        rnn_convergence_section(found.curves),
-        rnn_verdicts_section(found.verdicts),
-        closed_loops_section(found.loops),
-        claims_section(found.claims),
-        studies_section(found.sweeps),
-        bench_section(found.bench),
-        errata_section(found.errata),
+    builders: list[tuple[Callable[[Any], Section], Any]] = [
+        (summary_section, found),
+        (environment_section, found),
+        (suite_section, found.results),
+        (success_section, found.results),
+        (sgm_section, found.results),
+        (times_section, found.results),
+        (rnn_convergence_section, found.curves),
+        (rnn_verdicts_section, found.verdicts),
+        (closed_loops_section, found.loops),
+        (claims_section, found.claims),
+        (studies_section, found.sweeps),
+        (bench_section, found.bench),
+        (errata_section, found.errata),
     ]
-    return write_report("qpbench report", sections, out_dir)
+    sections = [_drawn(build, artefact, found.left_out) for build, artefact in builders]
+    if found.left_out:
+        left_out = pd.DataFrame({"left out of this report": found.left_out})
+        sections.insert(1, Section("Left out", [Table(left_out, "damaged artefacts and what is wrong with each")]))
+    return (*write_report("qpbench report", sections, out_dir), found.left_out)
+
+
+def _drawn(build: Callable[[Any], Section], artefact: Any, left_out: list[str]) -> Section:
+    """``build(artefact)``, or, where the artefact passed its schema and still cannot be drawn, a
+    section that says so (and the reason in ``left_out``): one artefact never ends the report."""
+    try:
+        return build(artefact)
+    except Exception as error:  # noqa: BLE001 - a section of the report, not the report
+        title = build.__name__.removesuffix("_section").replace("_", " ").capitalize()
+        left_out.append(f"section {title!r}: cannot be drawn from these artefacts ({type(error).__name__}: {error})")
+        return Section(title, [Text(f"Cannot be drawn from these artefacts ({type(error).__name__}: {error}).")])
 
 
 def _missing(command: str) -> Text:
@@ -439,7 +492,7 @@ def claims_section(claims: pd.DataFrame | None) -> Section:
                 "Every numeric claim of the book's numerical sections, with a solver in the loop; a claim not "
                 "reproduced is reported with the measurement and the reason."
             ),
-            Table(claims[[c for c in CLAIM_COLUMNS if c in claims]].fillna("")),
+            Table(claims[[c for c in CLAIM_COLUMNS if c in claims]].astype(object).fillna("")),
         ],
     )
 

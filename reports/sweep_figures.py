@@ -4,8 +4,8 @@
   criterion's threshold (or the book's value) as a dashed line, episodes that fail any of the
   study's claims and criteria as red crosses;
 - two grid parameters: a heatmap of the measure per scenario and solver, failed cells marked;
-- random draws only: the success fraction per solver with its 95 % Wilson interval, and the
-  episodes over the first two random parameters, coloured by success.
+- random draws only, or a grid of names or arrays: the success fraction per solver with its 95 %
+  Wilson interval, and the episodes over the first two random parameters, coloured by success.
 """
 
 from __future__ import annotations
@@ -57,6 +57,8 @@ def plot_sweep(study: Study, frame: pd.DataFrame) -> bytes:
     """The study's figure (module docstring) as PNG."""
     done = frame[frame["status"] == "done"]
     grid = [f"param:{path}" for path in study.grid]
+    if not all(study.is_numeric(path) for path in study.grid):  # names or arrays: no axis to draw them on
+        return _success_rates(study, frame)
     if len(grid) == 1:
         return _against_parameter(study, done, grid[0])
     if len(grid) == 2:

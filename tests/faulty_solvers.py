@@ -67,6 +67,12 @@ class ReturnsDict(Faulty):
         return {"x": result.x}
 
 
+class StringStatus(Faulty):
+    def misbehave(self, qp, result):
+        result.status = "solved"
+        return result
+
+
 class Mutates(Faulty):
     def misbehave(self, qp, result):
         qp.b[:] = 0.0

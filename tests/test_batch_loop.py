@@ -20,9 +20,9 @@ from qpbench.problems.obstacles import PointObstacle
 from qpbench.problems.paths import CirclePath
 from qpbench.problems.robots.chain import chain
 from qpbench.problems.scaling import loop_scenario
-from qpbench.problems.simulation import loop_solver, simulate
+from qpbench.problems.simulation import MIN_LOOP_LIMIT, loop_solver, simulate
 from qpbench.problems.study import study_from_dict
-from qpbench.problems.sweep import MIN_EPISODE_LIMIT, run_sweep, summarize_sweep, summary_view
+from qpbench.problems.sweep import run_sweep, summarize_sweep, summary_view
 from qpbench.result import SolveStatus
 from qpbench.rnn import TrackingRNN
 from qpbench.tolerances import PROFILES
@@ -216,7 +216,7 @@ def test_a_batch_that_raises_runs_its_episodes_one_by_one(tmp_path, monkeypatch,
 
     monkeypatch.setattr("qpbench.problems.sweep.simulate_batch", broken)
     with caplog.at_level(logging.WARNING, logger="qpbench.problems.sweep"):
-        frame = run_sweep(study(solvers=["network"]), tmp_path, progress=False, batch=3)
+        frame = run_sweep(study(solvers=["network"]), tmp_path, progress=False, batch=3, in_process=True)
     assert (frame["status"] == "done").all() and (frame["batch"] == 1).all()
     assert "a batch of 3 episodes failed; running them one by one" in caplog.text
 
@@ -243,7 +243,7 @@ def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path
 
         def map(self, function, tasks):
             for i, (key, args, limit) in enumerate(tasks):
-                assert limit == len(args[1]) * MIN_EPISODE_LIMIT  # a batch's limit: its episodes' together
+                assert limit == len(args[1]) * MIN_LOOP_LIMIT  # a batch's limit: its episodes' together
                 if i == 0:
                     yield key, None, SolveStatus.CRASHED, "the worker died"
                 else:

@@ -126,8 +126,8 @@ def test_a_process_warms_up_once_per_scenario_and_solver_before_it_times_an_epis
         return simulate(scenario, *args, **kwargs)
 
     monkeypatch.setattr(sweep, "simulate", counted)
-    run_sweep(study_from_dict(tiny()), tmp_path / "a", progress=False)
-    run_sweep(study_from_dict(tiny(name="again")), tmp_path / "b", progress=False)
+    run_sweep(study_from_dict(tiny()), tmp_path / "a", progress=False, in_process=True)
+    run_sweep(study_from_dict(tiny(name="again")), tmp_path / "b", progress=False, in_process=True)
     assert ticks == [sweep.WARM_UP_TICKS, 50, 50, 50, 50]
     assert sweep.warm_up("ch4-single-obstacle", "no-such-solver", "mid") is None  # the episode says what is wrong
 

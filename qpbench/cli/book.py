@@ -19,31 +19,48 @@ from .common import (
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run a scenario closed loop; write the time series; print the book's metrics."""
-    import time
     from pathlib import Path
+    from typing import cast
 
+    from ..execution import IsolatedExecutor
     from ..problems.chapters import get_scenario
     from ..problems.loop_files import write_loop
     from ..problems.metrics import compute_metrics
-    from ..problems.simulation import loop_solver, simulate
+    from ..problems.simulation import Trajectory, loop_limit, loop_solver, run_scenario, tick_count
+    from ..progress import progress_enabled
     from ..solvers import get_solver
-    from ..tolerances import PROFILES
 
     overrides = {"duration": args.duration} if args.duration is not None else {}
-    scenario = get_scenario(args.scenario, **overrides)
+    scenario = get_scenario(args.scenario, **overrides)  # bad names and values end here, before any work
+    tick_count(scenario)
     solver = loop_solver(args.solver, scenario)
-    reference = get_solver(args.reference) if args.reference else None
-    start = time.perf_counter()
-    trajectory = simulate(scenario, solver, PROFILES[args.profile], reference=reference, progress=True)
-    elapsed = time.perf_counter() - start
+    if args.reference:
+        get_solver(args.reference)
+    loop = (args.scenario, overrides, args.solver, args.reference, args.profile, progress_enabled())
+    if args.in_process:
+        trajectory, elapsed = run_scenario(*loop)
+    else:  # a solver that ends its process or hangs costs the loop, not the command
+        executor = IsolatedExecutor()
+        try:
+            ((_, value, status, reason),) = executor.map(run_scenario, [("loop", loop, loop_limit(scenario.duration))])
+            outcome = cast(tuple[Trajectory, float] | None, value)
+        finally:
+            executor.close()
+        if outcome is None:
+            print(f"{scenario.name} with {solver.name}: {status.value}: {reason} (nothing written)")
+            return 1
+        trajectory, elapsed = outcome
     metrics = compute_metrics(trajectory, scenario)
     metrics["wall_time_s"] = elapsed
-    metrics["real_time_factor"] = scenario.duration / elapsed
+    metrics["real_time_factor"] = len(trajectory.t) * scenario.dt / elapsed
     path = write_loop(Path(args.out), trajectory, scenario, args.solver, metrics)  # one file per scenario and solver
     print(f"{scenario.name} (book Sect. {scenario.section}) with {solver.name}, {scenario.duration} s simulated:")
     for key, value in metrics.items():
         print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
     print(f"wrote {path}")
+    if trajectory.divergence is not None:
+        print(f"{scenario.name} with {solver.name}: {trajectory.divergence} (the ticks before are written)")
+        return 1
     return 0
 
 
@@ -325,7 +342,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "simulate",
-        "run a book scenario's closed loop with a solver in the loop",
+        "run a book scenario's closed loop with a solver in the loop (exit 1: it diverged)",
         "qpbench simulate ch4-single-obstacle --solver rnn-ch4-printed",
         cmd_simulate,
     )
@@ -335,6 +352,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     add_profile_option(p, help="accuracy profile of the solver in the loop")
     p.add_argument("--duration", type=positive_float, help="simulated time (s), default the scenario's")
     p.add_argument("--out", type=writable_dir, default="results/simulate", help="output directory")
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run the loop in this process (no protection against a solver that hangs or ends its process)",
+    )
 
     p = add_command(
         sub,

@@ -12,7 +12,7 @@ import math
 import sys
 from collections.abc import Callable
 
-from ..defaults import DEFAULT_PROFILE, DEFAULT_REPEATS
+from ..defaults import DEFAULT_PROFILE, DEFAULT_REPEATS, MAX_REPEATS
 from ..tolerances import PROFILES
 
 
@@ -101,7 +101,7 @@ def add_repeats_option(p: argparse.ArgumentParser) -> None:
     """``--repeats`` with the one default number of timed solves."""
     p.add_argument(
         "--repeats",
-        type=positive_int,
+        type=bounded_int(1, MAX_REPEATS, f"a positive integer (at most {MAX_REPEATS})"),
         default=DEFAULT_REPEATS,
         help="timed solves per result, after one warm-up solve (their median is reported)",
     )
@@ -246,12 +246,14 @@ def check_engine(args: argparse.Namespace) -> None:
 
     from ..exceptions import QPBenchError
 
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise QPBenchError(f"--scheduler {args.scheduler!r}: expected the scheduler's address, e.g. tcp://host:8786")
     chosen = [
         flag
         for flag, value in (
             ("--in-process", getattr(args, "in_process", False)),
             ("--workers", args.workers is not None),
-            ("--scheduler", args.scheduler),
+            ("--scheduler", args.scheduler is not None),
         )
         if value
     ]

@@ -9,14 +9,19 @@ from .common import add_command, writable_dir
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Write ``index.html`` and ``report.md`` from the artefacts of the run directories."""
+    """Write ``index.html`` and ``report.md`` from the artefacts of the run directories; exit 1 when
+    a damaged artefact was left out (each named in one line)."""
+    import sys
+
     from ..reports import build_report
 
     start = time.perf_counter()
-    index, markdown = build_report(args.results, args.out)
+    index, markdown, left_out = build_report(args.results, args.out)
+    for line in left_out:
+        print(f"qpbench report: left out {line}", file=sys.stderr)
     size = index.stat().st_size / 1e6
     print(f"wrote {index} ({size:.1f} MB, self-contained) and {markdown} in {time.perf_counter() - start:.1f} s")
-    return 0
+    return 1 if left_out else 0
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +29,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "report",
-        "self-contained HTML and Markdown report of what the experiments wrote",
+        "self-contained HTML and Markdown report of what the experiments wrote (exit 1: a damaged artefact "
+        "was left out)",
         "qpbench report results/default --out results/report",
         cmd_report,
     )

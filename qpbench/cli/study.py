@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from ..defaults import MAX_EPISODES
 from .common import add_cluster_options, add_command, check_engine, positive_float, positive_int, writable_dir
 
 EXAMPLE = (
@@ -26,7 +27,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..summary import terminal_table
 
     check_engine(args)
-    loaded: dict[str, Any] = load_study(args.study).as_dict() if args.study else {"name": "sweep"}
+    loaded: dict[str, Any] = load_study(args.study, None).as_dict() if args.study else {"name": "sweep"}
     data = {key: value for key, value in loaded.items() if value not in (None, [], {}, "")}
     for flag, key in (("scenario", "scenarios"), ("solver", "solvers"), ("claim", "claims"), ("criterion", "criteria")):
         if getattr(args, flag):
@@ -45,11 +46,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if random:
         data["random"] = random
     try:
-        study = study_from_dict(data)
+        study = study_from_dict(data, args.max_episodes)
     except StudyError as error:
         raise StudyError(f"{args.study or 'the sweep flags'}: {error}") from None
-    workers = args.workers if args.workers is not None else (0 if args.scheduler else os.cpu_count() or 1)
-    frame = run_sweep(study, args.out, workers, args.scheduler, batch=args.batch)
+    serial = args.scheduler or args.in_process
+    workers = args.workers if args.workers is not None else (0 if serial else os.cpu_count() or 1)
+    frame = run_sweep(study, args.out, workers, args.scheduler, batch=args.batch, in_process=args.in_process)
     summary = summarize_sweep(study, frame)
     directory = Path(args.out) / SWEEPS
     full = str(write_frame(summary, directory / f"{study.name}-summary.csv"))
@@ -109,6 +111,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reference", help="solver alongside every tick, for the gap to the exact optimum")
     p.add_argument("--profile", choices=("low", "mid", "high"), help="accuracy profile of the solvers (default: mid)")
     p.add_argument(
+        "--max-episodes",
+        type=positive_int,
+        default=MAX_EPISODES,
+        metavar="N",
+        help=f"refuse a study of more than N episodes (default {MAX_EPISODES:,})",
+    )
+    p.add_argument(
         "--out", type=writable_dir, default="results/studies", help="output directory (sweeps/NAME.*; resumed)"
     )
     p.add_argument(
@@ -119,4 +128,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="advance up to N episodes of one scenario and solver together (the same rows, faster; a batched "
         "episode's wall_time_s is its share of the batch's; 1: each alone)",
     )
-    add_cluster_options(p, what="run the episodes", serial="in this process (default: one worker per core)")
+    add_cluster_options(
+        p, what="run the episodes", serial="one after the other in a worker process (default: one worker per core)"
+    )
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run the episodes one after the other in this process (no protection against a solver that hangs "
+        "or ends its process)",
+    )

@@ -4,13 +4,15 @@ Registered solvers come from :func:`register_solver` calls, made by the plug-ins
 ``qpbench.solvers`` entry-point group when they are first needed (this project's networks,
 ``qpbench.rnn``, register that way; see :mod:`qpbench.plugins`). A name ``module:callable`` loads a
 user's solver without registering it: ``callable`` is a :class:`Solver` subclass or a
-zero-argument factory returning a :class:`Solver` (``qpbench run --solver mypkg.qp:MySolver``),
+zero-argument Python function returning a :class:`Solver`, never a builtin such as ``sys:exit``
+(``qpbench run --solver mypkg.qp:MySolver``),
 imported from the Python path or the working directory.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import sys
 from collections.abc import Callable
@@ -76,8 +78,17 @@ def load_user_solver(spec: str) -> Solver:
     factory = getattr(module, attribute, None)
     if factory is None or not callable(factory):
         raise SolverNotFound(f"solver '{spec}': module '{module_name}' has no attribute '{attribute}' to call")
+    if not (isinstance(factory, type) and issubclass(factory, Solver)) and not inspect.isfunction(factory):
+        raise SolverNotFound(
+            f"solver '{spec}': '{attribute}' is a {type(factory).__name__}, expected a Solver subclass or a "
+            "zero-argument Python function returning a Solver"
+        )
     try:
         solver = factory()
+    except SystemExit as error:  # a factory that tries to end the process names no solver
+        raise SolverNotFound(
+            f"solver '{spec}': {attribute}() tried to end the process (sys.exit({error.code!r}))"
+        ) from None
     except Exception as error:  # noqa: BLE001
         raise SolverNotFound(f"solver '{spec}': {attribute}() raised {type(error).__name__}: {error}") from None
     if not isinstance(solver, Solver):
