@@ -232,6 +232,8 @@ def load_study(path: str | Path, max_episodes: int | None = MAX_EPISODES) -> Stu
         raise StudyError(f"{path}: cannot read the study ({error.strerror or error})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise StudyError(f"{path}: not a TOML study file ({error})") from None
+    except RecursionError:  # tomllib parses nested arrays recursively
+        raise StudyError(f"{path}: not a TOML study file (nested too deeply)") from None
     try:
         return study_from_dict({"name": path.stem, **data}, max_episodes)
     except StudyError as error:

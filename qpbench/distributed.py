@@ -62,6 +62,13 @@ DASK_CONFIG = {
 }
 #: Seconds between two looks at an overdue task.
 POLL = 0.2
+#: Tries of a task whose worker dies: a worker killed from outside (or lost with its machine) costs
+#: one try; a task whose worker dies on each try ends its process itself (a solver's crash).
+TRIES = 2
+
+
+class ClusterLost(QPBenchError):
+    """The Dask scheduler went away mid-run: the tasks not finished are not run (nor recorded)."""
 
 
 def solve_problem(
@@ -156,28 +163,46 @@ class DaskExecutor:
         ``(key, value, status, reason)``.
 
         ``status`` is ``solved`` with the value returned, ``timeout`` when the task ran past
-        ``limit`` seconds on its worker (the worker is restarted), ``crashed`` when its worker died
-        or the function raised (the reason says which); ``value`` is then None. All tasks are
+        ``limit`` seconds on its worker (the worker is restarted), ``crashed`` when the function
+        raised or its worker died on each of :data:`TRIES` tries (a worker killed from outside
+        is no result of the task: the task runs again); ``value`` is then None. All tasks are
         submitted at once; Dask schedules them.
-        """
-        from distributed.client import FutureCancelledError
 
+        Raises
+        ------
+        ClusterLost
+            When the scheduler is lost: the tasks not yielded yet are not run (a rerun resumes them).
+        """
         run = uuid.uuid4().hex[:8]
-        futures = [
-            (key, self.client.submit(function, *args, key=f"qpbench-{run}-{key}", pure=False), limit)
-            for key, args, limit in tasks
-        ]
-        for key, future, limit in futures:
-            try:
-                if self._finished(future, limit):
-                    yield key, future.result(), SolveStatus.SOLVED, ""
+
+        def submit(key: str, args: tuple, attempt: int):
+            name = f"qpbench-{run}-{key}" + (f"-try{attempt}" if attempt > 1 else "")
+            return self.client.submit(function, *args, key=name, pure=False)
+
+        futures = [(key, args, submit(key, args, 1), limit) for key, args, limit in tasks]
+        for done, (key, args, future, limit) in enumerate(futures):
+            for attempt in range(1, TRIES + 1):
+                try:
+                    finished = self._finished(future, limit)
+                    value = future.result() if finished else None
+                except Exception as error:  # noqa: BLE001 - the scheduler's loss, a worker's death, the task's error
+                    if _lost(error, future):
+                        raise ClusterLost(
+                            f"the Dask scheduler was lost ({type(error).__name__}): {len(futures) - done} tasks not "
+                            "run; run the same command again to resume them"
+                        ) from None
+                    if type(error).__name__ == "KilledWorker" and attempt < TRIES:
+                        log.warning("%s: its worker died; running it again (try %d of %d)", key, attempt + 1, TRIES)
+                        future = submit(key, args, attempt + 1)
+                        continue
+                    yield key, None, SolveStatus.CRASHED, _describe(error, attempt)
+                    break
+                if finished:
+                    yield key, value, SolveStatus.SOLVED, ""
                 else:
                     reason = f"no answer within the hard limit of {limit:.3g} s: worker restarted"
                     yield key, None, SolveStatus.TIMEOUT, reason
-            except FutureCancelledError:
-                yield key, None, SolveStatus.CRASHED, "the task was cancelled"
-            except Exception as error:  # noqa: BLE001 - a worker's death, or what the task raised
-                yield key, None, SolveStatus.CRASHED, _describe(error)
+                break
 
     def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
         """:func:`time_solve` of each ``(problem, profile)`` of ``items`` on the cluster, yielded in order."""
@@ -231,8 +256,16 @@ class DaskExecutor:
             self._cluster.close()
 
 
-def _describe(error: BaseException) -> str:
-    """What ended a task: ``KilledWorker`` (its worker died) or the exception it raised."""
+def _describe(error: BaseException, tries: int = 1) -> str:
+    """What ended a task: ``KilledWorker`` (its worker died, on each of ``tries``) or the exception it raised."""
     if type(error).__name__ == "KilledWorker":
-        return "worker died (Dask KilledWorker): the solver ended its process"
+        return f"worker died on each of {tries} tries (Dask KilledWorker): the solver ends its process"
     return describe_error(error)
+
+
+def _lost(error: BaseException, future) -> bool:
+    """Whether ``error`` (from waiting on ``future``) means the scheduler is gone, not the task's failure."""
+    if "CancelledError" in type(error).__name__:  # Future(s)CancelledError: scheduler-connection-lost
+        return True  # only this client cancels a task (past its limit, and never waits on it then)
+    # An OSError the task raised is the task's (its future is in error); any other is the link's.
+    return isinstance(error, OSError | TimeoutError) and future.status != "error"

@@ -203,13 +203,33 @@ def describe_error(error: BaseException) -> str:
     return f"{type(error).__name__}: {error}"
 
 
-def _quiet_worker() -> None:
+def _quiet_worker(parent: int | None = None) -> None:
     """Worker start-up: a crash is reported as a result, not as a traceback on the terminal; no
-    process-shared lock left behind by a worker killed (:func:`~qpbench.progress.use_thread_lock`)."""
+    process-shared lock left behind by a worker killed (:func:`~qpbench.progress.use_thread_lock`);
+    and the worker dies with its ``parent`` (:func:`die_with_parent`)."""
     import faulthandler
 
     faulthandler.disable()
     use_thread_lock()
+    if parent is not None:
+        die_with_parent(parent)
+
+
+def die_with_parent(parent: int) -> None:
+    """Have this process killed when process ``parent`` ends, however it ends (``kill -9`` too):
+    Linux's parent-death signal. A worker left behind would hold a core and ~300 MB for minutes.
+    Elsewhere, nothing is done."""
+    import ctypes
+    import os
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux
+        return
+    if os.getppid() != parent:  # the parent ended before the signal was asked for
+        os._exit(1)
 
 
 class IsolatedExecutor:
@@ -226,13 +246,17 @@ class IsolatedExecutor:
         self._manager = None
 
     def _start(self):
+        import os
+        from multiprocessing.managers import SyncManager
+
         from loky import ProcessPoolExecutor
         from loky.backend.context import get_context
 
-        if self._manager is None:
-            self._manager = get_context("loky").Manager()
+        if self._manager is None:  # the queues' process; it too dies with this one
+            self._manager = SyncManager(ctx=get_context("loky"))
+            self._manager.start(die_with_parent, (os.getpid(),))
         if self._executor is None:
-            self._executor = ProcessPoolExecutor(max_workers=1, initializer=_quiet_worker)
+            self._executor = ProcessPoolExecutor(max_workers=1, initializer=_quiet_worker, initargs=(os.getpid(),))
         return self._executor, self._manager.Queue()
 
     def _kill(self) -> None:

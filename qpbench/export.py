@@ -63,16 +63,18 @@ def export_suite(problems: Sequence[QP], fmt: str, out_dir: str | Path, suite: s
     Raises
     ------
     QPBenchError
-        If ``fmt`` is not one of :data:`FORMATS`.
+        If ``fmt`` is not one of :data:`FORMATS`; before anything is written, if two problem ids
+        give one file name (``dup id`` and ``dup_id``).
     """
     if fmt not in FORMATS:
         raise QPBenchError(f"unknown export format '{fmt}', expected one of {FORMATS}")
     out = Path(out_dir)
+    if fmt in ("npz", "mat"):
+        paths = _file_names(out, problems)
+        out.mkdir(parents=True, exist_ok=True)
+        save = save_qp if fmt == "npz" else save_mat
+        return [save(qp, path) for qp, path in zip(problems, paths)]
     out.mkdir(parents=True, exist_ok=True)
-    if fmt == "npz":
-        return [save_qp(qp, inside(out, qp.problem_id)) for qp in problems]
-    if fmt == "mat":
-        return [save_mat(qp, inside(out, qp.problem_id)) for qp in problems]
     if fmt == "parquet":
         parquet = write_parquet(problems, out / f"qpbench_{_identifier(suite)}.parquet")
         return [parquet, write_test_set(parquet, problems, suite)]
@@ -163,6 +165,19 @@ def inside(out: Path, problem_id: str) -> Path:
     if not stem or path.parent != out.resolve():
         raise QPBenchError(f"problem id {problem_id!r} gives no file name inside {out}")
     return out / stem
+
+
+def _file_names(out: Path, problems: Sequence[QP]) -> list[Path]:
+    """Each problem's file stem in ``out`` (:func:`inside`), refused where two ids give one name."""
+    paths = [inside(out, qp.problem_id) for qp in problems]
+    first: dict[Path, str] = {}
+    for qp, path in zip(problems, paths):
+        other = first.setdefault(path, qp.problem_id)
+        if other != qp.problem_id:
+            raise QPBenchError(
+                f"problem ids {other!r} and {qp.problem_id!r} give one file name, {path.name}: rename one of them"
+            )
+    return paths
 
 
 def _identifier(suite: str) -> str:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import re
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -36,6 +37,8 @@ from .validation import MAX_MAGNITUDE, as_matrix, as_vector, check_bounds, check
 BlockKind = Literal["eq", "ineq"]
 
 _SAME_LAYOUT: ContextVar[bool] = ContextVar("qpbench_same_layout", default=False)
+#: What a problem identifier may not hold: it names files and table rows, one line each.
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
 @contextmanager
@@ -115,6 +118,11 @@ class Metadata:
     description: str = ""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.problem_id, str) or not self.problem_id or _CONTROL.search(self.problem_id):
+            raise ProblemError(
+                "metadata.problem_id",
+                f"is {self.problem_id!r}; expected a non-empty name without control characters (NUL, newline, tab)",
+            )
         # Any sequence or array of angles is stored as a tuple of floats (hashable, JSON-friendly).
         if self.theta is not None:
             object.__setattr__(self, "theta", tuple(np.asarray(self.theta, dtype=float).tolist()))

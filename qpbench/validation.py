@@ -11,8 +11,15 @@ import numpy as np
 from .exceptions import ProblemError
 
 
+def _real(value: object, field: str) -> None:
+    """Refuse complex entries: casting them to float would drop their imaginary parts silently."""
+    if np.iscomplexobj(value):  # type: ignore[arg-type]  # any array-like
+        raise ProblemError(field, "has complex entries; expected real numbers")
+
+
 def as_vector(value: object, field: str, size: int | None = None) -> np.ndarray:
     """Return ``value`` as a float vector of shape ``(size,)``."""
+    _real(value, field)
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
@@ -25,6 +32,7 @@ def as_vector(value: object, field: str, size: int | None = None) -> np.ndarray:
 
 def as_matrix(value: object, field: str, rows: int | None, cols: int) -> np.ndarray:
     """Return ``value`` as a float matrix of shape ``(rows, cols)``."""
+    _real(value, field)
     try:
         M = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:

@@ -139,7 +139,15 @@ def _numeric(text: str) -> bool:
 def _table_markdown(table: Table) -> str:
     if table.frame.empty:
         return "(none)"
-    return table.frame.map(format_cell).to_markdown(index=False, disable_numparse=True)
+    return table.frame.map(lambda value: markdown_cell(format_cell(value))).to_markdown(
+        index=False, disable_numparse=True
+    )
+
+
+def markdown_cell(text: str) -> str:
+    """``text`` safe in a Markdown table cell: one line, no column break, no raw HTML (``<script>``)."""
+    text = re.sub(r"[\x00-\x1f\x7f]+", " ", text)
+    return html.escape(text, quote=False).replace("|", "\\|")
 
 
 def render_html(title: str, sections: list[Section]) -> str:

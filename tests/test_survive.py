@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -325,3 +326,220 @@ def test_a_journal_line_with_a_time_that_is_no_number_is_refused_by_line(tmp_pat
     (tmp_path / "results.jsonl").write_text(json.dumps(row) + "\n")
     with pytest.raises(ResultsError, match="line 1: field 'wall_time' is 'fast', expected a number >= 0 or null"):
         Journal(tmp_path)
+
+
+# --- inputs refused at the door -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("field", ["P", "q"])
+def test_a_complex_matrix_or_vector_is_refused_not_cast(field):
+    import numpy as np
+
+    from qpbench.exceptions import ProblemError
+    from qpbench.qp import QP
+
+    arrays = {"P": np.eye(2), "q": np.zeros(2)}
+    arrays[field] = arrays[field] + 1j
+    with pytest.raises(ProblemError, match=f"{field}: has complex entries; expected real numbers"):
+        QP(**arrays)
+
+
+@pytest.mark.parametrize("problem_id", ["a\x00b", "two\nlines", "tab\there", ""])
+def test_a_problem_id_with_control_characters_is_refused(problem_id):
+    from qpbench.exceptions import ProblemError
+    from qpbench.qp import Metadata
+
+    with pytest.raises(ProblemError, match="metadata.problem_id"):
+        Metadata(problem_id=problem_id)
+
+
+def test_markdown_cells_carry_no_html_and_no_column_break():
+    from qpbench.reports.document import markdown_cell
+
+    assert markdown_cell("<script>alert(1)</script> | x") == "&lt;script&gt;alert(1)&lt;/script&gt; \\| x"
+
+
+def test_export_refuses_two_ids_that_give_one_file_before_writing(tmp_path, small_qp):
+    from qpbench.exceptions import QPBenchError
+    from qpbench.export import export_suite
+
+    problems = [small_qp.with_metadata(problem_id="dup id"), small_qp.with_metadata(problem_id="dup_id")]
+    with pytest.raises(QPBenchError, match="'dup id' and 'dup_id' give one file name, dup_id"):
+        export_suite(problems, "npz", tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_study_nested_5000_deep_is_one_error(tmp_path):
+    from qpbench.problems.study import StudyError, load_study
+
+    path = tmp_path / "deep.toml"
+    path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(StudyError, match="nested too deeply"):
+        load_study(path)
+
+
+def test_show_save_to_an_unwritable_place_is_one_error(capsys):
+    assert run_cli(["show", "ch1-random-00", "--save", "/proc/qpbench.npz"]) == 2
+    assert "--save /proc/qpbench.npz: cannot write there" in capsys.readouterr().err
+
+
+def test_a_solvers_own_wall_time_is_kept_beside_and_not_believed(small_qp):
+    import time
+
+    from qpbench.execution import REPORTED_KEY, time_solve
+    from qpbench.solvers import QpsolversSolver
+
+    class Boasts(QpsolversSolver):
+        def solve(self, qp, profile):
+            result = super().solve(qp, profile)
+            time.sleep(0.05)
+            result.wall_time = 1e-6
+            return result
+
+    result, times = time_solve(Boasts("daqp"), small_qp, PROFILES["mid"], repeats=2)
+    assert min(times) >= 0.05 and result.wall_time >= 0.05
+    assert result.extras[REPORTED_KEY] == 1e-6
+
+
+# --- Dask: a killed worker is retried, a lost scheduler leaves the work undone --------------------
+
+
+def dies_unless(marker: str, always: bool = False) -> int:
+    """A task that ends its worker the first time (no marker yet), and answers 42 after (or always ends it)."""
+    import os
+
+    path = Path(marker)
+    if always:
+        os._exit(3)
+    if not path.exists():
+        path.write_text("died once")
+        os._exit(3)
+    return 42
+
+
+def test_a_task_whose_worker_died_once_runs_again_and_one_that_always_kills_it_is_crashed(tmp_path):
+    from qpbench.distributed import DaskExecutor
+
+    executor = DaskExecutor(workers=1)
+    try:
+        outcomes = list(
+            executor.map(dies_unless, [("once", (str(tmp_path / "marker"),), 60.0), ("always", ("", True), 60.0)])
+        )
+    finally:
+        executor.close()
+    assert outcomes[0][1:3] == (42, SolveStatus.SOLVED)
+    assert outcomes[1][2] is SolveStatus.CRASHED and "worker died on each of 2 tries" in outcomes[1][3]
+
+
+def test_a_sweep_whose_scheduler_is_killed_records_no_row_for_what_did_not_run(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import time
+
+    bin_dir = Path(sys.executable).parent
+    scheduler_file = tmp_path / "scheduler.json"
+    environment = {**os.environ, "PYTHONPATH": str(TESTS)}
+    scheduler = subprocess.Popen(
+        [bin_dir / "dask", "scheduler", "--port", "0", "--dashboard-address", ":0", "--scheduler-file", scheduler_file],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    worker = None
+    try:
+        for _ in range(300):
+            if scheduler_file.exists() and scheduler_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        worker = subprocess.Popen(
+            [bin_dir / "dask", "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=environment, start_new_session=True,
+        )  # fmt: skip
+        out = tmp_path / "out"
+        args = ["sweep", "--scenario", "ch4-single-obstacle", "--solver", "daqp", "--duration", "0.3", "--count", "16"]
+        args += ["--random", "eps=uniform:1e-3,2e-3", "--name", "lost", "--scheduler", address, "--out", str(out), "-q"]
+        sweep = subprocess.Popen(
+            [bin_dir / "qpbench", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        journal = out / "sweeps" / "lost.jsonl"
+        for _ in range(1200):  # the first rows, then the scheduler goes
+            if journal.exists() and journal.read_text().count("\n") >= 2:
+                break
+            time.sleep(0.05)
+        os.killpg(scheduler.pid, signal.SIGKILL)
+        _, stderr = sweep.communicate(timeout=120)
+    finally:
+        for process in (worker, scheduler):
+            if process is not None and process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+    rows = [json.loads(line) for line in journal.read_text().splitlines()]
+    assert sweep.returncode != 0 and "the Dask scheduler was lost" in stderr, (stderr, rows)
+    assert 2 <= len(rows) < 16 and {row["status"] for row in rows} == {"done"}, [r.get("reason") for r in rows]
+
+
+def _children(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    found = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.add(int(stat.parent.name))
+    return found
+
+
+def _command_line(pid: int) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_the_workers_of_a_run_killed_with_sigkill_die_with_it(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import time
+
+    command = [Path(sys.executable).parent / "qpbench", "run", "--suite", "default", "--chapter", "1"]
+    command += [
+        "--solver",
+        "faulty_solvers:SleepsForever",
+        "--profile",
+        "mid",
+        "--repeats",
+        "1",
+        "--out",
+        tmp_path,
+        "-q",
+    ]
+    run = subprocess.Popen(command, env={**os.environ, "PYTHONPATH": str(TESTS)}, stderr=subprocess.DEVNULL)
+    try:
+        children: set[int] = set()
+        for _ in range(1200):  # the loky worker and the queues' manager, started once the suite is built
+            children = {pid for pid in _children(run.pid) if b"loky" in _command_line(pid)}
+            if len(children) >= 2:
+                break
+            time.sleep(0.1)
+        assert len(children) >= 2
+        time.sleep(2.0)  # the worker is in its solve
+        run.send_signal(signal.SIGKILL)
+        run.wait()
+        for _ in range(100):
+            if not any(_alive(pid) for pid in children):
+                break
+            time.sleep(0.1)
+        assert not [pid for pid in children if _alive(pid)]
+    finally:
+        if run.poll() is None:
+            run.kill()

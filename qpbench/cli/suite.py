@@ -74,6 +74,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from ..diagnostics import compute_diagnostics
+    from ..exceptions import ResultsError
     from ..io import save_qp
     from ..reference import compute_reference
     from ..suites import find_problem
@@ -112,7 +113,11 @@ def cmd_show(args: argparse.Namespace) -> int:
             indent=4,
         )
     if args.save:
-        print(f"\nsaved to {save_qp(qp, args.save)}")
+        try:
+            saved = save_qp(qp, args.save)
+        except OSError as error:  # read-only, /proc, a directory: one line (nothing else was asked)
+            raise ResultsError(f"--save {args.save}: cannot write there ({error.strerror or error})") from None
+        print(f"\nsaved to {saved}")
     return 0
 
 
