@@ -53,11 +53,18 @@ def evaluate_claims(make_solver: Callable, claims: tuple[Claim, ...] = CLAIMS, r
                 scenario = get_scenario(name)
                 solver = fixed_controller(scenario) or make_solver(scenario)
                 runs[name] = (simulate(scenario, solver, PROFILES["mid"]), scenario)
-        value = claim.measure(runs)
+        diverged = [f"{name} {runs[name][0].divergence}" for name in claim.scenarios if runs[name][0].divergence]
+        try:
+            value = claim.measure(runs)
+        except (ValueError, IndexError, KeyError):
+            if not diverged:
+                raise
+            value = np.nan  # a loop that stopped early may lack what the claim reads
         failed = sum(runs[name][0].failures for name in claim.scenarios)
-        verdict = REPRODUCED if np.isfinite(value) and claim.holds(value) else NOT_REPRODUCED
-        reasons = [f"{failed} failed ticks (least-violation fallback)"] if failed else []
-        if np.isnan(value):
+        holds = not diverged and np.isfinite(value) and claim.holds(value)  # a diverged loop reproduces nothing
+        verdict = REPRODUCED if holds else NOT_REPRODUCED
+        reasons = [*diverged, f"{failed} failed ticks (least-violation fallback)"] if failed else list(diverged)
+        if np.isnan(value) and not diverged:
             reasons.append("undefined: the baseline run is zero (no contact force ever built up)")
         elif np.isinf(value):
             reasons.append("never settles within the run")

@@ -543,3 +543,22 @@ def test_the_workers_of_a_run_killed_with_sigkill_die_with_it(tmp_path):
     finally:
         if run.poll() is None:
             run.kill()
+
+
+def test_a_claim_whose_loop_diverged_is_not_reproduced_and_says_why():
+    from dataclasses import replace
+
+    from qpbench.problems.claims import CLAIMS, evaluate_claims
+    from qpbench.rnn import TrackingRNN
+
+    name, solver, duration = DIVERGES
+    scenario = get_scenario(name, duration=duration)
+    runs = {name: (simulate(scenario, loop_solver(solver, scenario), PROFILES["mid"]), scenario)}
+    lenient = replace(  # a claim that would hold on the ticks before the divergence
+        next(c for c in CLAIMS if c.key == "ch1-error"),
+        scenarios=(name,),
+        measure=lambda runs: 0.0,
+        holds=lambda v: True,
+    )
+    (row,) = evaluate_claims(lambda s: TrackingRNN(solver, s.eps), (lenient,), runs)
+    assert row["verdict"] == "not reproduced" and f"{name} diverged at tick" in row["reason"], row
