@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from qpbench.diagnostics import compute_feasibility
-from qpbench.exceptions import ModelError, ProblemError, ScenarioError
+from qpbench.exceptions import ProblemError, ScenarioError
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.solvers import get_solver
@@ -241,11 +241,12 @@ def _ch3_projection(fast: bool) -> Demonstration:
     duration = 0.5 if fast else 2.0
     unbounded = ((-np.inf, -np.inf), (np.inf, np.inf))
     b = _final(_simulate("ch3-fixed-points", duration), "K_d_hat")
-    try:
-        a = _final(_simulate("ch3-fixed-points", duration, W_bounds=unbounded), "K_d_hat")
+    unprojected = _simulate("ch3-fixed-points", duration, W_bounds=unbounded)
+    if unprojected.divergence is not None:  # the estimate left (0, inf): (3.9) divides by it
+        a, printed = np.inf, f"the run stops: {unprojected.divergence}"
+    else:
+        a = _final(unprojected, "K_d_hat")
         printed = f"K_d estimate {a:.3g} after {duration:g} s (true 20)"
-    except ModelError as error:  # the estimate left (0, inf): (3.9) divides by it
-        a, printed = np.inf, f"the run stops: {error}"
     outcome = "diverges" if not 0 < a < 1e4 and 5 <= b <= 100 else "no difference"
     return Demonstration(printed, f"{b:.3g}", outcome)
 

@@ -24,6 +24,7 @@ def _number(value: object) -> bool:
 #: Each kind of column and whether a cell is of it (NaN and None stand for "not measured" where allowed).
 KINDS: dict[str, Callable[[object], bool]] = {
     "text": lambda v: isinstance(v, str),
+    "key": lambda v: isinstance(v, str | int | float) and not isinstance(v, bool),  # CSV reads "6.16" as a number
     "number": lambda v: v is None or _number(v),
     "seconds": lambda v: v is None or (_number(v) and not v < 0),  # type: ignore[operator]
     "chapter": lambda v: v is None or (_number(v) and float(v).is_integer() and 1 <= v <= 99),  # type: ignore[arg-type, operator]
@@ -47,7 +48,7 @@ SCHEMAS: dict[str, dict[str, str]] = {
     "claims": {"claim": "text", "verdict": "text"},
     "rnn-verdicts": {"chapter": "chapter", "variant": "text", "verdict": "text", "steps": "number"},
     "rnn-curves": {"chapter": "chapter", "problem": "text", "variant": "text", "time_eps": "number"},
-    "errata-demos": {"key": "text"},
+    "errata-demos": {"key": "key"},
     "bench-cold": {"chapter": "chapter", "solver": "text"},
     "bench-scaling-times": {"solver": "text"},
     "sweep": {"episode": "text", "solver": "text", "scenario": "text", "status": "text"},

@@ -126,15 +126,17 @@ def test_a_damaged_artefact_is_one_error_line(report, tmp_path, capsys):
     damaged = tmp_path / "damaged"
     shutil.copytree(run, damaged)
     (damaged / "rnn-verdicts.parquet").write_bytes(b"not parquet")
-    assert main(["report", str(damaged), "--out", str(tmp_path / "r")]) == 2
+    # Left out and named in one line; the rest of the report renders (exit 1: something was left out).
+    assert main(["report", str(damaged), "--out", str(tmp_path / "r")]) == 1
     assert "rnn-verdicts.parquet: unreadable" in capsys.readouterr().err
+    assert "## Left out" in (tmp_path / "r" / "report.md").read_text()
 
 
 def test_a_damaged_closed_loop_file_is_one_error_line(tmp_path, capsys):
     (tmp_path / "x-daqp-metrics.json").write_text("not json")
-    assert main(["report", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "r")]) == 1
     assert "x-daqp-metrics.json: not a closed-loop run of qpbench (JSONDecodeError" in capsys.readouterr().err
     (tmp_path / "x-daqp-metrics.json").write_text('{"scenario": "no-such-scenario", "duration": 1, "solver": "daqp"}')
     (tmp_path / "x-daqp.parquet").write_bytes(b"")
-    assert main(["report", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "r")]) == 1  # left out, named
     assert "not a closed-loop run of qpbench" in capsys.readouterr().err

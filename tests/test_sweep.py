@@ -268,6 +268,7 @@ def test_a_damaged_sweep_is_one_error_line_in_the_report(tmp_path, capsys, damag
         (tmp_path / SWEEPS / "tiny.parquet").write_text("not parquet")
     else:
         (tmp_path / SWEEPS / "tiny.json").unlink()
-    assert main(["report", str(tmp_path), "--out", str(tmp_path / "report"), "-q"]) == 2
+    # Left out and named in one line; the rest of the report renders (exit 1: something was left out).
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "report"), "-q"]) == 1
     err = capsys.readouterr().err
     assert "tiny.parquet: not a readable sweep" in err and err.count("\n") == 1
