@@ -100,10 +100,10 @@ def _read_loop(meta_path: Path) -> LoopRun:
     scenario = get_scenario(meta["scenario"], duration=float(meta["duration"]))
     tick_count(scenario)
     numbers = frame.select_dtypes("number").to_numpy(dtype=float)
-    if frame.empty or not (np.abs(numbers[np.isfinite(numbers)]) <= MAX_MAGNITUDE).all():
-        raise ValueError(f"no tick, or a value beyond {MAX_MAGNITUDE:g}")
-    if np.isinf(numbers).any():
-        raise ValueError("an infinite value in its series")
+    if frame.empty:
+        raise ValueError("no tick")
+    if not (np.abs(numbers[~np.isnan(numbers)]) <= MAX_MAGNITUDE).all():
+        raise ValueError(f"a value in its series is infinite or beyond {MAX_MAGNITUDE:g}")
     if not isinstance(meta["metrics"], dict):
         raise TypeError(f"metrics is a {type(meta['metrics']).__name__}, expected a table")
     trajectory = Trajectory.from_frame(frame)

@@ -78,6 +78,6 @@ def metric_names(scenario, reference: bool = False) -> set[str]:
     measures = {key: np.array([value]) for key, value in scenario.measure(state, 0.0).items()}
     if reference:
         measures.update(gap=np.zeros(1), primal_residual=np.zeros(1))
-    tick = Trajectory(np.zeros(1), theta, np.zeros_like(theta), [SolveStatus.SOLVED], measures)
-    tick.divergence = Divergence(1, scenario.dt, "")
+    diverged = Divergence(1, 0.0, "")  # a loop that diverged has one metric more
+    tick = Trajectory(np.zeros(1), theta, np.zeros_like(theta), [SolveStatus.SOLVED], measures, [], diverged)
     return {*compute_metrics(tick, scenario), *ROW_METRICS}

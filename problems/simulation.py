@@ -147,9 +147,9 @@ def run_scenario(
 
     set_progress(progress)
     scenario = get_scenario(name, **overrides)
-    solvers = loop_solver(solver, scenario), get_solver(reference) if reference else None
+    in_loop, alongside = loop_solver(solver, scenario), get_solver(reference) if reference else None
     start = time.perf_counter()
-    trajectory = simulate(scenario, solvers[0], get_profile(profile), reference=solvers[1], progress=True)
+    trajectory = simulate(scenario, in_loop, get_profile(profile), reference=alongside, progress=True)
     return trajectory, time.perf_counter() - start
 
 
@@ -222,7 +222,7 @@ def simulate(
                             if first is None:
                                 log.warning(
                                     "%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name
-                                )  # noqa: E501
+                                )
                                 engine = None
                     u, status = _command(qp, solver, profile)
                     if harvest:

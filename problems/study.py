@@ -186,7 +186,7 @@ class Study:
 
     def is_numeric(self, path: str) -> bool:
         """Whether grid parameter ``path`` takes numbers (``eps``), not names (``g.kind``) or arrays."""
-        return all(isinstance(v, int | float) and not isinstance(v, bool) for v in self.grid.get(path, [None]))
+        return all(_kind(value) == "number" for value in self.grid.get(path, [None]))
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -325,15 +325,16 @@ def study_from_dict(data: Mapping[str, Any], max_episodes: int | None = MAX_EPIS
     return study
 
 
+def _kind(value: Any) -> str:
+    """What a parameter value is: a number, a name, an array (or another type, by its name)."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return "number"
+    return {str: "name", list: "array", bool: "true/false"}.get(type(value), type(value).__name__)
+
+
 def _one_kind(where: str, values: list) -> None:
     """Refuse ``values`` of more than one kind (numbers, names, arrays): a parquet column has one type."""
-
-    def kind(value: Any) -> str:
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            return "number"
-        return {str: "name", list: "array", bool: "true/false"}.get(type(value), type(value).__name__)
-
-    kinds = sorted({kind(value) for value in values})
+    kinds = sorted({_kind(value) for value in values})
     if len(kinds) > 1:
         raise StudyError(f"{where}: mixes {' and '.join(kinds)} values ({values!r}); expected values of one kind")
 

@@ -266,8 +266,6 @@ class IsolatedExecutor:
 
     def time_solves(self, solver: Solver, items: list[Item], repeats: int) -> Iterator[tuple[SolveResult, list[float]]]:
         """:func:`time_solve` of each item in the worker; an item whose worker dies or overruns becomes a result."""
-        from loky.process_executor import BrokenProcessPool
-
         done = 0
         while done < len(items):
             executor, queue = self._start()
@@ -284,19 +282,8 @@ class IsolatedExecutor:
                     yield SolveResult(problem=qp, **fields), times
                     done += 1
                     continue
-                if outcome is None:
-                    self._kill()
-                    status, reason = (
-                        SolveStatus.TIMEOUT,
-                        f"no answer within the hard limit of {limit:.3g} s: worker killed"
-                        if started == _READY
-                        else f"the worker did not start within {STARTUP_LIMIT:g} s: worker killed",
-                    )
-                elif isinstance(outcome, BrokenProcessPool):
-                    self._kill()
-                    status, reason = SolveStatus.CRASHED, f"worker died: {_exit_codes(outcome)}"
-                else:  # raised in the worker outside the solve (unpickling the solver, ...)
-                    status, reason = SolveStatus.CRASHED, f"{type(outcome).__name__}: {outcome}"
+                # No answer: overdue, the worker died, or it raised outside the solve (unpickling the solver)
+                status, reason = self._no_answer(outcome, limit if started == _READY else None)
                 result = failed(solver, qp, profile, status, reason)
                 result.wall_time = elapsed
                 yield result, [elapsed]
@@ -310,33 +297,37 @@ class IsolatedExecutor:
         past ``limit`` seconds (the worker killed), ``crashed`` when the worker died or the
         function raised (``value`` None). The closed loops' isolation (``sweep --workers 0``,
         ``simulate``)."""
-        from loky.process_executor import BrokenProcessPool
-
         for key, args, limit in tasks:
             executor, queue = self._start()
             future = executor.submit(_worker_call, function, args, queue)
             started = _next_result(queue, future, STARTUP_LIMIT)
             if started != _READY:
-                self._kill()
-                if started is None:
-                    yield key, None, SolveStatus.TIMEOUT, f"the worker did not start within {STARTUP_LIMIT:g} s"
-                elif isinstance(started, BrokenProcessPool):
-                    yield key, None, SolveStatus.CRASHED, f"worker died: {_exit_codes(started)}"
-                else:
-                    yield key, None, SolveStatus.CRASHED, describe_error(started)
+                yield key, None, *self._no_answer(started, None)
                 continue
-            value, status, reason = None, SolveStatus.CRASHED, ""
             try:
-                value, status = future.result(timeout=limit), SolveStatus.SOLVED
+                value = future.result(timeout=limit)
             except TimeoutError:
-                self._kill()
-                status, reason = SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker killed"
-            except BrokenProcessPool as error:
-                self._kill()
-                reason = f"worker died: {_exit_codes(error)}"
+                yield key, None, *self._no_answer(None, limit)
             except (Exception, SystemExit) as error:  # noqa: BLE001 - what the function raised is its result
-                reason = describe_error(error)
-            yield key, value, status, reason
+                yield key, None, *self._no_answer(error, limit)
+            else:
+                yield key, value, SolveStatus.SOLVED, ""
+
+    def _no_answer(self, outcome: BaseException | None, limit: float | None) -> tuple[SolveStatus, str]:
+        """Status and reason of an item or task that gave no answer: ``outcome`` None (overdue: past
+        ``limit``, or not started within :data:`STARTUP_LIMIT` where ``limit`` is None), the pool
+        broken (the worker died), or what raised. An overdue or dead worker is killed and replaced."""
+        from loky.process_executor import BrokenProcessPool
+
+        if outcome is None:
+            self._kill()
+            if limit is None:
+                return SolveStatus.TIMEOUT, f"the worker did not start within {STARTUP_LIMIT:g} s: worker killed"
+            return SolveStatus.TIMEOUT, f"no answer within the hard limit of {limit:.3g} s: worker killed"
+        if isinstance(outcome, BrokenProcessPool):
+            self._kill()
+            return SolveStatus.CRASHED, f"worker died: {_exit_codes(outcome)}"
+        return SolveStatus.CRASHED, describe_error(outcome)
 
     def close(self) -> None:
         """Stop the worker and the queue's manager."""

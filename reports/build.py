@@ -88,7 +88,7 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
                 frames.append(results)
                 found.environment = found.environment or results.attrs.get("environment", {})
         for where in (directory, directory / "loops"):
-            for run in _checked(found, where, "loops", lambda path: read_loops(path, found.left_out)) or []:
+            for run in read_loops(where, found.left_out):  # a damaged run is left out there, named
                 found.loops[run.scenario.name, run.solver] = run
         found.claims = _read(found, directory / "claims.csv", pd.read_csv, found.claims)
         found.verdicts = _read(found, directory / "rnn-verdicts.parquet", pd.read_parquet, found.verdicts)
@@ -98,7 +98,7 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
             if (table := _read(found, directory / name, pd.read_csv, None)) is not None:
                 found.bench[key] = table
         for path in _listing(found, directory / SWEEPS, "*.parquet"):
-            if (sweep := _checked(found, path, "sweep", _read_sweep)) is not None:
+            if (sweep := _checked(found, path, "sweep", read_sweep)) is not None:
                 found.sweeps[sweep[0].name] = sweep
         if _count(found) + len(frames) + len(found.left_out) == before:
             raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
@@ -131,10 +131,6 @@ def _checked(found: Artefacts, path: Path, artefact: str, reader):
         found.left_out.append(f"{path}: {problem}")
         return None
     return value
-
-
-def _read_sweep(path: Path) -> tuple[Study, pd.DataFrame]:
-    return read_sweep(path)
 
 
 def _listing(found: Artefacts, directory: Path, pattern: str) -> list[Path]:

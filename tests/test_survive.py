@@ -295,11 +295,11 @@ def test_a_loop_whose_duration_is_nonsense_is_left_out(duration, artefacts, tmp_
 def test_report_reads_a_journal_with_a_partial_line_and_writes_nothing(artefacts, tmp_path):
     work = tmp_path / "run"
     work.mkdir()
-    lines = (artefacts / "results.parquet").exists() and pd.read_parquet(artefacts / "results.parquet")
+    rows = pd.read_parquet(artefacts / "results.parquet").to_dict("records")
     journal = work / "results.jsonl"
-    journal.write_text("".join(json.dumps(row, default=str) + "\n" for row in lines.to_dict("records")) + '{"probl')
+    journal.write_text("".join(json.dumps(row, default=str) + "\n" for row in rows) + '{"probl')  # killed mid-line
     before = journal.read_bytes()
-    work.chmod(0o555)
+    work.chmod(0o555)  # a reader's directory (root writes there anyway: the bytes below are the test)
     try:
         assert run_cli(["report", str(work), "--out", str(tmp_path / "report"), "-q"]) == 0
     finally:
@@ -562,3 +562,25 @@ def test_a_claim_whose_loop_diverged_is_not_reproduced_and_says_why():
     )
     (row,) = evaluate_claims(lambda s: TrackingRNN(solver, s.eps), (lenient,), runs)
     assert row["verdict"] == "not reproduced" and f"{name} diverged at tick" in row["reason"], row
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--reference", "nosuch"], "unknown solver 'nosuch'"),
+        (["--solver", "sys:exit"], "solver 'sys:exit': 'exit' is a builtin"),
+        (["--duration", "1e-9"], "control periods"),  # refused here, before the worker starts
+    ],
+)
+def test_simulate_refuses_bad_input_before_any_loop(options, message, tmp_path, capsys):
+    assert run_cli(["simulate", "ch4-single-obstacle", *options, "--out", str(tmp_path), "-q"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and message in error[0]
+    assert not list(tmp_path.glob("*.parquet"))
+
+
+def test_max_episodes_takes_a_positive_integer(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["sweep", "--scenario", "ch4-single-obstacle", "--solver", "daqp", "--max-episodes", "abc"])
+    assert exit_info.value.code == 2
+    assert "argument --max-episodes: expected a positive integer, got 'abc'" in capsys.readouterr().err
