@@ -199,8 +199,8 @@ def study(**fields):
 
 
 def test_a_batched_sweep_writes_the_rows_of_one_by_one(tmp_path):
-    alone = run_sweep(study(), tmp_path / "alone", progress=False)
-    batched = run_sweep(study(), tmp_path / "batched", progress=False, batch=2)
+    alone = run_sweep(study(), tmp_path / "alone", progress=False, in_process=True)
+    batched = run_sweep(study(), tmp_path / "batched", progress=False, in_process=True, batch=2)
     columns = [c for c in alone.columns if c not in TIMING]
     assert batched[columns].equals(alone[columns]) and (batched["status"] == "done").all()
     network = batched["solver"] == "network"
@@ -261,6 +261,6 @@ def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path
 def test_a_sweep_with_a_reference_runs_its_episodes_one_by_one(tmp_path):
     """A reference solver answers every tick beside the one in the loop (the plain loop's job):
     ``--batch`` then leaves each episode alone, and its rows have the per-tick gap."""
-    frame = run_sweep(study(solvers=["network"], reference="daqp"), tmp_path, progress=False, batch=3)
+    frame = run_sweep(study(solvers=["network"], reference="daqp"), tmp_path, progress=False, in_process=True, batch=3)
     assert (frame["status"] == "done").all() and (frame["batch"] == 1).all()
     assert frame["gap_to_optimum_max"].notna().all()

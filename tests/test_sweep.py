@@ -94,21 +94,21 @@ def test_a_criterion_is_judged_on_its_scenario_and_a_missing_metric_fails():
 
 def test_a_sweep_writes_its_rows_resumes_and_refuses_another_study_under_its_name(tmp_path):
     study = study_from_dict(tiny())
-    frame = run_sweep(study, tmp_path, progress=False)
+    frame = run_sweep(study, tmp_path, progress=False, in_process=True)
     assert list(frame["status"]) == ["done", "done"] and list(frame["param:eps"]) == [1e-3, 2e-3]
     assert frame["success"].all() and (frame["ticks"] == 50).all() and (frame["real_time_factor"] > 0).all()
     assert frame["criterion:min_obstacle_distance >= 0.099"].all()
     journal = tmp_path / SWEEPS / "tiny.jsonl"
     lines = journal.read_text().count("\n")
-    again = run_sweep(study, tmp_path, progress=False)  # nothing is run again
+    again = run_sweep(study, tmp_path, progress=False, in_process=True)  # nothing is run again
     assert journal.read_text().count("\n") == lines and again["wall_time_s"].equals(frame["wall_time_s"])
     assert pd.read_parquet(tmp_path / SWEEPS / "tiny.parquet")["episode"].tolist() == frame["episode"].tolist()
     with pytest.raises(ResultsError, match="differs in fingerprint"):
-        run_sweep(study_from_dict(tiny(duration=0.06)), tmp_path, progress=False)
+        run_sweep(study_from_dict(tiny(duration=0.06)), tmp_path, progress=False, in_process=True)
 
 
 def test_an_episode_that_raises_is_an_error_row_and_the_sweep_goes_on(tmp_path):
-    frame = run_sweep(study_from_dict(tiny(grid={"dt": [0.0, 1e-3]})), tmp_path, progress=False)
+    frame = run_sweep(study_from_dict(tiny(grid={"dt": [0.0, 1e-3]})), tmp_path, progress=False, in_process=True)
     assert list(frame["status"]) == ["error", "done"]
     assert frame["reason"].iloc[0].startswith("ZeroDivisionError") and pd.isna(frame["success"].iloc[0])
     summary = summarize_sweep(study_from_dict(tiny(grid={"dt": [0.0, 1e-3]})), frame)
@@ -160,7 +160,7 @@ def test_each_shipped_study_runs_on_a_tiny_grid(path, tmp_path):
     ]
     data["criteria"] = [c for c in data["criteria"] if c.split(":")[0] in data["scenarios"] or ":" not in c]
     small = study_from_dict(data)
-    frame = run_sweep(small, tmp_path, progress=False)
+    frame = run_sweep(small, tmp_path, progress=False, in_process=True)
     assert len(frame) == len(small.episodes()) and (frame["status"] == "done").all(), frame["reason"].tolist()
     summary = summarize_sweep(small, frame)
     assert summary["episodes"].sum() == len(frame) and summary["success_fraction"].between(0, 1).all()
@@ -198,7 +198,7 @@ def test_the_sweep_command_runs_flags_and_the_report_shows_the_study(tmp_path, c
     ids=["heatmap", "random"],
 )
 def test_the_report_draws_two_parameter_and_random_studies(tmp_path, fields):
-    run_sweep(study_from_dict(tiny(**fields)), tmp_path, progress=False)
+    run_sweep(study_from_dict(tiny(**fields)), tmp_path, progress=False, in_process=True)
     assert main(["report", str(tmp_path), "--out", str(tmp_path / "report"), "-q"]) == 0
     assert (tmp_path / "report" / "figures" / "study-tiny.png").stat().st_size > 5000
     assert "success % [95% CI]" in (tmp_path / "report" / "report.md").read_text()
@@ -263,7 +263,7 @@ def test_bench_sweep_measures_one_and_two_workers_in_one_run(tmp_path, capsys):
 
 @pytest.mark.parametrize("damage", ["parquet", "study"], ids=["bad-parquet", "no-study-file"])
 def test_a_damaged_sweep_is_one_error_line_in_the_report(tmp_path, capsys, damage):
-    run_sweep(study_from_dict(tiny()), tmp_path, progress=False)
+    run_sweep(study_from_dict(tiny()), tmp_path, progress=False, in_process=True)
     if damage == "parquet":
         (tmp_path / SWEEPS / "tiny.parquet").write_text("not parquet")
     else:
