@@ -56,8 +56,8 @@ def solve_and_certify(qp: QP, solver_name: str, profile: str = "high") -> SolveR
 def qp_after(scenario_name: str, seconds: float) -> QP:
     """The scenario's QP ``seconds`` into a run with DAQP in the loop (past the start transient,
     whose first ticks are often infeasible), as the suite harvests it."""
-    from qpbench.problems.chapters import get_scenario
-    from qpbench.problems.simulation import simulate
+    from qpbench.problems.book import get_scenario
+    from qpbench.problems.loop.simulation import simulate
 
     scenario = get_scenario(scenario_name, duration=seconds)
     ticks = round(seconds / scenario.dt)

@@ -25,9 +25,9 @@
 import numpy as np
 from _teaching import save_figure, solve_and_certify
 
-from qpbench.problems.ch2_mvn import Ch2Inputs, build_ch2_qp
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.simulation import simulate
+from qpbench.problems.book import get_scenario
+from qpbench.problems.ch2.mvn import Ch2Inputs, build_ch2_qp
+from qpbench.problems.loop.simulation import simulate
 from qpbench.reference import compute_reference
 from qpbench.reports.figures import plot_convergence
 from qpbench.rnn import RNNSolver

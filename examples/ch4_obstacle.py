@@ -28,9 +28,9 @@
 # %%
 from _teaching import duration, save_figure, solve_and_certify
 
-from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_qp
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.simulation import loop_solver, simulate
+from qpbench.problems.book import get_scenario
+from qpbench.problems.ch4.obstacle import Ch4Inputs, build_ch4_qp
+from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.reports.figures import plot_closed_loop
 from qpbench.tolerances import PROFILES
 

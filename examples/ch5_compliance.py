@@ -27,8 +27,8 @@
 # %%
 from _teaching import duration, qp_after, save_figure, solve_and_certify
 
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.simulation import loop_solver, simulate
+from qpbench.problems.book import get_scenario
+from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.reports.figures import plot_closed_loop
 from qpbench.tolerances import PROFILES
 

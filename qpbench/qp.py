@@ -429,7 +429,7 @@ class QP:
 
         Built in :func:`same_layout`, so the values are checked, unless ``plain`` says the caller has
         checked them as :func:`plain_values` does (a tick engine's
-        :meth:`~qpbench.problems.tick_engine.TickEngine.is_plain`). Where ``P`` is this QP's, bit for
+        :meth:`~qpbench.problems.loop.tick_engine.TickEngine.is_plain`). Where ``P`` is this QP's, bit for
         bit, what is computed from ``P`` alone (:data:`P_FACTS`) is carried over.
         """
         same_P = np.array_equal(P, self.P)

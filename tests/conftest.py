@@ -11,9 +11,9 @@ import tempfile
 import numpy as np
 import pytest
 
-from qpbench.problems.chapters import Ch4SingleObstacle
-from qpbench.problems.sampling import loop_solver_name
-from qpbench.problems.simulation import simulate
+from qpbench.problems.book import Ch4SingleObstacle
+from qpbench.problems.chapter.sampling import loop_solver_name
+from qpbench.problems.loop.simulation import simulate
 from qpbench.qp import QP, Constraint, Metadata
 from qpbench.solvers import get_solver
 from qpbench.suites import load_suite

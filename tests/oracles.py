@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from qpbench.problems.ch1_repeatability import Ch1Inputs
+from qpbench.problems.ch1.repeatability import Ch1Inputs
 from qpbench.problems.robots.planar4 import LINK_LENGTHS
 
 

@@ -51,5 +51,5 @@ def test_the_wheel_installs_one_package_with_the_linked_folders(tmp_path):
     (wheel,) = tmp_path.glob("qpbench-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")} == {"qpbench"}
-    for module in ("qpbench/problems/suite.py", "qpbench/rnn/network.py", "qpbench/reports/build.py"):
+    for module in ("qpbench/problems/suites/book.py", "qpbench/rnn/network.py", "qpbench/reports/build.py"):
         assert module in names  # the folders problems/, rnn_solvers/, reports/ travel inside qpbench

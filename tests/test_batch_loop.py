@@ -12,17 +12,17 @@ import pytest
 
 from qpbench.cli import main
 from qpbench.exceptions import ProblemError, QPBenchError
-from qpbench.problems.batch_loop import simulate_batch
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.class_k import ClassK
-from qpbench.problems.limits import JointLimits
-from qpbench.problems.obstacles import PointObstacle
-from qpbench.problems.paths import CirclePath
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits
+from qpbench.problems.blocks.obstacles import PointObstacle
+from qpbench.problems.blocks.paths import CirclePath
+from qpbench.problems.book import get_scenario
+from qpbench.problems.experiments.study import study_from_dict
+from qpbench.problems.experiments.sweep import run_sweep, summarize_sweep, summary_view
+from qpbench.problems.loop.batch import simulate_batch
+from qpbench.problems.loop.simulation import MIN_LOOP_LIMIT, loop_solver, simulate
 from qpbench.problems.robots.chain import chain
-from qpbench.problems.scaling import loop_scenario
-from qpbench.problems.simulation import MIN_LOOP_LIMIT, loop_solver, simulate
-from qpbench.problems.study import study_from_dict
-from qpbench.problems.sweep import run_sweep, summarize_sweep, summary_view
+from qpbench.problems.suites.scaling import loop_scenario
 from qpbench.result import SolveStatus
 from qpbench.rnn import TrackingRNN
 from qpbench.tolerances import PROFILES
@@ -214,8 +214,8 @@ def test_a_batch_that_raises_runs_its_episodes_one_by_one(tmp_path, monkeypatch,
     def broken(scenarios, solvers):
         raise RuntimeError("a bug in the batch")
 
-    monkeypatch.setattr("qpbench.problems.sweep.simulate_batch", broken)
-    with caplog.at_level(logging.WARNING, logger="qpbench.problems.sweep"):
+    monkeypatch.setattr("qpbench.problems.experiments.sweep.simulate_batch", broken)
+    with caplog.at_level(logging.WARNING, logger="qpbench.problems.experiments.sweep"):
         frame = run_sweep(study(solvers=["network"]), tmp_path, progress=False, batch=3, in_process=True)
     assert (frame["status"] == "done").all() and (frame["batch"] == 1).all()
     assert "a batch of 3 episodes failed; running them one by one" in caplog.text
@@ -252,7 +252,7 @@ def test_a_batch_whose_worker_dies_costs_its_rows_and_the_sweep_goes_on(tmp_path
         def close(self):
             pass
 
-    monkeypatch.setattr("qpbench.problems.sweep.DaskExecutor", DiesOnFirstTask)
+    monkeypatch.setattr("qpbench.problems.experiments.sweep.DaskExecutor", DiesOnFirstTask)
     frame = run_sweep(study(solvers=["network"]), tmp_path, workers=2, progress=False, batch=2)
     assert list(frame["status"]) == ["crashed", "crashed", "done"]
     assert list(frame["reason"].iloc[:2]) == ["the worker died"] * 2 and frame["batch"].iloc[2] == 1

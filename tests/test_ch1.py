@@ -7,7 +7,7 @@ import pytest
 from oracles import compute_pseudo_inverse_command
 
 from qpbench.exceptions import ModelError
-from qpbench.problems.ch1_repeatability import Ch1Inputs, build_ch1_qp, compute_repeatability_weight
+from qpbench.problems.ch1.repeatability import Ch1Inputs, build_ch1_qp, compute_repeatability_weight
 from qpbench.problems.robots import planar4
 from qpbench.problems.robots.planar4 import NOMINAL_LINK_LENGTHS
 from qpbench.reference import compute_reference

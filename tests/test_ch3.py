@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from qpbench.exceptions import ModelError
-from qpbench.problems.ch3_admittance import Ch3Inputs, build_ch3_qp
-from qpbench.problems.limits import JointLimits
+from qpbench.problems.blocks.limits import JointLimits
+from qpbench.problems.ch3.admittance import Ch3Inputs, build_ch3_qp
 from qpbench.problems.robots import iiwa
 from qpbench.problems.robots.iiwa import NOMINAL_PARAMETERS
 from qpbench.reference import compute_reference
@@ -75,8 +75,8 @@ def test_position_only_task_has_three_rows_and_jmpi_is_the_pseudo_inverse():
 
 def test_adaptation_moves_the_estimates_toward_the_true_interaction():
     """(3.11c) with eta along the inward normal: F = W^T eta, so K_p_hat climbs from 4500 toward 5000."""
-    from qpbench.problems.chapters import get_scenario
-    from qpbench.problems.simulation import simulate
+    from qpbench.problems.book import get_scenario
+    from qpbench.problems.loop.simulation import simulate
     from qpbench.solvers import get_solver
     from qpbench.tolerances import PROFILES
 

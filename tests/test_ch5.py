@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from qpbench.exceptions import ModelError
-from qpbench.problems.ch5_compliance import Ch5Inputs, build_ch5_qp
-from qpbench.problems.class_k import ClassK
-from qpbench.problems.limits import JointLimits
-from qpbench.problems.obstacles import HalfPlaneObstacle, compute_distances
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits
+from qpbench.problems.blocks.obstacles import HalfPlaneObstacle, compute_distances
+from qpbench.problems.ch5.compliance import Ch5Inputs, build_ch5_qp
 from qpbench.problems.robots import planar4
 from qpbench.reference import compute_reference
 

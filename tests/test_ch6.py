@@ -7,10 +7,10 @@ import pytest
 
 from qpbench.certificate import compute_certificate
 from qpbench.diagnostics import compute_diagnostics
-from qpbench.problems.ch6_motion_force import Ch6Inputs, build_ch6_qp, compute_task_matrix, compute_torque_gradient
-from qpbench.problems.limits import JointLimits
+from qpbench.problems.blocks.limits import JointLimits
+from qpbench.problems.blocks.surfaces import ArcSurface, PlaneSurface, compute_contact_force
+from qpbench.problems.ch6.motion_force import Ch6Inputs, build_ch6_qp, compute_task_matrix, compute_torque_gradient
 from qpbench.problems.robots import planar4
-from qpbench.problems.surfaces import ArcSurface, PlaneSurface, compute_contact_force
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.rnn import Budget, RNNSolver

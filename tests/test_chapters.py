@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from qpbench.exceptions import ModelError
-from qpbench.problems.ch2_mvn import build_ch2_cvxpy, build_ch2_qp
-from qpbench.problems.ch4_obstacle import build_ch4_cvxpy, build_ch4_qp
-from qpbench.problems.chapters import Ch2Circle, Ch4SingleObstacle
-from qpbench.problems.class_k import SHAPES, ClassK
-from qpbench.problems.limits import JointLimits, compute_escape_velocity_box
-from qpbench.problems.obstacles import PointObstacle
+from qpbench.problems.blocks.class_k import SHAPES, ClassK
+from qpbench.problems.blocks.limits import JointLimits, compute_escape_velocity_box
+from qpbench.problems.blocks.obstacles import PointObstacle
+from qpbench.problems.book import Ch2Circle, Ch4SingleObstacle
+from qpbench.problems.ch2.mvn import build_ch2_cvxpy, build_ch2_qp
+from qpbench.problems.ch4.obstacle import build_ch4_cvxpy, build_ch4_qp
 from qpbench.reference import compute_reference
 from qpbench.tolerances import CHECKS
 
@@ -103,7 +103,7 @@ def test_class_k_rejects_unknown_kind():
 
 
 def test_polygon_path_runs_its_edges_at_constant_speed_and_closes():
-    from qpbench.problems.paths import PolygonPath
+    from qpbench.problems.blocks.paths import PolygonPath
 
     corners = np.array([[0.3, 0.4, 0.4], [0.4, 0.3, 0.4], [0.3, 0.2, 0.2], [0.2, 0.3, 0.3]])
     path = PolygonPath(corners, 12.56)
@@ -118,7 +118,7 @@ def test_polygon_path_runs_its_edges_at_constant_speed_and_closes():
 
 
 def test_escape_velocity_box_beyond_a_limit_returns_at_full_speed():
-    from qpbench.problems.limits import JointLimits, compute_escape_velocity_box
+    from qpbench.problems.blocks.limits import JointLimits, compute_escape_velocity_box
 
     limits = JointLimits.symmetric(3, 2.0, 1.0)
     lb, ub = compute_escape_velocity_box(np.array([0.0, 2.5, -3.0]), limits, alpha=8.0)

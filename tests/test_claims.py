@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from qpbench.problems.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
-from qpbench.problems.sampling import loop_solver_name
+from qpbench.problems.chapter.sampling import loop_solver_name
+from qpbench.problems.experiments.claims import CLAIMS, NOT_MEASURABLE, REPRODUCED, Claim, evaluate_claims
 from qpbench.solvers import get_solver
 
 
@@ -46,8 +46,8 @@ def test_claims_the_simulation_reproduces_are_reproduced_with_a_reference_solver
 
 def test_every_scenario_runs_a_second_with_a_reference_solver():
     """Every experiment of SCENARIOS builds its QPs and completes (short runs)."""
-    from qpbench.problems.chapters import SCENARIOS, get_scenario
-    from qpbench.problems.simulation import simulate
+    from qpbench.problems.book import SCENARIOS, get_scenario
+    from qpbench.problems.loop.simulation import simulate
     from qpbench.tolerances import PROFILES
 
     for name in SCENARIOS:
@@ -57,7 +57,7 @@ def test_every_scenario_runs_a_second_with_a_reference_solver():
 
 
 def test_each_chapter_owns_its_claims_and_their_scenarios():
-    from qpbench.problems.chapters import CHAPTERS
+    from qpbench.problems.book import CHAPTERS
 
     keys = [claim.key for claim in CLAIMS]
     assert len(keys) == len(set(keys)) == 27

@@ -141,7 +141,7 @@ def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default
 
 
 def test_a_speed_goal_is_met_not_met_or_not_measured():
-    from qpbench.problems.bench_goals import judge_goals
+    from qpbench.bench.goals import judge_goals
 
     cold = pd.DataFrame(
         {

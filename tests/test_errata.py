@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from qpbench.cli import main
-from qpbench.problems.errata import ERRATA, OUTCOMES
+from qpbench.problems.experiments.errata import ERRATA, OUTCOMES
 
 
 def test_the_ledger_lists_each_equation_once_with_its_command(capsys):

@@ -10,16 +10,16 @@ import pytest
 from faulty_solvers import ReturnsNaN, WrongShape
 
 from qpbench.exceptions import ProblemError
-from qpbench.problems.ch4_tick import Ch4TickEngine
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.class_k import ClassK
-from qpbench.problems.limits import JointLimits
-from qpbench.problems.obstacles import HalfPlaneObstacle, PointObstacle
-from qpbench.problems.pose import PoseTracking
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits
+from qpbench.problems.blocks.obstacles import HalfPlaneObstacle, PointObstacle
+from qpbench.problems.book import get_scenario
+from qpbench.problems.ch4.pose import PoseTracking
+from qpbench.problems.ch4.tick import Ch4TickEngine
+from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.problems.robots import planar4
 from qpbench.problems.robots.chain import chain
-from qpbench.problems.scaling import loop_scenario
-from qpbench.problems.simulation import loop_solver, simulate
+from qpbench.problems.suites.scaling import loop_scenario
 from qpbench.qp import QP, Constraint, same_layout
 from qpbench.rnn import VARIANTS, TrackingRNN
 from qpbench.solvers import QpsolversSolver, get_solver
@@ -83,7 +83,7 @@ def test_a_same_layout_build_still_checks_values():
     assert checked.content_hash == qp.content_hash and checked.ineq_blocks == qp.ineq_blocks
 
 
-# The tick engine (chapter 4's compiled tick, ``qpbench.problems.ch4_tick``) and the solvers' array path.
+# The tick engine (chapter 4's compiled tick, ``qpbench.problems.ch4.tick``) and the solvers' array path.
 
 FIELDS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
 

@@ -127,8 +127,8 @@ def test_the_bootstrap_interval_holds_the_ratio_and_is_reproducible():
 def test_a_slowed_solver_fails_the_speed_check_and_the_unchanged_one_passes(default_suite):
     """The gate's experiment in miniature: bench gate's Slowed stand-in, 3x, on chapter 2."""
     from qpbench.baseline import describe_measurement, make_baseline, measure_ratios
+    from qpbench.bench.gate import Slowed
     from qpbench.check import run_checks
-    from qpbench.problems.bench_gate import Slowed
     from qpbench.solvers import get_solver
     from qpbench.tolerances import PROFILES
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qpbench.problems.chapters import Ch4SingleObstacle
-from qpbench.problems.simulation import simulate
+from qpbench.problems.book import Ch4SingleObstacle
+from qpbench.problems.loop.simulation import simulate
 from qpbench.qp import QP, Constraint
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
@@ -288,8 +288,8 @@ def test_residual_history_for_convergence_plots(feasible):
 )
 def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, variant, seconds):
     """The closed loop with the network in tracking mode and the chapter's estimator updating each tick."""
-    from qpbench.problems.chapters import get_scenario
-    from qpbench.problems.simulation import loop_solver
+    from qpbench.problems.book import get_scenario
+    from qpbench.problems.loop.simulation import loop_solver
 
     scenario = get_scenario(scenario_name, duration=seconds)
     trajectory = simulate(scenario, loop_solver(variant, scenario), PROFILES["mid"], reference=get_solver("daqp"))

@@ -11,20 +11,20 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from qpbench.bench.scaling import bench_scaling
 from qpbench.cli import main
 from qpbench.exceptions import ModelError
 from qpbench.io import save_qp
-from qpbench.problems.bench_scaling import bench_scaling
-from qpbench.problems.ch4_obstacle import Ch4Inputs, build_ch4_cvxpy, build_ch4_qp
-from qpbench.problems.class_k import ClassK
-from qpbench.problems.limits import JointLimits, compute_escape_velocity_box
-from qpbench.problems.obstacles import PointObstacle, compute_distances, obstacle_constraint
-from qpbench.problems.pose import PoseInputs, PoseTracking, build_pose_qp
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits, compute_escape_velocity_box
+from qpbench.problems.blocks.obstacles import PointObstacle, compute_distances, obstacle_constraint
+from qpbench.problems.ch4.obstacle import Ch4Inputs, build_ch4_cvxpy, build_ch4_qp
+from qpbench.problems.ch4.pose import PoseInputs, PoseTracking, build_pose_qp
+from qpbench.problems.loop.simulation import simulate
 from qpbench.problems.robots import Robot
 from qpbench.problems.robots.chain import chain
 from qpbench.problems.robots.urdf import ARMS, urdf_arm, urdf_limits
-from qpbench.problems.scaling import ROWS, SIZES, loop_scenario
-from qpbench.problems.simulation import simulate
+from qpbench.problems.suites.scaling import ROWS, SIZES, loop_scenario
 from qpbench.reference import compute_reference
 from qpbench.solvers import Solver, get_solver
 from qpbench.suites import load_suite
@@ -245,7 +245,7 @@ def test_the_robots_suite_has_a_thousand_row_problem_per_arm():
 
 
 def test_bench_steps_counts_the_nonzeros_each_step_costs():
-    from qpbench.problems.benchmark import bench_steps
+    from qpbench.bench.networks import bench_steps
     from qpbench.rnn.variants import VARIANTS
 
     problems = small_family()

@@ -6,8 +6,8 @@ from collections import Counter
 
 import numpy as np
 
-from qpbench.problems.chapters import CHAPTERS
-from qpbench.problems.sampling import classify_active_set
+from qpbench.problems.book import CHAPTERS
+from qpbench.problems.chapter.sampling import classify_active_set
 from qpbench.suites import load_suite
 from qpbench.tolerances import CHECKS
 

@@ -12,10 +12,10 @@ import pandas as pd
 import pytest
 
 from qpbench.cli import main
-from qpbench.problems.chapters import get_scenario
-from qpbench.problems.simulation import loop_solver, simulate
-from qpbench.problems.study import study_from_dict
-from qpbench.problems.sweep import run_sweep
+from qpbench.problems.book import get_scenario
+from qpbench.problems.experiments.study import study_from_dict
+from qpbench.problems.experiments.sweep import run_sweep
+from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.result import SolveStatus
 from qpbench.tolerances import PROFILES
 
@@ -116,7 +116,7 @@ def test_a_faulty_solver_costs_its_ticks_not_the_loop(name):
 def test_a_serial_sweep_isolates_a_solver_that_ends_its_process_or_hangs(
     name, status, reason, tmp_path, faulty_on_path, monkeypatch
 ):
-    monkeypatch.setattr("qpbench.problems.sweep.loop_limit", lambda duration: 3.0)
+    monkeypatch.setattr("qpbench.problems.experiments.sweep.loop_limit", lambda duration: 3.0)
     study = study_from_dict(
         {
             "name": "faulty",
@@ -168,7 +168,7 @@ def tiny_study(**fields) -> dict:
     ],
 )
 def test_a_study_is_refused_whole_before_anything_runs(fields, message):
-    from qpbench.problems.study import StudyError
+    from qpbench.problems.experiments.study import StudyError
 
     with pytest.raises(StudyError) as error:
         study_from_dict(tiny_study(**fields))
@@ -176,7 +176,7 @@ def test_a_study_is_refused_whole_before_anything_runs(fields, message):
 
 
 def test_every_choice_value_is_checked_not_only_the_first_draw():
-    from qpbench.problems.study import StudyError
+    from qpbench.problems.experiments.study import StudyError
 
     draws = {"count": 1, "seed": 0, "theta0": {"choice": [[0.1, 0.2, 0.3, 0.4], [1.0, 2.0]]}}
     with pytest.raises(StudyError, match="parameter 'theta0': expected 4 finite numbers"):
@@ -370,7 +370,7 @@ def test_export_refuses_two_ids_that_give_one_file_before_writing(tmp_path, smal
 
 
 def test_a_study_nested_5000_deep_is_one_error(tmp_path):
-    from qpbench.problems.study import StudyError, load_study
+    from qpbench.problems.experiments.study import StudyError, load_study
 
     path = tmp_path / "deep.toml"
     path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
@@ -548,7 +548,7 @@ def test_the_workers_of_a_run_killed_with_sigkill_die_with_it(tmp_path):
 def test_a_claim_whose_loop_diverged_is_not_reproduced_and_says_why():
     from dataclasses import replace
 
-    from qpbench.problems.claims import CLAIMS, evaluate_claims
+    from qpbench.problems.experiments.claims import CLAIMS, evaluate_claims
     from qpbench.rnn import TrackingRNN
 
     name, solver, duration = DIVERGES

@@ -13,8 +13,8 @@ import pytest
 from qpbench.cli import main
 from qpbench.environment import cpu_model
 from qpbench.exceptions import ResultsError
-from qpbench.problems.study import Criterion, StudyError, load_study, scenario_at, study_from_dict
-from qpbench.problems.sweep import SWEEPS, holds_up_to, run_sweep, summarize_sweep
+from qpbench.problems.experiments.study import Criterion, StudyError, load_study, scenario_at, study_from_dict
+from qpbench.problems.experiments.sweep import SWEEPS, holds_up_to, run_sweep, summarize_sweep
 
 STUDIES = sorted((Path(__file__).parents[1] / "studies").glob("*.toml"))
 #: Metrics that depend on the trajectory only (not on the wall clock).

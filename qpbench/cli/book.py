@@ -23,10 +23,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from typing import cast
 
     from ..execution import IsolatedExecutor
-    from ..problems.chapters import get_scenario
-    from ..problems.loop_files import write_loop
-    from ..problems.metrics import compute_metrics
-    from ..problems.simulation import Trajectory, loop_limit, loop_solver, run_scenario, tick_count
+    from ..problems.book import get_scenario
+    from ..problems.experiments.loops import run_scenario, write_loop
+    from ..problems.loop.metrics import compute_metrics
+    from ..problems.loop.simulation import loop_limit, loop_solver, tick_count
+    from ..problems.loop.trajectory import Trajectory
     from ..progress import progress_enabled
     from ..solvers import get_solver
 
@@ -69,11 +70,11 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..exceptions import QPBenchError
-    from ..problems.chapters import get_scenario
-    from ..problems.convergence import compute_curves
-    from ..problems.loop_files import write_loop
-    from ..problems.metrics import compute_metrics
-    from ..problems.simulation import loop_solver, simulate
+    from ..problems.book import get_scenario
+    from ..problems.experiments.convergence import compute_curves
+    from ..problems.experiments.loops import write_loop
+    from ..problems.loop.metrics import compute_metrics
+    from ..problems.loop.simulation import loop_solver, simulate
     from ..results import write_frame
     from ..rnn import VARIANTS
     from ..rnn.verification import verify
@@ -112,8 +113,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from ..problems.bench_goals import judge_goals
-    from ..problems.benchmark import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold, bench_steps
+    from ..bench.goals import judge_goals
+    from ..bench.networks import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold, bench_steps
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -147,8 +148,8 @@ def _bench_scaling(args: argparse.Namespace) -> int:
     """``qpbench bench scaling``: exponents of time against n and rows, per solver; the KKT reference."""
     from pathlib import Path
 
-    from ..problems.bench_scaling import bench_scaling
-    from ..problems.benchmark import BENCH_FILES
+    from ..bench.networks import BENCH_FILES
+    from ..bench.scaling import bench_scaling
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -168,10 +169,10 @@ def _bench_gate(args: argparse.Namespace) -> int:
     """``qpbench bench gate``: unchanged and slowed solvers through ``check --baseline``, ``--runs`` times each."""
     from pathlib import Path
 
+    from ..bench.gate import bench_gate, summarise_gate
+    from ..bench.networks import BENCH_FILES
     from ..defaults import ANCHOR
     from ..exceptions import ProblemNotFound, QPBenchError
-    from ..problems.bench_gate import bench_gate, summarise_gate
-    from ..problems.benchmark import BENCH_FILES
     from ..results import write_frame
     from ..summary import terminal_table
     from ..tolerances import get_profile
@@ -201,8 +202,8 @@ def _bench_sweep(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from ..problems.bench_sweep import bench_sweep
-    from ..problems.benchmark import BENCH_FILES
+    from ..bench.networks import BENCH_FILES
+    from ..bench.sweep import bench_sweep
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -241,9 +242,9 @@ def cmd_claims(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from ..exceptions import QPBenchError
-    from ..problems.claims import CLAIMS, evaluate_claims
-    from ..problems.loop_files import write_loop
-    from ..problems.simulation import loop_solver
+    from ..problems.experiments.claims import CLAIMS, evaluate_claims
+    from ..problems.experiments.loops import write_loop
+    from ..problems.loop.simulation import loop_solver
     from ..results import write_frame
     from ..runner import unique
     from ..solvers import get_solver
@@ -278,7 +279,7 @@ def cmd_errata(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from ..problems.errata import ERRATA, get_erratum
+    from ..problems.experiments.errata import ERRATA, get_erratum
     from ..progress import progress_bar
     from ..results import write_frame
     from ..runner import unique

@@ -21,8 +21,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     import os
     from pathlib import Path
 
-    from ..problems.study import StudyError, load_study, study_from_dict
-    from ..problems.sweep import SWEEPS, run_sweep, summarize_sweep, summary_view
+    from ..problems.experiments.study import StudyError, load_study, study_from_dict
+    from ..problems.experiments.sweep import SWEEPS, run_sweep, summarize_sweep, summary_view
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -63,7 +63,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def _assignment(flag: str, text: str, parse) -> tuple[str, object]:
     """``PATH=VALUE`` of ``--grid``/``--random``, the value parsed by ``parse``."""
-    from ..problems.study import StudyError
+    from ..problems.experiments.study import StudyError
 
     path, sep, value = text.partition("=")
     if not sep or not path.strip():

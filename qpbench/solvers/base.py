@@ -57,7 +57,7 @@ class Solver(ABC):
         """This solver as a closed loop's fast path takes it, at ``profile``, or None if it has none.
 
         The function solves the arrays of a :class:`qpsolvers.Problem` (a scenario's
-        :class:`~qpbench.problems.tick_engine.TickEngine` writes them every tick) and returns the
+        :class:`~qpbench.problems.loop.tick_engine.TickEngine` writes them every tick) and returns the
         solution ``x`` (rad/s) exactly as :meth:`solve` would find it on the same QP, or None when
         :meth:`solve` would not report it solved (no solution, an error, over the time limit): the
         loop then runs that tick through :meth:`solve`, for its status and reason (as it does when

@@ -1,1 +1,0 @@
-"""Robot models, scenarios and the book chapters' QP builders."""

@@ -1,0 +1,244 @@
+"""``qpbench bench rnn``: RNN cold-solve times against DAQP, OSQP, ProxQP; closed-loop real-time factors.
+
+Every number comes from one run on this machine; ratios are to DAQP in the same run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+import pandas as pd
+
+from qpbench.certificate import compute_certificate
+from qpbench.problems.book import CHAPTERS
+from qpbench.problems.loop.simulation import simulate
+from qpbench.qp import QP
+from qpbench.reference import compute_reference
+from qpbench.rnn import ACCELERATED
+from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.integrators import integrate
+from qpbench.rnn.network import norm_step
+from qpbench.rnn.tracking import TrackingRNN
+from qpbench.rnn.variants import VARIANTS
+from qpbench.solvers import ArraySolver, Solver, get_solver
+from qpbench.tolerances import PROFILES
+
+REFERENCES = ("daqp", "osqp", "proxqp")
+
+
+#: The benchmark's tables: title and the file ``qpbench bench rnn --out DIR`` writes each to.
+BENCH_FILES = {
+    "gate": (
+        "The speed gate of `qpbench check --baseline` (max slowdown 1.5) with no change and with the solver "
+        "made 3x slower: runs that passed, the slowdowns measured and the lower ends of their intervals",
+        "bench-gate.csv",
+    ),
+    "cold": (
+        "Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run)",
+        "bench-cold.csv",
+    ),
+    "batch": (
+        "Batch mode on chapter 4 (one compiled call for the largest same-shape group; per problem: the "
+        "call's time over the group, a mean, where the cold table gives medians)",
+        "bench-batch.csv",
+    ),
+    "loops": (
+        "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
+        "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
+        "bench-loops.csv",
+    ),
+    "steps": (
+        "Cost of one compiled network step on the scaling suite against the nonzeros of K and W (the "
+        "exponent is the log-log slope of the step time in nnz over the problems with at least 1,000)",
+        "bench-steps.csv",
+    ),
+    "goals": (
+        "Speed goals judged on this run's tables (issues 12 and 13; a goal is never a timed test)",
+        "bench-goals.csv",
+    ),
+    "sweep": (
+        "A chapter-4 sweep in this process and on 1 and 2 Dask workers (episodes per second)",
+        "bench-sweep.csv",
+    ),
+    "scaling": (
+        "Cost growth on the scaling suite: exponents of t ~ n^a rows^b per solver (certified answers), "
+        "the largest problem solved within the time limit",
+        "bench-scaling.csv",
+    ),
+    "scaling-times": ("Solve times on the scaling suite, per problem and solver", "bench-scaling-times.csv"),
+}
+
+
+def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
+    profile = PROFILES["mid"]
+    result = solver.solve(qp, profile)  # the warm-up
+    times = []
+    for _ in range(repeats):
+        result = solver.solve(qp, profile)
+        times.append(result.wall_time)
+    certified = result.x is not None and result.found
+    certified = certified and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(profile)
+    return statistics.median(times), certified
+
+
+def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
+    """Median cold-solve wall time to the mid profile per chapter suite and solver, with ratios to DAQP.
+
+    Only feasible problems count; a solver's median is over the problems it certified.
+    """
+    feasible = [qp for qp in problems if compute_reference(qp).certified]
+    rows = []
+    for chapter in sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None}):
+        suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
+        for name in (*REFERENCES, *VARIANTS, *ACCELERATED):
+            if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
+                continue  # a chapter's network on another chapter
+            solver = get_solver(name)
+            timings = [_median_time(solver, qp, repeats) for qp in suite]
+            ok = [t for t, certified in timings if certified]
+            rows.append(
+                {
+                    "chapter": chapter,
+                    "solver": name,
+                    "problems": len(suite),
+                    "certified": len(ok),
+                    "median_us": 1e6 * statistics.median(ok) if ok else float("nan"),
+                }
+            )
+    frame = pd.DataFrame(rows)
+    daqp = frame[frame["solver"] == "daqp"].set_index("chapter")["median_us"]
+    frame["ratio_to_daqp"] = frame["median_us"] / frame["chapter"].map(daqp)
+    return frame
+
+
+def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, float | int | str]:
+    """Per-problem time of the batch mode on the largest same-shape group of a suite."""
+    groups: dict[tuple, list[QP]] = {}
+    for qp in problems:
+        if compute_reference(qp).certified:
+            groups.setdefault((qp.n, qp.n_eq, qp.n_ineq), []).append(qp)
+    group = max(groups.values(), key=len)
+    solve_batch(group[:1], variant)  # compile
+    start = time.perf_counter()
+    _, _, outcomes, _ = solve_batch(group, variant, tol=PROFILES["mid"].primal)
+    elapsed = time.perf_counter() - start
+    return {
+        "variant": variant,
+        "batch": len(group),
+        "converged": outcomes.count("converged"),
+        "per_problem_us": 1e6 * elapsed / len(group),
+    }
+
+
+#: Networks whose step cost ``bench_steps`` measures, and the steps timed per problem.
+STEP_NETWORKS, TIMED_STEPS = ("rnn-generic", "rnn-lvi"), 200
+
+
+def bench_steps(problems: list[QP]) -> pd.DataFrame:
+    """Wall time of one Euler step of the compiled kernel per problem and network (us), its
+    nonzeros, ns per nonzero, and per network the exponent of step time in nnz.
+
+    The states are advanced ``TIMED_STEPS`` steps from zero with no stopping test (``tol = 0``),
+    after an untimed call that compiles and converts ``K`` and ``W`` to sparse rows.
+    """
+    rows = []
+    for qp in problems:
+        for name in STEP_NETWORKS:
+            network, _ = VARIANTS[name].try_build(qp)
+            if network is None:
+                continue
+            tau = norm_step(network)
+            integrate(network, network.initial_state(), tau, 1, 0.0)  # compile, convert
+            xi = network.initial_state()
+            start = time.perf_counter()
+            integrate(network, xi, tau, TIMED_STEPS, 0.0)
+            per_step = (time.perf_counter() - start) / TIMED_STEPS
+            nnz = network.step_work - network.size  # the nonzeros of K and W
+            rows.append(
+                {  # what a terminal shows first: the step cost against the nonzeros
+                    "network": name,
+                    "problem": qp.problem_id,
+                    "nnz": nnz,
+                    "us_per_step": 1e6 * per_step,
+                    "ns_per_nnz": 1e9 * per_step / nnz,
+                    "n": qp.n,
+                    "rows": qp.n_ineq,
+                    "neurons": network.size,
+                    "dense_entries": network.size**2 * (2 if network.W is not None else 1),
+                }
+            )
+    frame = pd.DataFrame(rows)
+    frame.insert(5, "exponent_in_nnz", np.nan)
+    for _, group in frame.groupby("network"):
+        large = group[group["nnz"] >= 1000]
+        slope = np.polyfit(np.log(large["nnz"]), np.log(large["us_per_step"]), 1)[0] if len(large) > 1 else np.nan
+        frame.loc[group.index, "exponent_in_nnz"] = slope
+    return frame
+
+
+def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
+    """Real-time factor (``rtf``: simulated s per wall s) of every scenario with DAQP and with its
+    chapter's network (``net``) in the loop, the cost of a tick outside the solver (us), the
+    failed ticks, and the time a loop diverged (s; NaN when it ran to its end: its real-time
+    factor is then over the ticks it ran).
+
+    ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
+    """
+    rows = []
+    for chapter, (name, make) in ((c, item) for c in CHAPTERS for item in c.scenarios.items()):
+        scenario = make() if duration is None else make(duration=min(duration, make().duration))
+        if scenario.controller:
+            continue
+        row: dict[str, object] = {"scenario": name}
+        outcomes = {}
+        for label, solver in (("daqp", get_solver("daqp")), ("net", TrackingRNN(chapter.loop_network, scenario.eps))):
+            watch = _Stopwatch(solver)
+            start = time.perf_counter()
+            trajectory = simulate(scenario, watch, PROFILES["mid"])
+            elapsed = time.perf_counter() - start
+            outcomes[label] = (
+                len(trajectory.t) * scenario.dt / elapsed,
+                1e6 * (elapsed - watch.seconds) / len(trajectory.t),
+                trajectory.failures,
+                trajectory.divergence.t if trajectory.divergence else np.nan,
+            )
+        for i, quantity in enumerate(("rtf", "outside_us", "failed", "diverged_at")):  # the real-time factors first
+            row.update({f"{quantity}_{label}": outcome[i] for label, outcome in outcomes.items()})
+        row.update(network=chapter.loop_network, simulated_s=scenario.duration)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+class _Stopwatch(Solver):
+    """``solver``, with the wall time spent in its :meth:`solve` calls and in its array path summed
+    (``seconds``)."""
+
+    def __init__(self, solver: Solver) -> None:
+        self.solver, self.seconds = solver, 0.0
+        self.name, self.version = solver.name, solver.version
+
+    def start_episode(self, dt: float) -> None:
+        self.solver.start_episode(dt)
+
+    def solve(self, qp: QP, profile):
+        start = time.perf_counter()
+        try:
+            return self.solver.solve(qp, profile)
+        finally:
+            self.seconds += time.perf_counter() - start
+
+    def array_solver(self, profile) -> ArraySolver | None:
+        solve_arrays = self.solver.array_solver(profile)
+        if solve_arrays is None:
+            return None
+
+        def timed(problem):
+            start = time.perf_counter()
+            try:
+                return solve_arrays(problem)
+            finally:
+                self.seconds += time.perf_counter() - start
+
+        return timed

@@ -1,0 +1,126 @@
+"""Full-pose tasks (6 task rows) in the chapter-4 formulation: ours, for the URDF arms (issue 13).
+
+.. math::
+
+    \\min \\tfrac12 \\dot\\theta^T \\dot\\theta \\quad \\text{s.t.}\\quad
+    J_6 \\dot\\theta = v_d + k\\, e,\\;
+    \\max(\\alpha(\\theta^- - \\theta), \\dot\\theta^-) \\le \\dot\\theta \\le
+    \\min(\\dot\\theta^+, \\alpha(\\theta^+ - \\theta)),\\;
+    J_o \\dot\\theta \\le B
+
+``J_6`` is the end effector's Jacobian of ``[linear; angular]`` velocity in world axes and
+``e = [p_d - p; log3(R_d R^T)]`` the pose error (m; rad, world axes), so the task rows impose
+``e' = -k e`` to first order, as (4.11b) does for a position; the box and the obstacle rows are
+the book's (4.11c)-(4.11d).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits, escape_velocity_block
+from qpbench.problems.blocks.obstacles import PointObstacle, obstacle_constraint
+from qpbench.problems.ch4.chapter import Ch4SingleObstacle
+from qpbench.problems.loop.scenario import State
+from qpbench.problems.robots import Robot
+from qpbench.qp import QP, Constraint, Metadata
+
+EQUATIONS = ("(4.11a)", "pose task (ours)", "(4.11c)", "(4.11d)")
+
+
+@dataclass(frozen=True)
+class PoseInputs:
+    """State and parameters of one full-pose QP.
+
+    Attributes
+    ----------
+    robot, theta :
+        The arm and its joint angles (rad).
+    p_d, R_d :
+        Desired end-effector position (m) and orientation (rotation matrix, world axes).
+    v_d : (6,)
+        Desired ``[linear (m/s); angular (rad/s)]`` velocity, world axes.
+    k, limits, alpha, obstacles, d, g :
+        As :class:`~qpbench.problems.ch4.obstacle.Ch4Inputs`.
+    t :
+        Scenario time (s).
+    """
+
+    robot: Robot
+    theta: np.ndarray
+    p_d: np.ndarray
+    R_d: np.ndarray
+    v_d: np.ndarray
+    k: float
+    limits: JointLimits
+    alpha: float
+    obstacles: tuple[PointObstacle, ...]
+    d: float
+    g: ClassK
+    t: float | None = None
+
+
+def compute_pose_error(robot: Robot, theta: np.ndarray, p_d: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    """``[p_d - p; log3(R_d R^T)]`` of the end effector at ``theta`` (m; rad, world axes)."""
+    placement = robot.compute_placement(theta)
+    return np.concatenate([p_d - placement.translation, pin.log3(R_d @ placement.rotation.T)])
+
+
+def build_pose_qp(inputs: PoseInputs, problem_id: str = "pose", scenario: str = "") -> QP:
+    """The full-pose QP (module docstring): 6 task rows, the escape box, the obstacle rows."""
+    robot, theta = inputs.robot, inputs.theta
+    task = inputs.v_d + inputs.k * compute_pose_error(robot, theta, inputs.p_d, inputs.R_d)
+    description = (
+        f"full-pose MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
+        f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
+    )
+    return QP.from_blocks(
+        np.eye(robot.n),
+        np.zeros(robot.n),
+        equalities=[Constraint("pose", robot.compute_spatial_jacobian(theta), task, "pose task (ours)")],
+        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(4.11d)")],
+        **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(4.11c)"),
+        metadata=Metadata(problem_id, 4, scenario, theta, inputs.t, EQUATIONS, description),
+    )
+
+
+class PoseTracking(Ch4SingleObstacle):
+    """Chapter 4's scenario with a full-pose task: the position follows the path, the orientation
+    stays the start's. Measures the position error (m), the orientation error (rad) and the
+    key-point distances (m)."""
+
+    @cached_property
+    def R_d(self) -> np.ndarray:
+        """The orientation held: the end effector's at ``theta0`` (computed once, not every tick)."""
+        return np.array(self.robot.compute_placement(self.theta0).rotation)
+
+    def build_qp(self, state: State, t: float, problem_id: str) -> QP:
+        """The full-pose QP at ``state``."""
+        p_d, pd_dot = self.path(t)
+        inputs = PoseInputs(
+            self.robot,
+            state["theta"],
+            p_d,
+            self.R_d,
+            np.concatenate([pd_dot, np.zeros(3)]),
+            self.k,
+            self.limits,
+            self.alpha,
+            self.obstacles,
+            self.d,
+            self.g,
+            t,
+        )
+        return build_pose_qp(inputs, problem_id=problem_id, scenario=self.name)
+
+    def measure(self, state: State, t: float) -> dict[str, float]:
+        """Position error (m), orientation error (rad) and the key points' distances (m)."""
+        measures = super().measure(state, t)
+        rotation = self.robot.compute_placement(state["theta"]).rotation
+        measures["orientation_error"] = float(np.linalg.norm(pin.log3(self.R_d @ rotation.T)))
+        return measures

@@ -1,0 +1,206 @@
+"""Chapter 4's compiled tick: the QP (4.11) and the measures of a closed loop, into preallocated arrays.
+
+:class:`Ch4TickEngine` computes, at each tick, what
+:meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.build_qp` and
+:meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.measure` compute, with the same
+operations in the same order, so the arrays are the plain builder's bit for bit (the loop checks
+the first tick; the tests check whole episodes):
+
+- kinematics from Pinocchio, one joint-Jacobian pass and one placement and Jacobian per frame
+  (key points, then the end effector), on a ``pin.Data`` of its own;
+- the task row (4.11b), the escape-velocity box (4.11c), and for every (key point, obstacle) pair
+  the row ``-u^T J_A`` of (4.9) with its distance, in one compiled pass (:func:`fill_ch4_arrays`);
+- the bounds ``sgn(D) g(|D|) - u^T dO`` through :meth:`ClassK.signed` itself, and the moving
+  obstacles' ``u^T dO`` as the plain builder computes it (one matrix-vector product per obstacle:
+  BLAS may fuse its multiply-adds).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import qpsolvers
+from numba import njit
+
+from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
+from qpbench.problems.loop.tick_engine import TickEngine
+from qpbench.validation import MAX_MAGNITUDE
+
+_WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@njit(cache=True)
+def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
+                    A, b, lb, ub, G, D, U, x, nearest, tick):  # fmt: skip
+    """The arrays of (4.11) but the obstacle bounds; returns whether they need none of the QP's value
+    checks (every entry finite and within :data:`~qpbench.validation.MAX_MAGNITUDE`, the box not crossed).
+
+    Parameters
+    ----------
+    theta : (n,)
+        Joint angles (rad).
+    x_d, xd_dot : (m,)
+        Desired position (m) and velocity (m/s).
+    gains : (3,)
+        ``k`` (1/s), ``alpha`` (1/s) and the safety distance ``d`` (m).
+    limits : (4, n)
+        ``theta_min``, ``theta_max`` (rad), ``dtheta_min``, ``dtheta_max`` (rad/s).
+    positions : (a + 1, 3), jacobians : (a + 1, 6, n)
+        World positions (m) and ``[linear; angular]`` Jacobians of the key points, then the end effector.
+    axes : (m,)
+        World axes of the task space.
+    obstacles : (b, m)
+        Obstacle points ``O_j`` (m).
+    A, b, lb, ub, G :
+        Written: ``A = J``, ``b = xd_dot + k (x_d - x)``, the box of
+        :func:`~qpbench.problems.blocks.limits.compute_escape_velocity_box` (its lagging-joint rule too),
+        ``G`` the rows ``-u_ij^T J_Ai`` in the order ``(A_1, O_1), (A_1, O_2), ..., (A_a, O_b)``.
+    D : (a b,), U : (b, a, m)
+        Written: ``|A_i O_j| - d`` (m) and the unit vectors ``u_ij``, for the bounds.
+    x, nearest :
+        Written at row ``tick``: the end-effector position (m) and each key point's distance to the
+        nearest obstacle (m).
+    """
+    k, alpha, d = gains[0], gains[1], gains[2]
+    n, a, m, count = theta.shape[0], positions.shape[0] - 1, axes.shape[0], obstacles.shape[0]
+    plain = True
+    for i in range(m):
+        x[tick, i] = positions[a, axes[i]]
+        for j in range(n):
+            A[i, j] = jacobians[a, axes[i], j]
+            plain &= abs(A[i, j]) <= MAX_MAGNITUDE  # False for a NaN
+        b[i] = xd_dot[i] + k * (x_d[i] - x[tick, i])
+        plain &= abs(b[i]) <= MAX_MAGNITUDE
+    for j in range(n):
+        lb[j] = min(max(alpha * (limits[0, j] - theta[j]), limits[2, j]), limits[3, j])
+        ub[j] = max(min(alpha * (limits[1, j] - theta[j]), limits[3, j]), limits[2, j])
+        plain &= ub[j] - lb[j] >= 0.0  # False for a NaN and for lb = +inf, ub = -inf
+    u = np.empty(m)
+    for p in range(a):
+        closest = np.inf
+        for o in range(count):
+            row = p * count + o
+            squares = 0.0
+            for i in range(m):
+                u[i] = positions[p, axes[i]] - obstacles[o, i]
+                squares += u[i] * u[i]
+            distance = np.sqrt(squares)
+            closest = min(closest, distance)
+            D[row] = distance - d
+            for i in range(m):
+                u[i] = u[i] / distance
+                U[o, p, i] = u[i]
+            for j in range(n):
+                rate = 0.0
+                for i in range(m):
+                    rate += u[i] * jacobians[p, axes[i], j]
+                G[row, j] = -rate
+                plain &= abs(G[row, j]) <= MAX_MAGNITUDE
+        nearest[tick, p] = closest
+    return plain
+
+
+def compute_frame_kinematics(
+    model, data, frames: tuple[int, ...], theta: np.ndarray, positions: np.ndarray, jacobians: np.ndarray
+) -> None:
+    """World positions (m) and ``[linear; angular]`` Jacobians of ``frames`` at ``theta`` (rad), from
+    Pinocchio (one joint-Jacobian pass, one placement and Jacobian per frame), into ``positions``
+    ``(f, 3)`` and ``jacobians`` ``(f, 6, n)``."""
+    pin.computeJointJacobians(model, data, theta)
+    for k, frame in enumerate(frames):
+        positions[k] = pin.updateFramePlacement(model, data, frame).translation
+        jacobians[k] = pin.getFrameJacobian(model, data, frame, _WORLD)
+
+
+def ch4_measures(x_d: np.ndarray, x: np.ndarray, nearest: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m) of the ticks of ``x_d`` and
+    ``x`` ``(ticks, m)`` (desired and actual end-effector positions) and ``nearest`` ``(ticks, a)`` (each
+    key point's distance to the nearest obstacle), as
+    :meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.measure` names them."""
+    return {
+        "tracking_error": np.linalg.norm(x_d - x, axis=1),
+        "min_distance": nearest.min(axis=1),
+        **dict(zip(distance_keys(names), nearest.T.copy())),
+    }
+
+
+class Ch4TickEngine(TickEngine):
+    """The compiled tick of a :class:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle` scenario.
+
+    Parameters
+    ----------
+    scenario :
+        The scenario; only one whose QP and measures are chapter 4's own, with point obstacles and
+        every (key point, obstacle) pair: see :meth:`for_scenario`.
+    ticks :
+        Ticks of the episode (rows of the measures).
+    """
+
+    def __init__(self, scenario, ticks: int) -> None:
+        robot = scenario.robot
+        self.scenario, self.robot = scenario, robot
+        self.model, self.data = robot.model, robot.model.createData()
+        self.frames = robot.frame_ids
+        self.axes = np.array(robot.task_axes)
+        limits = scenario.limits
+        self.gains = np.array([scenario.k, scenario.alpha, scenario.d], dtype=float)
+        self.limits = np.array([limits.theta_min, limits.theta_max, limits.dtheta_min, limits.dtheta_max], dtype=float)
+        self.obstacles = np.array([o.position for o in scenario.obstacles], dtype=float)
+        self.moving = tuple(
+            (j, np.asarray(o.velocity)) for j, o in enumerate(scenario.obstacles) if o.velocity is not None
+        )
+        n, m, a = robot.n, robot.m, len(robot.key_points)
+        rows = a * len(scenario.obstacles)
+        self._P, self._q, self._h = np.eye(n), np.zeros(n), np.empty(rows)
+        self.problem = qpsolvers.Problem(
+            np.eye(n),
+            np.zeros(n),
+            np.empty((rows, n)),
+            self._h,
+            np.empty((m, n)),
+            np.empty(m),
+            np.empty(n),
+            np.empty(n),
+        )
+        self._positions, self._jacobians = np.empty((len(self.frames), 3)), np.empty((len(self.frames), 6, n))
+        self._D, self._U = np.empty(rows), np.empty((len(scenario.obstacles), a, m))
+        self._x_d, self._x, self._nearest = np.empty((ticks, m)), np.empty((ticks, m)), np.empty((ticks, a))
+        self._plain = False
+        self._filled = 0
+
+    @classmethod
+    def for_scenario(cls, scenario, ticks: int) -> Ch4TickEngine | None:
+        """The engine of ``scenario`` (whose QP, measures and plant are chapter 4's own: see
+        :meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.tick_engine`), or None where it would
+        not reproduce the plain loop: half-plane obstacles, none, or only the nearest pairs kept
+        (the scaling suite)."""
+        points = bool(scenario.obstacles) and all(type(o) is PointObstacle for o in scenario.obstacles)
+        return cls(scenario, ticks) if points and scenario.rows is None else None
+
+    def fill(self, tick: int, theta: np.ndarray, t: float) -> None:
+        """Write (4.11) at ``theta`` (rad) and ``t`` (s) into :attr:`problem`, the measures into row ``tick``."""
+        p, positions, jacobians = self.problem, self._positions, self._jacobians
+        compute_frame_kinematics(self.model, self.data, self.frames, theta, positions, jacobians)
+        x_d, xd_dot = self.scenario.path(t)
+        self._x_d[tick] = x_d
+        np.copyto(p.P, self._P)  # a solver may have written into them
+        np.copyto(p.q, self._q)
+        self._plain = fill_ch4_arrays(
+            theta, x_d, xd_dot, self.gains, self.limits, positions, jacobians, self.axes, self.obstacles,
+            p.A, p.b, p.lb, p.ub, p.G, self._D, self._U, self._x, self._nearest, tick,
+        )  # fmt: skip
+        self._h[:] = self.scenario.g.signed(self._D)
+        for j, velocity in self.moving:  # (a, b) rows, as compute_obstacle_rows writes them
+            self._h.reshape(self._U.shape[1], -1)[:, j] -= self._U[j] @ velocity
+        self._filled = tick + 1
+
+    def is_plain(self) -> bool:
+        """:meth:`TickEngine.is_plain` from the kernel's answer and ``h``'s largest magnitude
+        (``P = I`` and ``q = 0`` are)."""
+        return self._plain and bool(np.abs(self._h).max() <= MAX_MAGNITUDE)
+
+    def measures(self) -> dict[str, np.ndarray]:
+        """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m), as the scenario's
+        :meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.measure` names them."""
+        ticks = self._filled
+        return ch4_measures(self._x_d[:ticks], self._x[:ticks], self._nearest[:ticks], self.robot.key_point_names)

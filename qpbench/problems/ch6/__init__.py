@@ -1,0 +1,1 @@
+"""Chapter 6: motion-force control (the QP in ``motion_force``; scenarios, claims and record in ``chapter``)."""

@@ -1,0 +1,1 @@
+"""Experiments over the chapters: claims, errata demonstrations, closed-loop runs, studies and sweeps, convergence."""

@@ -1,0 +1,1 @@
+"""The suites built from the book: the default suite (its chapters' instances) and the scaling suite."""
