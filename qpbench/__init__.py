@@ -1,7 +1,7 @@
 """qpbench: build, solve and certify the QPs of redundant-manipulator control.
 
-The names most programs need, importable from here (loaded on first use, so that
-``import qpbench`` stays light)::
+The names most programs need, importable from here. Each loads its module on first use, so
+``import qpbench`` reads no file and loads no solver, robot or compiled kernel::
 
     import qpbench
 
@@ -14,15 +14,33 @@ The names most programs need, importable from here (loaded on first use, so that
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .kernel_cache import refresh_kernel_cache
-from .version import __version__
-
-refresh_kernel_cache()  # before any kernel loads from numba's disk cache
+if TYPE_CHECKING:  # the names as type checkers and editors see them
+    from .certificate import Certificate, compute_certificate
+    from .check import run_checks
+    from .duals import certify, recover_duals
+    from .exceptions import (
+        ProblemError,
+        ProblemFileError,
+        ProblemNotFound,
+        ProfileNotFound,
+        QPBenchError,
+        ResultsError,
+        SolverNotFound,
+        SuiteError,
+    )
+    from .finding import Finding
+    from .qp import QP, Constraint, Metadata
+    from .result import SolveResult, SolveStatus
+    from .solvers import Solver, get_solver, list_solvers, register_solver
+    from .suites import get_problem, load_suite
+    from .tolerances import PROFILES, Profile, get_profile
+    from .version import __version__
 
 #: Where each public name lives.
 _EXPORTS = {
+    "__version__": "qpbench.version",
     "QP": "qpbench.qp",
     "Constraint": "qpbench.qp",
     "Metadata": "qpbench.qp",
@@ -53,7 +71,37 @@ _EXPORTS = {
     "SuiteError": "qpbench.exceptions",
 }
 
-__all__ = ["__version__", *_EXPORTS]
+__all__ = [
+    "__version__",
+    "QP",
+    "Constraint",
+    "Metadata",
+    "SolveResult",
+    "SolveStatus",
+    "Solver",
+    "get_solver",
+    "list_solvers",
+    "register_solver",
+    "load_suite",
+    "get_problem",
+    "certify",
+    "recover_duals",
+    "compute_certificate",
+    "Certificate",
+    "PROFILES",
+    "Profile",
+    "get_profile",
+    "run_checks",
+    "Finding",
+    "QPBenchError",
+    "ProblemError",
+    "ProblemFileError",
+    "ProblemNotFound",
+    "SolverNotFound",
+    "ProfileNotFound",
+    "ResultsError",
+    "SuiteError",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -3,17 +3,23 @@
 Numba keys each cached function on its own file alone. A kernel that calls or inlines a kernel
 of another file (:func:`~qpbench.rnn.compiled.advance` inlines :mod:`~qpbench.rnn.kernels`'s
 loops and :mod:`~qpbench.kkt`'s sums) would go on running the callee's old code after that file
-changed: after a ``git pull`` into an editable install, or an edit. :func:`refresh_kernel_cache`,
-run when qpbench is imported, compares a hash of every kernel file with the one it recorded and,
-where they differ, deletes numba's cache files of those files, so that the kernels compile anew.
+changed: after a ``git pull`` into an editable install, or an edit. :func:`refresh_kernel_cache`
+compares a hash of every kernel file with the one it recorded and, where they differ, deletes
+numba's cache files of those files, so that the kernels compile anew. Kernels are declared with
+this module's :func:`njit`, which runs it once per process before the first kernel is defined
+(so before any kernel loads from the disk cache), and ``import qpbench`` reads no file.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from functools import cache
 from pathlib import Path
+from typing import Any
+
+import numba
 
 #: The file that records the hash of the kernel sources the cache was built from.
 STAMP = "qpbench-kernels.sha256"
@@ -66,3 +72,16 @@ def refresh_kernel_cache(root: Path | None = None) -> bool:
         return True
     except OSError:
         return False
+
+
+@cache
+def _refreshed() -> bool:
+    """:func:`refresh_kernel_cache` of the installed package, once per process."""
+    return refresh_kernel_cache()
+
+
+def njit(*args: Any, **options: Any) -> Callable:
+    """:func:`numba.njit` for qpbench's kernels (``@njit(cache=True)``), after numba's disk cache
+    was checked against the kernels' sources (:func:`refresh_kernel_cache`, once per process)."""
+    _refreshed()
+    return numba.njit(*args, **options)

@@ -11,7 +11,8 @@ Outputs, by index of the returned ``scalars`` array, are named by the constants 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .kernel_cache import njit
 
 #: Indices of the kernel's ``scalars`` output.
 (

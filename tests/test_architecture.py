@@ -23,6 +23,42 @@ def test_layers_import_only_downwards():
     assert linted.returncode == 0, linted.stdout + linted.stderr  # the report names each import that breaks a layer
 
 
+def test_no_module_imports_itself_through_others():
+    # import-linter's graph (grimp), deferred imports inside functions included
+    import grimp
+
+    graph = grimp.build_graph("qpbench", cache_dir=None)
+    assert _circles(graph) == []
+
+
+def _circles(graph) -> list[list[str]]:
+    """The strongly connected groups of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    circles = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        for imported in graph.find_modules_directly_imported_by(module):
+            if imported not in index:
+                visit(imported)
+                low[module] = min(low[module], low[imported])
+            elif imported in stack:
+                low[module] = min(low[module], index[imported])
+        if low[module] == index[module]:
+            group = stack[stack.index(module) :]
+            del stack[stack.index(module) :]
+            if len(group) > 1:
+                circles.append(sorted(group))
+
+    for module in sorted(graph.modules):
+        if module not in index:
+            visit(module)
+    return circles
+
+
 def test_the_wheel_installs_one_package_with_the_linked_folders(tmp_path):
     source = tmp_path / "source"  # a copy, so that the build leaves nothing in the working tree
     shutil.copytree(

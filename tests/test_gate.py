@@ -145,21 +145,6 @@ def test_a_slowed_solver_fails_the_speed_check_and_the_unchanged_one_passes(defa
     assert outcome.findings[0].field == "time ratio to daqp / baseline's"
 
 
-def test_the_python_api():
-    import qpbench
-
-    assert qpbench.__version__ and set(qpbench.__all__) <= set(dir(qpbench))
-    for name in ("QP", "get_solver", "load_suite", "certify", "PROFILES", "QPBenchError", "get_problem"):
-        assert getattr(qpbench, name) is not None
-    with pytest.raises(qpbench.ProfileNotFound, match=r"unknown profile 'medium', expected one of \['high', 'low'"):
-        qpbench.PROFILES["medium"]
-    qp = qpbench.get_problem("ch4-single-obstacle-t00.600")
-    result = qpbench.get_solver("daqp").solve(qp, qpbench.PROFILES["mid"])
-    assert qpbench.certify(qp, result.x).passes(qpbench.PROFILES["mid"])  # x alone: duals recovered
-    with pytest.raises(qpbench.ProblemNotFound, match="no problem 'nope'"):
-        qpbench.get_problem("nope")
-
-
 def test_the_pytest_plugin_parametrises_per_problem_and_hides_qpbench_frames(pytester, monkeypatch):
     from pathlib import Path
 

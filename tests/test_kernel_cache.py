@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 import qpbench
@@ -38,6 +39,8 @@ def test_the_cache_is_dropped_when_a_kernel_changes_and_kept_otherwise(tmp_path)
 def test_qpbench_records_its_kernels_sources():
     root = Path(qpbench.__file__).parent
     names = {path.name for path in kernel_files(root)}
-    assert {"kkt.py", "kernels.py", "compiled.py", "array_forms.py", "saddle.py", "ch4_tick.py"} <= names
-    assert (root / "__pycache__" / STAMP).exists()  # written when qpbench was imported
+    assert {"kkt.py", "kernels.py", "compiled.py", "array_forms.py", "saddle.py", "tick.py", "batch.py"} <= names
+    importlib.import_module("qpbench.kkt")  # its kernels are declared with qpbench.kernel_cache.njit
+
+    assert (root / "__pycache__" / STAMP).exists()  # written when the first kernel was declared
     assert not refresh_kernel_cache()  # and current

@@ -23,10 +23,10 @@ import functools
 import math
 
 import numpy as np
-from numba import njit
 
 from qpbench import kkt
 from qpbench.certificate import compute_certificate, kernel_arrays
+from qpbench.kernel_cache import njit
 from qpbench.qp import QP
 from qpbench.tolerances import Profile
 

@@ -10,7 +10,9 @@ trajectory.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from qpbench.kernel_cache import njit
 
 #: Outcome codes of a loop (``GO_ON``: not ended yet).
 CONVERGED, BUDGET, DIVERGED, GO_ON = 0, 1, 2, -1

@@ -20,7 +20,8 @@ knows to be zero.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from qpbench.kernel_cache import njit
 
 
 @njit(cache=True)

@@ -12,14 +12,17 @@ qpsolvers').
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import cvxpy as cp
 import numpy as np
 
 from qpbench.problems.blocks.limits import JointLimits, escape_velocity_block
 from qpbench.problems.blocks.paths import compute_task_velocity
 from qpbench.problems.robots import Robot
 from qpbench.qp import QP, Constraint, Metadata
+
+if TYPE_CHECKING:
+    import cvxpy as cp  # a test and cross-check dependency: imported where a formulation is built
 
 EQUATIONS = ("(2.6)", "(2.10a)", "(2.10b)", "(2.10c)")
 
@@ -80,6 +83,8 @@ def build_ch2_qp(inputs: Ch2Inputs, problem_id: str = "ch2", scenario: str = "")
 
 def build_ch2_cvxpy(inputs: Ch2Inputs) -> tuple[cp.Problem, cp.Variable]:
     """The same QP written as the book states it (2.10), as a CVXPY model."""
+    import cvxpy as cp
+
     robot = inputs.robot
     u = cp.Variable(robot.n, name="u")
     J_hat = robot.compute_estimated_jacobian(inputs.theta, inputs.a_hat)

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 import qpsolvers
-from numba import njit
 
+from qpbench.kernel_cache import njit
 from qpbench.problems.ch4.tick import Ch4TickEngine, ch4_measures, compute_frame_kinematics, fill_ch4_arrays
 from qpbench.problems.loop.scenario import Scenario
 from qpbench.problems.loop.tick_engine import arrays_match

@@ -12,8 +12,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import cvxpy as cp
 import numpy as np
 
 from qpbench.problems.blocks.class_k import ClassK
@@ -22,6 +22,9 @@ from qpbench.problems.blocks.obstacles import PointObstacle, obstacle_constraint
 from qpbench.problems.blocks.paths import compute_task_velocity
 from qpbench.problems.robots import Robot
 from qpbench.qp import QP, Constraint, Metadata
+
+if TYPE_CHECKING:
+    import cvxpy as cp  # a test and cross-check dependency: imported where a formulation is built
 
 EQUATIONS = ("(4.8)", "(4.9)", "(4.11a)", "(4.11b)", "(4.11c)", "(4.11d)")
 
@@ -92,6 +95,8 @@ def build_ch4_qp(inputs: Ch4Inputs, problem_id: str = "ch4", scenario: str = "")
 
 def build_ch4_cvxpy(inputs: Ch4Inputs) -> tuple[cp.Problem, cp.Variable]:
     """The same QP written as the book states it (4.5)-(4.11), as a CVXPY model."""
+    import cvxpy as cp
+
     robot, theta, lim = inputs.robot, inputs.theta, inputs.limits
     dtheta = cp.Variable(robot.n, name="dtheta")
     x = robot.compute_position(theta)

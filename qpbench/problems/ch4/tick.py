@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import qpsolvers
-from numba import njit
 
+from qpbench.kernel_cache import njit
 from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.validation import MAX_MAGNITUDE
