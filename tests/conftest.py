@@ -19,7 +19,7 @@ from qpbench.solvers import get_solver
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
 
-pytest_plugins = ["pytester"]  # tests/test_gate.py runs the qpbench plugin in a pytest of its own
+pytest_plugins = ["pytester"]  # tests/test_ci_gate.py runs the qpbench plugin in a pytest of its own
 
 #: The test run's own cache of suites and references (``$QPBENCH_CACHE``), empty at its start and
 #: shared by pytest-xdist's workers (they inherit the variable), so that no result depends on

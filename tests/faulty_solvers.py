@@ -1,4 +1,4 @@
-"""Misbehaving solvers, one per failure mode, for the fault-injection tests (``tests/test_faults.py``).
+"""Misbehaving solvers, one per failure mode, for the fault-injection tests (``tests/test_solver_faults.py``).
 
 Each wraps DAQP and misbehaves in one way; a module of its own so that worker processes can
 import the classes.

@@ -1,4 +1,4 @@
-"""The architecture as a contract: the layers in pyproject.toml's [tool.importlinter] hold."""
+"""The architecture as a contract: the layers of [tool.importlinter] hold, no import circles, one wheel."""
 
 from __future__ import annotations
 

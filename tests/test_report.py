@@ -99,6 +99,18 @@ def test_markdown_has_the_same_sections_and_its_figures_exist(report):
         assert (report / target).is_file()
 
 
+def test_the_findings_page_has_the_reports_findings_without_figures(report):
+    findings = (report / "findings.md").read_text(encoding="utf-8")
+    markdown = (report / "report.md").read_text(encoding="utf-8")
+    sections = re.findall(r"^## (.*)$", findings, flags=re.M)
+    assert sections == ["About this page", "Summary", "RNN verdicts", "Claims", "Studies", "Benchmarks", "Errata"]
+    assert "![" not in findings and "$$" not in findings  # text and tables only
+    claims = markdown.split("## Claims")[1].split("\n## ")[0]
+    assert claims in findings  # the report's own section, word for word
+    anchors = {re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") for title in sections}
+    assert set(re.findall(r"\]\(#([^)]+)\)", findings)) <= anchors  # no link to a section left out
+
+
 def test_report_reads_the_artefacts_and_says_which_are_missing(report):
     html_text = (report / "index.html").read_text(encoding="utf-8")
     assert html_text.index('id="summary"') < html_text.index('id="environment"')  # the summary comes first

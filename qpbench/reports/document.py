@@ -188,9 +188,11 @@ def render_html(title: str, sections: list[Section]) -> str:
     return "\n".join(parts)
 
 
-def render_markdown(title: str, sections: list[Section], figure_dir: Path) -> str:
-    """The Markdown report; figures are written to ``figure_dir`` and linked relatively."""
-    figure_dir.mkdir(parents=True, exist_ok=True)
+def render_markdown(title: str, sections: list[Section], figure_dir: Path | None) -> str:
+    """The Markdown report; figures are written to ``figure_dir`` and linked relatively (left out
+    where ``figure_dir`` is None: a page of text and tables)."""
+    if figure_dir is not None:
+        figure_dir.mkdir(parents=True, exist_ok=True)
     lines = [f"# {title}", ""]
     for section in sections:
         lines += [f"## {section.title}", ""]
@@ -205,7 +207,7 @@ def render_markdown(title: str, sections: list[Section], figure_dir: Path) -> st
                 lines += [_table_markdown(block), ""]
             elif isinstance(block, Formula):
                 lines += ["$$", block.tex, "$$", ""]
-            elif isinstance(block, Figure):
+            elif isinstance(block, Figure) and figure_dir is not None:
                 (figure_dir / block.name).write_bytes(block.png)
                 lines += [f"![{block.caption}]({figure_dir.name}/{block.name})", "", f"*{block.caption}*", ""]
     return "\n".join(lines)

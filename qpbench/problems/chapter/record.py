@@ -1,6 +1,6 @@
 """The record that makes a book chapter one thing: its QP, scenarios, random states, claims, figures.
 
-Every chapter module (``qpbench/problems/chapters/chN.py``) ends with one :class:`Chapter`;
+Every chapter module (``qpbench/problems/chN/chapter.py``) ends with one :class:`Chapter`;
 :data:`qpbench.problems.book.CHAPTERS` lists them, and everything that goes over the
 chapters (the default suite, the claims table, ``qpbench simulate``, the report's sections,
 the benchmarks) reads them from there. Adding a chapter is one module plus its line in that
