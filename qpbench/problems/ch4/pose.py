@@ -16,16 +16,16 @@ the book's (4.11c)-(4.11d).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
 
-from qpbench.problems.blocks.class_k import ClassK
-from qpbench.problems.blocks.limits import JointLimits, escape_velocity_block
-from qpbench.problems.blocks.obstacles import PointObstacle, obstacle_constraint
+from qpbench.problems.blocks.limits import escape_velocity_block
+from qpbench.problems.blocks.obstacles import obstacle_constraint
 from qpbench.problems.ch4.chapter import Ch4SingleObstacle
+from qpbench.problems.ch4.obstacle import Ch4Inputs
 from qpbench.problems.loop.scenario import State
 from qpbench.problems.robots import Robot
 from qpbench.qp import QP, Constraint, Metadata
@@ -35,34 +35,23 @@ EQUATIONS = ("(4.11a)", "pose task (ours)", "(4.11c)", "(4.11d)")
 
 @dataclass(frozen=True)
 class PoseInputs:
-    """State and parameters of one full-pose QP.
+    """State and parameters of one full-pose QP: chapter 4's, and the orientation to hold.
 
     Attributes
     ----------
-    robot, theta :
-        The arm and its joint angles (rad).
-    p_d, R_d :
-        Desired end-effector position (m) and orientation (rotation matrix, world axes).
-    v_d : (6,)
-        Desired ``[linear (m/s); angular (rad/s)]`` velocity, world axes.
-    k, limits, alpha, obstacles, d, g :
-        As :class:`~qpbench.problems.ch4.obstacle.Ch4Inputs`.
-    t :
-        Scenario time (s).
+    ch4 :
+        Chapter 4's inputs (:class:`~qpbench.problems.ch4.obstacle.Ch4Inputs`): arm, joint angles
+        (rad), the position target ``x_d`` (m) and velocity ``xd_dot`` (m/s), gains, limits,
+        obstacles, time. Its ``rows`` is not used: every (key point, obstacle) pair is kept.
+    R_d :
+        Desired end-effector orientation (rotation matrix, world axes).
+    omega_d : (3,)
+        Desired angular velocity (rad/s, world axes); zero by default.
     """
 
-    robot: Robot
-    theta: np.ndarray
-    p_d: np.ndarray
+    ch4: Ch4Inputs
     R_d: np.ndarray
-    v_d: np.ndarray
-    k: float
-    limits: JointLimits
-    alpha: float
-    obstacles: tuple[PointObstacle, ...]
-    d: float
-    g: ClassK
-    t: float | None = None
+    omega_d: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def compute_pose_error(robot: Robot, theta: np.ndarray, p_d: np.ndarray, R_d: np.ndarray) -> np.ndarray:
@@ -73,19 +62,21 @@ def compute_pose_error(robot: Robot, theta: np.ndarray, p_d: np.ndarray, R_d: np
 
 def build_pose_qp(inputs: PoseInputs, problem_id: str = "pose", scenario: str = "") -> QP:
     """The full-pose QP (module docstring): 6 task rows, the escape box, the obstacle rows."""
-    robot, theta = inputs.robot, inputs.theta
-    task = inputs.v_d + inputs.k * compute_pose_error(robot, theta, inputs.p_d, inputs.R_d)
+    c = inputs.ch4
+    robot, theta = c.robot, c.theta
+    v_d = np.concatenate([c.xd_dot, inputs.omega_d])
+    task = v_d + c.k * compute_pose_error(robot, theta, c.x_d, inputs.R_d)
     description = (
-        f"full-pose MVN on {robot.name} with {len(inputs.obstacles)} obstacle point(s) x "
-        f"{len(robot.key_points)} key points, g = {inputs.g.kind} (K = {inputs.g.gain})"
+        f"full-pose MVN on {robot.name} with {len(c.obstacles)} obstacle point(s) x "
+        f"{len(robot.key_points)} key points, g = {c.g.kind} (K = {c.g.gain})"
     )
     return QP.from_blocks(
         np.eye(robot.n),
         np.zeros(robot.n),
         equalities=[Constraint("pose", robot.compute_spatial_jacobian(theta), task, "pose task (ours)")],
-        inequalities=[obstacle_constraint(robot, theta, inputs.obstacles, inputs.d, inputs.g, "(4.11d)")],
-        **escape_velocity_block(theta, inputs.limits, inputs.alpha, "(4.11c)"),
-        metadata=Metadata(problem_id, 4, scenario, theta, inputs.t, EQUATIONS, description),
+        inequalities=[obstacle_constraint(robot, theta, c.obstacles, c.d, c.g, "(4.11d)")],
+        **escape_velocity_block(theta, c.limits, c.alpha, "(4.11c)"),
+        metadata=Metadata(problem_id, 4, scenario, theta, c.t, EQUATIONS, description),
     )
 
 
@@ -100,23 +91,8 @@ class PoseTracking(Ch4SingleObstacle):
         return np.array(self.robot.compute_placement(self.theta0).rotation)
 
     def build_qp(self, state: State, t: float, problem_id: str) -> QP:
-        """The full-pose QP at ``state``."""
-        p_d, pd_dot = self.path(t)
-        inputs = PoseInputs(
-            self.robot,
-            state["theta"],
-            p_d,
-            self.R_d,
-            np.concatenate([pd_dot, np.zeros(3)]),
-            self.k,
-            self.limits,
-            self.alpha,
-            self.obstacles,
-            self.d,
-            self.g,
-            t,
-        )
-        return build_pose_qp(inputs, problem_id=problem_id, scenario=self.name)
+        """The full-pose QP at ``state``: chapter 4's inputs, and the start's orientation held."""
+        return build_pose_qp(PoseInputs(self.inputs(state, t), self.R_d), problem_id=problem_id, scenario=self.name)
 
     def measure(self, state: State, t: float) -> dict[str, float]:
         """Position error (m), orientation error (rad) and the key points' distances (m)."""
