@@ -22,6 +22,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from qpbench.problems.blocks.obstacles import HalfPlaneObstacle, PointObstacle
+from qpbench.problems.loop.scenario import Scenario
+from qpbench.problems.loop.trajectory import Trajectory
 from qpbench.result import SolveStatus
 
 DPI = 120
@@ -118,7 +120,7 @@ def plot_convergence(histories: dict[str, np.ndarray], title: str) -> bytes:
 
 
 @with_fonts
-def plot_closed_loop(trajectory, scenario, solver: str) -> bytes:
+def plot_closed_loop(trajectory: Trajectory, scenario: Scenario, solver: str) -> bytes:
     """The book-style panels of one closed-loop run (see the module docstring)."""
     measures = trajectory.measures
     panels = ["arm", "tracking_error"]
@@ -148,7 +150,7 @@ def plot_closed_loop(trajectory, scenario, solver: str) -> bytes:
     return to_png(figure)
 
 
-def _arm(ax, trajectory, scenario) -> None:
+def _arm(ax, trajectory: Trajectory, scenario: Scenario) -> None:
     robot = scenario.robot
     ticks = np.linspace(0, len(trajectory.t) - 1, 8).astype(int)
     ee = np.array([robot.compute_position(theta) for theta in trajectory.theta[:: max(1, len(trajectory.t) // 400)]])
@@ -180,7 +182,7 @@ def _draw_obstacle(ax, obstacle, d: float) -> None:
 
 
 def _series(name: str, ylabel: str, log: bool = False, transform=None, reference: str | None = None):
-    def draw(ax, trajectory, scenario) -> None:
+    def draw(ax, trajectory: Trajectory, scenario: Scenario) -> None:
         values = trajectory.measures[name]
         values = transform(values) if transform else values
         (ax.semilogy if log else ax.plot)(trajectory.t, np.maximum(values, 1e-12) if log else values, lw=1)
@@ -199,7 +201,7 @@ def _series(name: str, ylabel: str, log: bool = False, transform=None, reference
 
 
 def _joint_series(attribute: str, lower: str, upper: str, ylabel: str):
-    def draw(ax, trajectory, scenario) -> None:
+    def draw(ax, trajectory: Trajectory, scenario: Scenario) -> None:
         values = getattr(trajectory, attribute)
         for i in range(values.shape[1]):
             ax.plot(trajectory.t, values[:, i], lw=1.0, ls=STYLES[i // 10 % len(STYLES)], label=f"{i + 1}")

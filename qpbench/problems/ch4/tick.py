@@ -17,13 +17,19 @@ the first tick; the tests check whole episodes):
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Protocol
+
 import numpy as np
 import pinocchio as pin
 import qpsolvers
 
 from qpbench.kernel_cache import njit
+from qpbench.problems.blocks.class_k import ClassK
+from qpbench.problems.blocks.limits import JointLimits
 from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
 from qpbench.problems.loop.tick_engine import TickEngine
+from qpbench.problems.robots import Robot
 from qpbench.validation import MAX_MAGNITUDE
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -124,6 +130,24 @@ def ch4_measures(x_d: np.ndarray, x: np.ndarray, nearest: np.ndarray, names: tup
     }
 
 
+class Ch4Fields(Protocol):
+    """What the engine reads of a chapter-4 scenario (:class:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle`)."""
+
+    robot: Robot
+    obstacles: tuple
+    limits: JointLimits
+    k: float
+    alpha: float
+    d: float
+    g: ClassK
+    rows: int | None
+
+    @property
+    def path(self) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
+        """``x_d`` (m) and its velocity (m/s) at ``t`` (s); read only (a path object or a function)."""
+        ...
+
+
 class Ch4TickEngine(TickEngine):
     """The compiled tick of a :class:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle` scenario.
 
@@ -136,7 +160,7 @@ class Ch4TickEngine(TickEngine):
         Ticks of the episode (rows of the measures).
     """
 
-    def __init__(self, scenario, ticks: int) -> None:
+    def __init__(self, scenario: Ch4Fields, ticks: int) -> None:
         robot = scenario.robot
         self.scenario, self.robot = scenario, robot
         self.model, self.data = robot.model, robot.model.createData()
@@ -169,7 +193,7 @@ class Ch4TickEngine(TickEngine):
         self._filled = 0
 
     @classmethod
-    def for_scenario(cls, scenario, ticks: int) -> Ch4TickEngine | None:
+    def for_scenario(cls, scenario: Ch4Fields, ticks: int) -> Ch4TickEngine | None:
         """The engine of ``scenario`` (whose QP, measures and plant are chapter 4's own: see
         :meth:`~qpbench.problems.ch4.chapter.Ch4SingleObstacle.tick_engine`), or None where it would
         not reproduce the plain loop: half-plane obstacles, none, or only the nearest pairs kept

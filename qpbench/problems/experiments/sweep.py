@@ -39,7 +39,9 @@ from qpbench.problems.experiments.claims import CLAIMS
 from qpbench.problems.experiments.study import Episode, Study, StudyError, parameter_value, scenario_at, solver_for
 from qpbench.problems.loop.batch import simulate_batch
 from qpbench.problems.loop.metrics import ROW_METRICS, compute_metrics, metric_names
+from qpbench.problems.loop.scenario import Scenario
 from qpbench.problems.loop.simulation import loop_limit, loop_solver, simulate
+from qpbench.problems.loop.trajectory import Trajectory
 from qpbench.progress import progress_bar
 from qpbench.results import Journal, locked, write_frame
 from qpbench.solvers import get_solver
@@ -121,7 +123,9 @@ def warm_up(scenario: str, solver: str, profile: str) -> None:
         log.debug("warm-up of %s with %s failed", scenario, solver, exc_info=True)
 
 
-def _finished(study: Study, row: dict[str, Any], scenario, trajectory, seconds: float, batch: int) -> dict[str, Any]:
+def _finished(
+    study: Study, row: dict[str, Any], scenario: Scenario, trajectory: Trajectory, seconds: float, batch: int
+) -> dict[str, Any]:
     """The row of an episode that ran to its end (or diverged) in ``seconds`` (wall), in a batch of
     ``batch``. A diverged episode's verdicts are the ticks' before it, and it is no success."""
     metrics = compute_metrics(trajectory, scenario)

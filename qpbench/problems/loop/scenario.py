@@ -12,7 +12,7 @@ members.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -45,6 +45,9 @@ class Scenario(Protocol):
         A solver this scenario always runs, whatever is asked (a baseline: ``jmpi``), or ``""``.
     robot :
         The arm (Pinocchio model, key points, task axes).
+    path :
+        The desired end-effector motion: ``path(t)`` is ``x_d`` (m) at ``t`` (s), then its
+        derivatives (m/s, ...).
     limits :
         Joint-angle (rad) and joint-velocity (rad/s) limits; the metrics measure how far a loop
         went past them.
@@ -63,6 +66,7 @@ class Scenario(Protocol):
     eps: float
     controller: str
     robot: Robot
+    path: Callable[[float], tuple[np.ndarray, ...]]
     limits: JointLimits
     obstacles: tuple = ()
     d: float = 0.0
