@@ -147,6 +147,24 @@ def relative(value: float, scale: float) -> float:
     return float(value / max(scale, 1.0)) if np.isfinite(scale) else np.nan
 
 
+def _kkt_terms(
+    qp: QP, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None, z_box: np.ndarray | None
+) -> tuple[np.ndarray, ...]:
+    """The sums of :func:`~qpbench.kkt.compute_kkt_terms` for the candidate, in one compiled pass:
+    per-block residuals and scales, complementarity, and the scalars indexed by :mod:`qpbench.kkt`."""
+    P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
+    has_duals = y is not None and z is not None and z_box is not None
+    return compute_kkt_terms(
+        P, q, A, b, G, h, lb, ub,
+        _candidate(x),
+        _candidate(y) if y is not None else _EMPTY,
+        _candidate(z) if z is not None else _EMPTY,
+        _candidate(z_box) if z_box is not None else _EMPTY,
+        qp.lb is not None, z is not None, z_box is not None, has_duals,
+        eq_stops, ineq_stops,
+    )  # fmt: skip
+
+
 def compute_certificate(
     qp: QP,
     x: np.ndarray,
@@ -180,27 +198,7 @@ def compute_certificate(
     x = as_vector(x, "x", qp.n)
     y, z, z_box = absent_as_empty(qp, y, z, z_box)
     has_duals = y is not None and z is not None and z_box is not None
-    P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
-    eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = compute_kkt_terms(
-        P,
-        q,
-        A,
-        b,
-        G,
-        h,
-        lb,
-        ub,
-        _candidate(x),
-        _candidate(y) if y is not None else _EMPTY,
-        _candidate(z) if z is not None else _EMPTY,
-        _candidate(z_box) if z_box is not None else _EMPTY,
-        qp.lb is not None,
-        z is not None,
-        z_box is not None,
-        has_duals,
-        eq_stops,
-        ineq_stops,
-    )
+    eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = _kkt_terms(qp, x, y, z, z_box)
     values = scalars.tolist()
     eq_names, ineq_names = _block_names(qp)
     primal, complementarity = eq_res.tolist() + ineq_res.tolist(), ineq_comp.tolist()
@@ -209,11 +207,6 @@ def compute_certificate(
         primal.append(values[kkt.BOX_RESIDUAL])
         primal_scale.append(values[kkt.BOX_SCALE])
         complementarity.append(values[kkt.BOX_COMPLEMENTARITY])
-    primal_blocks, primal_scales = (
-        dict(zip(eq_names + ineq_names, primal)),
-        dict(zip(eq_names + ineq_names, primal_scale)),
-    )
-    complementarity_blocks = dict(zip(ineq_names, complementarity))
     scales = {"primal_residual": _largest(primal_scale)}
     if has_duals:
         scales.update(
@@ -238,10 +231,10 @@ def compute_certificate(
         complementarity=_largest(complementarity) if has_duals else np.nan,
         duality_gap=values[kkt.DUALITY_GAP],
         objective=objective,
-        primal_residual_blocks=primal_blocks,
-        complementarity_blocks=complementarity_blocks,
+        primal_residual_blocks=dict(zip(eq_names + ineq_names, primal)),
+        complementarity_blocks=dict(zip(ineq_names, complementarity)),
         scales=scales,
-        primal_scale_blocks=primal_scales,
+        primal_scale_blocks=dict(zip(eq_names + ineq_names, primal_scale)),
         convex=qp.is_convex,
         primal_distance=primal_distance,
         objective_gap=objective_gap,
