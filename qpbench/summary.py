@@ -97,9 +97,11 @@ SUMMARY_EXPLAINED = (
     "QP; no_answer: the rest (limits, errors, inaccurate). success_% = correct over the problems the "
     "solver applies to (all but unsupported). Times: one untimed warm-up solve, then the median of "
     "--repeats timed solves (a failed solve is timed once); qpbenchmark instead times one cold call. "
-    "sgm_time is the shifted geometric mean of wall time over the same problems (shift 10 s, the time "
-    "limit for an answer that is not correct), relative to the best solver of the profile: with "
-    "millisecond solves it stays near 1 unless a solver fails; median_time_us gives the absolute scale."
+    "sgm_time is qpbenchmark's shifted geometric mean of wall time over the same problems (shift 10 s), "
+    "an answer that is not correct charged the time limit (10 s), relative to the best solver of the "
+    "profile: with sub-millisecond solves one failure outweighs any speed, so it ranks failures, not "
+    "speed (the report's Timing section has the mean over the problems every solver answered "
+    "correctly, and performance profiles); median_time_us gives the absolute scale."
 )
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Render a qpbench report in headless Chromium (Debian's package `chromium`) and save a
 # screenshot of the whole page, full height.
-#   scripts/screenshot_report.sh [REPORT_DIR] [OUT.png]
+#   [WIDTH=1400] scripts/screenshot_report.sh [REPORT_DIR] [OUT.png]
 # Chromium draws a window of MAX_HEIGHT pixels; the blank bottom below the page is then cut
 # off (Pillow, which matplotlib brings). The flags keep Chromium off the network (the page
 # needs none: everything is embedded).
@@ -9,6 +9,7 @@ set -euo pipefail
 report_dir=${1:-results/report}
 out=${2:-$report_dir/screenshot.png}
 max_height=${MAX_HEIGHT:-40000}
+width=${WIDTH:-1280}
 python=${PYTHON:-.venv/bin/python}
 browser=$(command -v chromium || command -v chromium-browser || true)
 if [ -z "$browser" ]; then
@@ -42,7 +43,7 @@ profile=$(mktemp -d)
 trap 'rm -rf "$profile"' EXIT
 "$browser" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
-    --user-data-dir="$profile" --hide-scrollbars --window-size=1280,"$max_height" \
+    --user-data-dir="$profile" --hide-scrollbars --window-size="$width","$max_height" \
     --screenshot="$(realpath -m "$out")" "file://$(realpath "$report_dir")/index.html" 2>/dev/null
 "$python" - "$out" <<'PY'
 import sys

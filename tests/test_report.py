@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import html
 import re
 import shutil
 from html.parser import HTMLParser
@@ -68,7 +69,8 @@ def test_html_is_well_formed_self_contained_and_embeds_every_figure(report):
     figures = sorted((report / "figures").glob("*.png"))
     names = {path.name for path in figures}
     assert {"times.png", "rnn-ch4.png", "ch6-fixed-point-daqp.png", "ch4-single-obstacle-daqp.png"} <= names
-    assert len(names) == 9  # times, 6 RNN curves (every chapter has one of the two networks), 2 closed loops
+    assert "performance-mid.png" in names  # the performance profiles of the run's one profile
+    assert len(names) == 10  # times, profiles, 6 RNN curves (every chapter has one of the networks), 2 loops
     formulas = text.count('class="formula"')
     assert len(checker.images) == len(figures) + formulas and formulas >= 6  # every chapter's formulation drawn
     for src in checker.images:
@@ -87,6 +89,8 @@ def test_markdown_has_the_same_sections_and_its_figures_exist(report):
         "Environment",
         "Suite",
         "Success rate per solver and profile",
+        "Timing",
+        "Answers not correct",
         "Shifted geometric means",
         "Time distributions per chapter",
         "RNN convergence",
@@ -103,12 +107,37 @@ def test_the_findings_page_has_the_reports_findings_without_figures(report):
     findings = (report / "findings.md").read_text(encoding="utf-8")
     markdown = (report / "report.md").read_text(encoding="utf-8")
     sections = re.findall(r"^## (.*)$", findings, flags=re.M)
-    assert sections == ["About this page", "Summary", "RNN verdicts", "Claims", "Studies", "Benchmarks", "Errata"]
+    assert sections == ["About this page", "Summary", "RNN verdicts", "Claims", "Errata"]
     assert "![" not in findings and "$$" not in findings  # text and tables only
     claims = markdown.split("## Claims")[1].split("\n## ")[0]
     assert claims in findings  # the report's own section, word for word
     anchors = {re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") for title in sections}
     assert set(re.findall(r"\]\(#([^)]+)\)", findings)) <= anchors  # no link to a section left out
+
+
+def test_the_report_holds_only_what_the_run_holds(report):
+    html_text = (report / "index.html").read_text(encoding="utf-8")
+    sections = re.findall(r"<h2>(.*?)</h2>", html_text)
+    assert "Studies" not in sections and "Benchmarks" not in sections  # no sweep, no bench in this run
+    summary = html_text[html_text.index('id="summary"') : html_text.index('id="environment"')]
+    assert "Left out, not in these results: Studies" in summary and "Benchmarks (<code>qpbench bench rnn" in summary
+    for section in re.split(r'<section id="', html_text)[1:]:
+        body = re.sub(r"<h2>.*?</h2>", "", section.split("</section>")[0])
+        assert re.sub(r"<p>Not in these results:.*?</p>", "", body).strip(), section[:40]  # never only missing
+    assert "display: flex; flex-wrap: wrap" in html_text  # the navigation wraps at any width
+
+
+def test_every_answer_that_is_not_correct_has_its_row_and_its_anchor(report):
+    html_text = (report / "index.html").read_text(encoding="utf-8")
+    assert '<a href="#answers-not-correct">' in html_text and '<a href="#timing">' in html_text  # from the summary
+    table = html_text[html_text.index('id="answers-not-correct"') :].split("</section>")[0]
+    assert '<table class="sortable">' in table and "<script>" in html_text
+    anchored = re.findall(r'<tr id="problem-([^"]+)">', table)
+    assert anchored and len(anchored) == len(set(anchored))  # one anchor per problem
+    assert any(name.startswith("ch6-") for name in anchored)  # rnn-generic does not converge on chapter 6
+    markdown = (report / "report.md").read_text(encoding="utf-8")
+    rows = markdown.split("## Answers not correct")[1].split("\n## ")[0]
+    assert "| rnn-generic" in rows and "no_answer" in rows
 
 
 def test_report_reads_the_artefacts_and_says_which_are_missing(report):
@@ -152,3 +181,52 @@ def test_a_damaged_closed_loop_file_is_one_error_line(tmp_path, capsys):
     (tmp_path / "x-daqp.parquet").write_bytes(b"")
     assert main(["report", str(tmp_path), "--out", str(tmp_path / "r")]) == 1  # left out, named
     assert "not a closed-loop run of qpbench" in capsys.readouterr().err
+
+
+#: Loaded before the page's own scripts: records errors, then measures the page and sorts one table.
+PROBE = """<script>
+window.qpbenchErrors = [];
+window.addEventListener("error", (event) => window.qpbenchErrors.push(String(event.message)));
+const consoleError = console.error;
+console.error = (...words) => { window.qpbenchErrors.push(words.join(" ")); consoleError(...words); };
+window.addEventListener("load", () => {
+  const table = document.querySelector("#answers-not-correct table.sortable");
+  const head = Array.from(table.tHead.rows[0].cells).find((cell) => cell.textContent === "solver");
+  head.click(); head.click();  // descending by solver
+  const probe = document.createElement("pre");
+  probe.id = "qpbench-probe";
+  probe.textContent = JSON.stringify({
+    width: window.innerWidth,
+    scroll: document.documentElement.scrollWidth,
+    errors: window.qpbenchErrors,
+    first: table.tBodies[0].rows[0].cells[head.cellIndex].textContent,
+  });
+  document.body.appendChild(probe);
+});
+</script>"""
+
+
+def _browse(page: Path, width: int, tmp_path: Path) -> dict:
+    """What headless Chromium finds on ``page`` at ``width`` px (:data:`PROBE`)."""
+    import json
+    import subprocess
+
+    probed = tmp_path / f"probe-{width}.html"
+    probed.write_text(page.read_text(encoding="utf-8").replace("<head>", "<head>" + PROBE, 1), encoding="utf-8")
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / f'profile-{width}'}",
+             f"--window-size={width},900", "--virtual-time-budget=5000", "--dump-dom"]  # fmt: skip
+    dom = subprocess.run([browser, *flags, probed.as_uri()], capture_output=True, text=True, timeout=120).stdout
+    found = re.search(r'<pre id="qpbench-probe">([^<]*)</pre>', dom)
+    assert found, dom[-500:]
+    return json.loads(html.unescape(found.group(1)))
+
+
+@pytest.mark.skipif(not (shutil.which("chromium") or shutil.which("chromium-browser")), reason="no Chromium installed")
+@pytest.mark.parametrize("width", [1024, 1400])
+def test_the_page_fits_its_window_in_a_real_browser_and_sorts(report, width, tmp_path):
+    seen = _browse(report / "index.html", width, tmp_path)
+    assert seen["errors"] == []  # no console error, no script error
+    assert seen["scroll"] <= seen["width"]  # no horizontal overflow: the navigation wraps, tables scroll
+    assert seen["first"] == "rnn-generic"  # two clicks on the head: sorted by solver, descending

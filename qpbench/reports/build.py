@@ -37,10 +37,17 @@ from qpbench.problems.experiments.sweep import SWEEPS, read_sweep, summarize_swe
 from qpbench.results import JOURNAL, PARQUET, load_results
 from qpbench.rnn.verification import summarize_verdicts
 from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, classify_answers, flagged, summarize
+from qpbench.timing import incorrect_answers, performance_profiles, shared_means
 from qpbench.tolerances import PROFILES
 
 from .document import Figure, Formula, Section, Table, Text, render_markdown, write_report
-from .figures import plot_closed_loop, plot_convergence, plot_time_distributions, render_formula
+from .figures import (
+    plot_closed_loop,
+    plot_convergence,
+    plot_performance_profiles,
+    plot_time_distributions,
+    render_formula,
+)
 from .scaling_figures import kkt_rate, plot_scaling
 from .schemas import check_frame
 from .sweep_figures import plot_sweep
@@ -157,6 +164,8 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         (environment_section, found),
         (suite_section, found.results),
         (success_section, found.results),
+        (timing_section, found.results),
+        (incorrect_section, found.results),
         (sgm_section, found.results),
         (times_section, found.results),
         (rnn_convergence_section, found.curves),
@@ -167,7 +176,7 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         (bench_section, found.bench),
         (errata_section, found.errata),
     ]
-    sections = [_drawn(build, artefact, found.left_out) for build, artefact in builders]
+    sections = leave_out_empty([_drawn(build, artefact, found.left_out) for build, artefact in builders])
     if found.left_out:
         left_out = pd.DataFrame({"left out of this report": found.left_out})
         sections.insert(1, Section("Left out", [Table(left_out, "damaged artefacts and what is wrong with each")]))
@@ -211,8 +220,27 @@ def _drawn(build: Callable[[Any], Section], artefact: Any, left_out: list[str]) 
         return Section(title, [Text(f"Cannot be drawn from these artefacts ({type(error).__name__}: {error}).")])
 
 
-def _missing(command: str) -> Text:
-    return Text(f"Not in these results: `{command}` writes it (then `qpbench report DIR` again).")
+@dataclass(frozen=True)
+class Missing(Text):
+    """What a section would show that the artefacts read do not hold: the command that writes it.
+    A section of nothing else is left out of the report, and named in the summary's line."""
+
+    command: str = ""
+
+
+def _missing(command: str) -> Missing:
+    return Missing(f"Not in these results: `{command}` writes it (then `qpbench report DIR` again).", command)
+
+
+def leave_out_empty(sections: list[Section]) -> list[Section]:
+    """``sections`` without those that hold nothing but :class:`Missing` blocks, one line in the first
+    section (the summary) naming each left out and the command that writes it."""
+    empty = [s for s in sections if s.blocks and all(isinstance(b, Missing) for b in s.blocks)]
+    kept = [s for s in sections if s not in empty]
+    if empty and kept:
+        named = "; ".join(f"{s.title} (`{s.blocks[0].command}`)" for s in empty)
+        kept[0] = Section(kept[0].title, [*kept[0].blocks, Text(f"Left out, not in these results: {named}.")])
+    return kept
 
 
 def profile_order(profiles) -> list[str]:
@@ -240,7 +268,11 @@ def summary_section(found: Artefacts) -> Section:
         shade = pd.DataFrame(float("nan"), index=table.index, columns=table.columns)
         shade["success_%"] = table["success_%"] / 100
         blocks += [
-            Text(f"Answers at the {profile} profile ([how they are counted](#success-rate-per-solver-and-profile)):"),
+            Text(
+                f"Answers at the {profile} profile ([how they are counted](#success-rate-per-solver-and-profile); "
+                "[every answer that is not correct](#answers-not-correct), with its reason; "
+                "[timing](#timing)):"
+            ),
             Table(table, "correct / wrong / no answer / unsupported per solver", shade),
         ]
         by_chapter, shade = _correct_per_chapter(
@@ -319,20 +351,22 @@ def environment_section(found: Artefacts) -> Section:
 
 
 def suite_section(frame: pd.DataFrame | None) -> Section:
-    """Each chapter's formulation (its builder's math, with the book's equations) and its problems."""
+    """Each chapter's formulation (its builder's math, with the book's equations) and its problems:
+    the chapters these results hold (every chapter, without results)."""
     blocks: list = [
         Text(
             "Every problem is one control tick's QP `min 1/2 x'Px + q'x s.t. Gx <= h, Ax = b, lb <= x <= ub` "
             "built from Pinocchio kinematics; `qpbench show PROBLEM` prints one."
         )
     ]
+    problems = frame.drop_duplicates("problem") if frame is not None else None
+    held = set(problems["chapter"]) if problems is not None else {chapter.number for chapter in CHAPTERS}
     rows = []
-    for chapter in CHAPTERS:
+    for chapter in (chapter for chapter in CHAPTERS if chapter.number in held):
         module = sys.modules[chapter.builder.__module__]
         blocks.append(Text(f"Chapter {chapter.number}, {chapter.title}; book equations {' '.join(module.EQUATIONS)}:"))
         blocks += [Formula(line, render_formula(line)) for line in formulation(module.__doc__ or "")]
-        if frame is not None:
-            problems = frame.drop_duplicates("problem")
+        if problems is not None:
             in_chapter = problems[problems["chapter"] == chapter.number]
             random = in_chapter["problem"].str.contains("random")
             rows.append(
@@ -349,6 +383,11 @@ def suite_section(frame: pd.DataFrame | None) -> Section:
             )
     if rows:
         blocks.insert(1, Table(pd.DataFrame(rows), "problems per chapter in these results"))
+    others = sorted(held - {chapter.number for chapter in CHAPTERS}, key=str)
+    if others:
+        blocks.append(
+            Text(f"Problems of no chapter of the book (their `chapter` field): {', '.join(map(str, others))}.")
+        )
     return Section("Suite", blocks)
 
 
@@ -385,6 +424,73 @@ def success_section(frame: pd.DataFrame | None) -> Section:
                 "correct / wrong / no answer / unsupported, per profile",
             ),
             Table(flagged(frame).head(40), "solved but not certified (first 40)"),
+        ],
+    )
+
+
+#: How to read the timing section.
+TIMING_EXPLAINED = (
+    "Two means of wall time, each over other problems. gm_time_shared: the geometric mean over the "
+    "problems every compared solver answered correctly (shared_problems; compared: a solver that applies "
+    "to every problem of the run, so not a chapter's own network), relative to the fastest: a ratio of "
+    "speeds. sgm_time_qpbenchmark: qpbenchmark's shifted geometric mean (shift 10 s) over the problems "
+    "the solver applies to, each answer that is not correct charged the time limit (10 s), relative to "
+    "the best: with sub-millisecond solves it counts failures far more than it measures speed. The "
+    "performance profiles (Dolan and More) draw both at once: the fraction of its problems each solver "
+    "answered correctly within a factor tau of the fastest correct answer; a problem it did not answer "
+    "correctly is never reached, so a curve ends at its success rate."
+)
+
+
+def timing_section(frame: pd.DataFrame | None) -> Section:
+    """Means of wall time over shared problems beside qpbenchmark's, and performance profiles per profile."""
+    title = "Timing"
+    if frame is None:
+        return Section(title, [_missing("qpbench run --out DIR")])
+    order = profile_order(frame["profile"].unique())
+    summary = summarize(frame)[["solver", "profile", "success_%", "median_time_us", "sgm_time"]]
+    table = shared_means(frame).merge(summary, on=["solver", "profile"])
+    table = table.rename(columns={"sgm_time": "sgm_time_qpbenchmark"})
+    table["profile"] = pd.Categorical(table["profile"], order, ordered=True)
+    table = table.sort_values(["profile", "gm_time_shared", "solver"], na_position="last").astype({"profile": str})
+    blocks: list = [
+        Text(TIMING_EXPLAINED),
+        Table(
+            table.reset_index(drop=True),
+            "wall-time means per solver and profile (sort by a column's head)",
+            sortable=True,
+        ),  # fmt: skip
+    ]
+    for profile in order:
+        blocks.append(
+            Figure(
+                f"performance-{profile}.png",
+                plot_performance_profiles(performance_profiles(frame, profile), f"{profile} profile"),
+                f"performance profiles, {profile} profile: fraction of the problems each solver applies to that it "
+                "answered correctly within tau times the fastest correct answer",
+            )
+        )
+    return Section(title, blocks)
+
+
+def incorrect_section(frame: pd.DataFrame | None) -> Section:
+    """Every answer that is not correct (wrong or no answer), with why; one anchor per problem."""
+    title = "Answers not correct"
+    if frame is None:
+        return Section(title, [_missing("qpbench run --out DIR")])
+    table = incorrect_answers(frame)
+    if table.empty:
+        return Section(title, [Text("Every answer of these results is correct or outside its solver's class.")])
+    counts = table["outcome"].value_counts()
+    return Section(
+        title,
+        [
+            Text(
+                f"{counts.get('wrong', 0)} wrong answers and {counts.get('no_answer', 0)} without an answer, "
+                "each with its reason (the failed certificate fields, or the solver's). The first row of each "
+                "problem is its anchor (`#problem-ID`); sort by a column's head."
+            ),
+            Table(table, "answers that are not correct", sortable=True, anchors="problem"),
         ],
     )
 

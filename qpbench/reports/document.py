@@ -23,12 +23,14 @@ body { font-family: system-ui, sans-serif; font-size: 16px; max-width: 1200px; m
        color: #222; line-height: 1.5; }
 h1 { border-bottom: 2px solid #446; margin-top: 0.6em; } h2 { border-bottom: 1px solid #aab; margin-top: 2em; }
 nav { position: sticky; top: 0; background: #fff; padding: 0.5em 0; border-bottom: 1px solid #ccd; z-index: 1;
-      font-size: 0.9em; }
-nav a { margin-right: 0.9em; white-space: nowrap; }
+      font-size: 0.9em; display: flex; flex-wrap: wrap; gap: 0.1em 0.9em; }
+nav a { white-space: nowrap; }
+div.table { max-width: 100%; overflow-x: auto; }
 section { scroll-margin-top: 3.5em; }
 table { border-collapse: collapse; font-size: 0.9em; margin: 0.8em 0; }
 th, td { border: 1px solid #ccd; padding: 3px 7px; text-align: right; }
 th { background: #eef; } td:first-child, th:first-child, td.text { text-align: left; }
+table.sortable th { cursor: pointer; }
 figure { margin: 1em 0; } figcaption { font-size: 0.9em; color: #444; }
 img { max-width: 100%; } img.formula { display: block; margin: 0.3em 0 0.3em 1.5em; }
 code { background: #f3f3f7; padding: 0 3px; }
@@ -58,12 +60,43 @@ class Table:
     """A table with an optional caption.
 
     ``shade`` (same index and columns as ``frame``, values in [0, 1] or NaN) colours cells in
-    the HTML rendering, from red (0) to green (1): e.g. the share of correct answers.
+    the HTML rendering, from red (0) to green (1): e.g. the share of correct answers. A
+    ``sortable`` table is sorted by a click on a column's head (an inline script, offline). With
+    ``anchors``, the first row of each value of that column gets the anchor
+    :func:`row_anchor` of the value (``#problem-ch4-random-11``).
     """
 
     frame: pd.DataFrame
     caption: str = ""
     shade: pd.DataFrame | None = None
+    sortable: bool = False
+    anchors: str | None = None
+
+
+def row_anchor(column: str, value: object) -> str:
+    """The anchor of a table row by the value in ``column`` (:attr:`Table.anchors`)."""
+    return re.sub(r"[^a-z0-9_.-]+", "-", f"{column}-{value}".lower()).strip("-")
+
+
+#: Sorts a ``table.sortable`` by a click on a column's head: numbers as numbers, the rest as text.
+SORT_SCRIPT = """
+for (const table of document.querySelectorAll("table.sortable")) {
+  for (const th of table.tHead.rows[0].cells) {
+    th.title = "sort by " + th.textContent;
+    th.addEventListener("click", () => {
+      const body = table.tBodies[0], k = th.cellIndex, up = th.dataset.order !== "up";
+      const rows = Array.from(body.rows).sort((a, b) => {
+        const x = a.cells[k].textContent, y = b.cells[k].textContent;
+        const nx = Number(x), ny = Number(y);
+        const order = x !== "" && y !== "" && !isNaN(nx) && !isNaN(ny) ? nx - ny : x.localeCompare(y);
+        return up ? order : -order;
+      });
+      th.dataset.order = up ? "up" : "down";
+      rows.forEach((row) => body.appendChild(row));
+    });
+  }
+}
+"""
 
 
 @dataclass(frozen=True)
@@ -118,7 +151,12 @@ def _table_html(table: Table) -> str:
     frame = table.frame
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
     rows = []
+    seen: set[object] = set()
     for i in range(len(frame)):
+        row_id = ""
+        if table.anchors is not None and frame[table.anchors].iat[i] not in seen:
+            seen.add(frame[table.anchors].iat[i])
+            row_id = f' id="{html.escape(row_anchor(table.anchors, frame[table.anchors].iat[i]))}"'
         cells = []
         for j in range(frame.shape[1]):
             fraction = table.shade.iat[i, j] if table.shade is not None else np.nan
@@ -126,9 +164,11 @@ def _table_html(table: Table) -> str:
             style = f' style="background: {SHADE.format(hue=120 * fraction)}"' if np.isfinite(fraction) else ""
             kind = ' class="text"' if isinstance(value, str) and not _numeric(value) else ""
             cells.append(f"<td{kind}{style}>{_inline_html(format_cell(value))}</td>")
-        rows.append("<tr>" + "".join(cells) + "</tr>")
+        rows.append(f"<tr{row_id}>" + "".join(cells) + "</tr>")
     caption = f"<p><em>{_inline_html(table.caption)}</em></p>" if table.caption else ""
-    return f"{caption}<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    kind = ' class="sortable"' if table.sortable else ""
+    body = f"<table{kind}><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    return f'{caption}<div class="table">{body}</div>'
 
 
 def _numeric(text: str) -> bool:
@@ -184,6 +224,8 @@ def render_html(title: str, sections: list[Section]) -> str:
                     f"<figcaption>{_inline_html(block.caption)}</figcaption></figure>"
                 )
         parts.append("</section>")
+    if any(isinstance(block, Table) and block.sortable for section in sections for block in section.blocks):
+        parts.append(f"<script>{SORT_SCRIPT}</script>")
     parts += ["</body>", "</html>", ""]
     return "\n".join(parts)
 

@@ -99,6 +99,28 @@ def plot_time_distributions(frame: pd.DataFrame, profile: str = "mid") -> bytes:
 
 
 @with_fonts
+def plot_performance_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]], title: str) -> bytes:
+    """Performance profiles (:func:`~qpbench.timing.performance_profiles`): the fraction of its
+    problems each solver answered correctly within a factor tau of the fastest, against tau (log)."""
+    figure = new_figure(10, 5.5)
+    ax = figure.subplots()
+    largest = max((float(taus[-1]) for taus, _ in profiles.values() if len(taus)), default=1.0)
+    right = max(2.0, 1.5 * largest)
+    colours = colormaps["tab10"].colors
+    for k, (solver, (taus, fractions)) in enumerate(profiles.items()):  # each (colour, line style) once
+        x = np.concatenate([[1.0], taus, [right]])
+        y = np.concatenate([[0.0], fractions, [fractions[-1] if len(fractions) else 0.0]])
+        style = STYLES[(k // len(colours)) % len(STYLES)]
+        ax.step(x, y, where="post", color=colours[k % len(colours)], ls=style, lw=1.3, label=solver)
+    ax.set_xscale("log")
+    ax.set(xlim=(1.0, right), ylim=(0.0, 1.02), xlabel="tau: time over the fastest correct answer to the problem",
+           ylabel="fraction of problems answered correctly", title=title)  # fmt: skip
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return to_png(figure)
+
+
+@with_fonts
 def plot_convergence(histories: dict[str, np.ndarray], title: str) -> bytes:
     """Natural residual and primal distance to the reference optimum vs RNN time (units of eps).
 

@@ -1,0 +1,98 @@
+"""Timing figures a solver paper prints: performance profiles, means over shared problems, failures.
+
+The shifted geometric mean of :func:`~qpbench.summary.summarize` is qpbenchmark's: every answer
+that is not correct is charged the time limit (10 s), so with sub-millisecond solves it measures
+failures, not speed. This module gives the measures that separate the two:
+
+- :func:`performance_profiles` (Dolan and Moré, 2002): for each solver, the fraction of the
+  problems it applies to that it answered correctly within a factor ``tau`` of the fastest correct
+  answer; a problem it did not answer correctly is never reached.
+- :func:`shared_means`: the geometric mean of wall time over the problems that every compared
+  solver (one that applies to every problem of the run) answered correctly, relative to the fastest.
+- :func:`incorrect_answers`: every answer that is not correct, with its outcome and reason.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .summary import classify_answers
+
+#: What a row of :func:`incorrect_answers` says went wrong, by outcome.
+WHY = {"wrong": "certificate fails or infeasibility claimed on a feasible problem", "no_answer": "no answer"}
+
+
+def _ratios(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per (problem, solver) of one profile: the wall time over the fastest correct answer to the
+    problem (inf where not correct), and whether the solver applies (not ``unsupported``)."""
+    rows = frame.assign(outcome=classify_answers(frame))
+    rows = rows[rows["outcome"] != "unsupported"]
+    correct = rows["outcome"] == "correct"
+    times = rows["wall_time"].where(correct)
+    best = times.groupby(rows["problem"]).transform("min")
+    return pd.DataFrame(
+        {"problem": rows["problem"], "solver": rows["solver"], "ratio": (times / best).fillna(np.inf)}
+    ).reset_index(drop=True)
+
+
+def performance_profiles(frame: pd.DataFrame, profile: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each solver's performance profile at ``profile``: the ratios ``tau`` (>= 1) at which its
+    fraction of problems solved steps up, and those fractions (of the problems it applies to)."""
+    ratios = _ratios(frame[frame["profile"] == profile])
+    profiles = {}
+    for solver, group in ratios.groupby("solver", sort=True):
+        reached = np.sort(group["ratio"].to_numpy(dtype=float))
+        reached = reached[np.isfinite(reached)]
+        fractions = np.arange(1, len(reached) + 1) / len(group)
+        profiles[str(solver)] = (reached, fractions)
+    return profiles
+
+
+def shared_means(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per (solver, profile): ``shared_problems``, the problems every compared solver of the profile
+    answered correctly, and ``gm_time_shared``, the geometric mean of wall time over them relative
+    to the fastest solver's (NaN for a solver not compared: one that does not apply to every problem
+    of the run, such as a chapter's own network, or where no problem is shared)."""
+    rows = []
+    for profile, group in frame.assign(outcome=classify_answers(frame)).groupby("profile", sort=False):
+        problems = group["problem"].nunique()
+        applies = group[group["outcome"] != "unsupported"].groupby("solver")["problem"].nunique()
+        compared = sorted(applies.index[applies == problems])
+        inside = group[group["solver"].isin(compared)]
+        correct = inside[inside["outcome"] == "correct"].groupby("problem")["solver"].nunique()
+        shared = set(correct.index[correct == len(compared)]) if compared else set()
+        means = {
+            solver: float(np.exp(np.log(times.to_numpy(dtype=float)).mean()))
+            for solver, times in inside[inside["problem"].isin(shared)].groupby("solver")["wall_time"]
+        }
+        fastest = min(means.values()) if means else np.nan
+        for solver in sorted(group["solver"].unique()):
+            rows.append(
+                {
+                    "solver": solver,
+                    "profile": profile,
+                    "compared": solver in compared,
+                    "shared_problems": len(shared) if solver in compared else 0,
+                    "gm_time_shared": means[solver] / fastest if solver in means else np.nan,
+                }
+            )
+    return pd.DataFrame(rows, columns=["solver", "profile", "compared", "shared_problems", "gm_time_shared"])
+
+
+def incorrect_answers(frame: pd.DataFrame) -> pd.DataFrame:
+    """Every answer that is neither correct nor outside the solver's class: problem, chapter, solver,
+    profile, outcome (``wrong`` or ``no_answer``), the solver's status, and why (the failed
+    certificate fields, or the solver's reason)."""
+    rows = frame.assign(outcome=classify_answers(frame))
+    rows = rows[rows["outcome"].isin(list(WHY))]
+    fields = rows["failed_fields"].fillna("").astype(str) if "failed_fields" in rows else ""
+    reasons = rows["reason"].fillna("").astype(str)
+    why = np.where(fields != "", "certificate fails: " + fields, reasons)
+    why = np.where(
+        (rows["status"] == "primal_infeasible") & rows["primal_feasible"].eq(True),
+        "claims infeasible; qpbench's LP check finds it feasible",
+        why,
+    )
+    table = rows.assign(why=why)[["problem", "chapter", "solver", "profile", "outcome", "status", "why"]]
+    return table.sort_values(["problem", "solver", "profile"]).reset_index(drop=True)

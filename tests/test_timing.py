@@ -1,0 +1,84 @@
+"""Timing measures a reader can trust: performance profiles, means over shared problems, failures listed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from qpbench.timing import incorrect_answers, performance_profiles, shared_means
+
+
+def rows(*answers: tuple[str, str, float, str]) -> pd.DataFrame:
+    """A run's rows at the mid profile: (problem, solver, wall time in s, outcome) each."""
+    table = []
+    for problem, solver, seconds, outcome in answers:
+        table.append(
+            {
+                "problem": problem,
+                "chapter": 4,
+                "solver": solver,
+                "profile": "mid",
+                "wall_time": seconds,
+                "status": {"correct": "solved", "wrong": "solved", "infeasible": "primal_infeasible"}.get(
+                    outcome, "unsupported" if outcome == "unsupported" else "max_iter"
+                ),
+                "reason": "" if outcome != "none" else "iteration limit",
+                "certified": outcome == "correct",
+                "failed_fields": "primal_residual" if outcome == "wrong" else "",
+                "reference_certified": True,
+                "primal_feasible": True,
+                "convex": True,
+                "unique_optimum": True,
+            }
+        )
+    return pd.DataFrame(table)
+
+
+RUN = rows(
+    ("p1", "fast", 1e-5, "correct"),
+    ("p1", "slow", 4e-5, "correct"),
+    ("p1", "own", 2e-5, "correct"),
+    ("p2", "fast", 2e-5, "none"),
+    ("p2", "slow", 2e-5, "correct"),
+    ("p2", "own", 1e-5, "unsupported"),
+    ("p3", "fast", 1e-5, "correct"),
+    ("p3", "slow", 1e-4, "infeasible"),
+    ("p3", "own", 1e-5, "unsupported"),
+    ("p4", "fast", 1e-5, "correct"),
+    ("p4", "slow", 1e-5, "correct"),
+    ("p4", "own", 1e-5, "wrong"),
+)
+
+
+def test_a_performance_profile_counts_correct_answers_within_tau_of_the_fastest():
+    profiles = performance_profiles(RUN, "mid")
+    taus, fractions = profiles["fast"]
+    assert taus.tolist() == [1.0, 1.0, 1.0] and fractions.tolist() == [0.25, 0.5, 0.75]  # p2 never reached
+    taus, fractions = profiles["slow"]
+    assert taus.tolist() == [1.0, 1.0, 4.0] and fractions[-1] == 0.75  # p3 claimed infeasible: never
+    taus, fractions = profiles["own"]
+    assert taus.tolist() == [2.0] and fractions.tolist() == [0.5]  # of the 2 problems it applies to
+
+
+def test_the_shared_mean_compares_speed_where_everyone_answered_and_leaves_out_partial_solvers():
+    means = shared_means(RUN).set_index("solver")
+    assert means.loc["fast", "shared_problems"] == 2  # p1 and p4: both compared solvers correct
+    assert means.loc["fast", "gm_time_shared"] == 1.0
+    assert means.loc["slow", "gm_time_shared"] == pytest.approx(2.0)  # sqrt(4 * 1)
+    assert not means.loc["own", "compared"] and np.isnan(means.loc["own", "gm_time_shared"])
+
+
+def test_every_answer_that_is_not_correct_is_listed_with_why():
+    table = incorrect_answers(RUN)
+    assert table[["problem", "solver", "outcome"]].values.tolist() == [
+        ["p2", "fast", "no_answer"],
+        ["p3", "slow", "wrong"],
+        ["p4", "own", "wrong"],
+    ]
+    why = dict(zip(table["solver"], table["why"]))
+    assert why == {
+        "fast": "iteration limit",
+        "slow": "claims infeasible; qpbench's LP check finds it feasible",
+        "own": "certificate fails: primal_residual",
+    }
