@@ -106,12 +106,12 @@ def plot_performance_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]]
     ax = figure.subplots()
     largest = max((float(taus[-1]) for taus, _ in profiles.values() if len(taus)), default=1.0)
     right = max(2.0, 1.5 * largest)
-    colours = colormaps["tab10"].colors
+    palette, colours = colormaps["tab10"], 10  # an integer picks one of its ten colours
     for k, (solver, (taus, fractions)) in enumerate(profiles.items()):  # each (colour, line style) once
         x = np.concatenate([[1.0], taus, [right]])
         y = np.concatenate([[0.0], fractions, [fractions[-1] if len(fractions) else 0.0]])
-        style = STYLES[(k // len(colours)) % len(STYLES)]
-        ax.step(x, y, where="post", color=colours[k % len(colours)], ls=style, lw=1.3, label=solver)
+        style = STYLES[(k // colours) % len(STYLES)]
+        ax.step(x, y, where="post", color=palette(k % colours), ls=style, lw=1.3, label=solver)
     ax.set_xscale("log")
     ax.set(xlim=(1.0, right), ylim=(0.0, 1.02), xlabel="tau: time over the fastest correct answer to the problem",
            ylabel="fraction of problems answered correctly", title=title)  # fmt: skip
