@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import scipy.io
+import scipy.sparse
 
 from .exceptions import ProblemError, ProblemFileError
 from .qp import QP, Block, Metadata
@@ -227,7 +228,8 @@ def save_mat(qp: QP, path: str | Path) -> Path:
 
 
 def load_mat(path: str | Path) -> QP:
-    """Read a QP written by :func:`save_mat` (or any ``.mat`` with the qpsolvers keys).
+    """Read a QP written by :func:`save_mat` (or any ``.mat`` with the qpsolvers keys), or a
+    Maros-Meszaros problem in the public set's layout (:func:`from_maros_meszaros`).
 
     Raises
     ------
@@ -243,7 +245,9 @@ def load_mat(path: str | Path) -> QP:
                     f"{path}: '{name}' declares shape {shape}, more than {limit} elements (${MAX_ELEMENTS_VARIABLE})"
                 )
         data = scipy.io.loadmat(path)
-        arrays = {key: np.asarray(data[key], dtype=float) for key in KEYS if key in data}
+        if MAROS_MESZAROS_KEYS <= set(data) and "G" not in data:
+            return from_maros_meszaros({key: data[key] for key in MAROS_MESZAROS_KEYS}, path.stem, str(path))
+        arrays = {key: _dense(data[key]) for key in KEYS if key in data}
         meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
     except (
         OSError,
@@ -259,6 +263,57 @@ def load_mat(path: str | Path) -> QP:
         if key in arrays:
             arrays[key] = arrays[key].reshape(-1)
     return qp_from_arrays(arrays, meta, str(path))
+
+
+#: The keys of a Maros-Meszaros ``.mat`` file (``min 1/2 x'Px + q'x + r  s.t.  l <= A x <= u``).
+MAROS_MESZAROS_KEYS = frozenset({"P", "q", "A", "l", "u", "n", "m"})
+
+#: The Maros-Meszaros files' infinity: a bound past it is none.
+MAROS_MESZAROS_INFINITY = 9e19
+
+#: Bounds closer than this make an equality row (qpbenchmark's test of ``u - l``).
+EQUAL_BOUNDS = 1e-10
+
+
+def from_maros_meszaros(data: Mapping[str, object], name: str, source: str) -> QP:
+    """The QP of a Maros-Meszaros problem, converted as qpbenchmark's Maros-Meszaros test set does.
+
+    The public files (``sif2mat.m`` of proxqp_benchmark) hold ``P, q, r, A, l, u, n, m`` with
+    ``A = [C; I]`` (the last ``n`` rows are the box) and 1e20 for infinity. Rows of ``C`` whose
+    bounds agree to 1e-10 become equalities ``C_i x = u_i``; the others the inequalities
+    ``C x <= u`` and ``-C x <= -l``, without the rows whose bound is infinite. The constant ``r``
+    does not change the minimizer and is not kept (objectives differ from the file's by ``r``).
+
+    Raises
+    ------
+    ProblemFileError
+        If the arrays are not in that layout (the message names the field).
+    """
+    P, q, A = _dense(data["P"]), _dense(data["q"]).reshape(-1), _dense(data["A"])
+    l, u = _dense(data["l"]).reshape(-1), _dense(data["u"]).reshape(-1)
+    n, m = int(_dense(data["n"]).reshape(-1)[0]), int(_dense(data["m"]).reshape(-1)[0])
+    if A.shape != (m, n) or l.shape != (m,) or u.shape != (m,) or m < n:
+        raise ProblemFileError(
+            f"{source}: 'A' is {A.shape}, 'l' {l.shape}, 'u' {u.shape}: expected A of (m, n) = ({m}, {n}) "
+            "ending in the identity of the box, l and u of (m,) (the Maros-Meszaros layout)"
+        )
+    l = np.where(l < -MAROS_MESZAROS_INFINITY, -np.inf, l)
+    u = np.where(u > MAROS_MESZAROS_INFINITY, np.inf, u)
+    C, l_c, u_c, lb, ub = A[:-n], l[:-n], u[:-n], l[-n:], u[-n:]
+    equal = u_c - l_c < EQUAL_BOUNDS
+    G = np.vstack([C[~equal], -C[~equal]])
+    h = np.concatenate([u_c[~equal], -l_c[~equal]])
+    finite = h < np.inf
+    arrays = {"P": P, "q": q, "G": G[finite], "h": h[finite], "A": C[equal], "b": u_c[equal], "lb": lb, "ub": ub}
+    description = f"Maros-Meszaros {name} (n = {n}, {int(equal.sum())} equalities, {int(finite.sum())} inequalities)"
+    return qp_from_arrays(arrays, {"metadata": {"problem_id": name, "description": description}}, source)
+
+
+def _dense(value: object) -> np.ndarray:
+    """A ``.mat`` file's array (sparse ones included: the Maros-Meszaros matrices) as a dense float array."""
+    if scipy.sparse.issparse(value):
+        return np.asarray(value.toarray(), dtype=float)  # type: ignore[attr-defined]
+    return np.asarray(value, dtype=float)
 
 
 def _with_suffix(path: str | Path, suffix: str) -> Path:

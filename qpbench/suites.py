@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .cache import cache_dir
 from .exceptions import ProblemFileError, ProblemNotFound, QPBenchError, SuiteError
-from .io import load_qp, save_qp
+from .io import load_mat, load_qp, save_qp
 from .plugins import load_plugins
 from .qp import QP
 from .reference import compute_reference
@@ -57,29 +57,41 @@ def code_hash(*modules: str) -> str:
     return digest.hexdigest()[:16]
 
 
-def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
-    """Problems of suite ``name`` (a registered suite, or a directory of ``.npz`` problem files).
+#: The problem files a suite directory may hold, and how each is read.
+PROBLEM_FILES = {".npz": load_qp, ".mat": load_mat}
 
-    With ``invalid`` (a list), a file of a directory that is not a valid problem is skipped and
-    ``(file name, reason)`` appended to it: a bad file costs that problem, not the suite.
+
+def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
+    """Problems of suite ``name``: a registered suite, or a directory of problem files (qpsolvers'
+    ``.npz``, and ``.mat``: qpbench's own or the Maros-Meszaros set's, :func:`~qpbench.io.load_mat`).
+
+    With ``invalid`` (a list), a file of a directory that is not a valid problem, or of another kind
+    (any file but a hidden one), is skipped and ``(file name, reason)`` appended to it: a bad file
+    costs that problem, not the suite, and none is skipped unsaid.
 
     Raises
     ------
     ProblemNotFound
-        If ``name`` is neither a registered suite nor a directory holding ``.npz`` files.
+        If ``name`` is neither a registered suite nor a directory holding problem files.
     QPBenchError
         Without ``invalid``, if a file is not a valid problem; if two files share a problem id.
     """
     if name in list_suites():
         return _built_suite(name, use_cache)
     directory = Path(name)
-    files = sorted(directory.glob("*.npz")) if directory.is_dir() else []
+    entries = sorted(p for p in directory.iterdir() if not p.name.startswith(".")) if directory.is_dir() else []
+    files = [path for path in entries if path.is_file() and path.suffix in PROBLEM_FILES]
+    kinds = " or ".join(PROBLEM_FILES)
     if not files:
-        raise ProblemNotFound(f"unknown suite '{name}': expected one of {list_suites()} or a directory of .npz files")
+        raise ProblemNotFound(
+            f"unknown suite '{name}': expected one of {list_suites()} or a directory of {kinds} files"
+        )
     problems, kept = [], []
-    for path in files:
+    for path in entries:
         try:
-            problems.append(load_qp(path))
+            if path not in files:
+                raise ProblemFileError(f"{path}: not a problem file (expected {kinds})")
+            problems.append(PROBLEM_FILES[path.suffix](path))
             kept.append(path)
         except QPBenchError as error:
             if invalid is None:
@@ -87,7 +99,7 @@ def load_suite(name: str = "default", use_cache: bool = True, invalid: list | No
             invalid.append((path.name, str(error)))
     _check_unique_ids(problems, [path.name for path in kept], str(directory))
     if not problems:
-        raise ProblemNotFound(f"suite '{name}': none of its {len(files)} .npz files is a valid problem")
+        raise ProblemNotFound(f"suite '{name}': none of its {len(files)} {kinds} files is a valid problem")
     return problems
 
 

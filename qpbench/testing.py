@@ -28,7 +28,7 @@ from .tolerances import Profile, get_profile
 
 
 def suite_problems(suite: str = "default", chapters: Sequence[int] | None = None) -> list[QP]:
-    """The problems of ``suite`` (name or directory of .npz files), optionally only some chapters."""
+    """The problems of ``suite`` (name or directory of .npz or .mat files), optionally only some chapters."""
     return [qp for qp in load_suite(suite) if chapters is None or qp.metadata.chapter in chapters]
 
 

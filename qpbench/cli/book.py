@@ -398,7 +398,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_verify_rnn,
     )
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
     p.add_argument(
         "--method",
         choices=("euler", "rk4", "lsoda", "anderson"),
@@ -428,7 +428,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "`bench gate`: the solver gated (default rnn-generic-anderson)",
     )
     p.add_argument(
-        "--suite", help="suite name or directory of .npz files (default: default; scaling for `bench scaling`)"
+        "--suite", help="suite name or directory of .npz or .mat files (default: default; scaling for `bench scaling`)"
     )
     add_repeats_option(p)
     p.add_argument(

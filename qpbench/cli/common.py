@@ -110,7 +110,7 @@ def add_repeats_option(p: argparse.ArgumentParser) -> None:
 def add_selection_options(p: argparse.ArgumentParser) -> None:
     """``--suite``, ``--chapter`` and ``--problem``: which problems a command takes (both filters apply)."""
     p.add_argument(
-        "--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz files"
+        "--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz or .mat files"
     )
     p.add_argument("--chapter", type=int, action="append", metavar="N", help="only chapter N's problems (repeat)")
     p.add_argument("--problem", action="append", metavar="ID", help="only the problem ID (repeat)")

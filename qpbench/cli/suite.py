@@ -62,7 +62,7 @@ def cmd_list(args: argparse.Namespace) -> int:
             terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]}))
         )
     if args.what in ("suites", "all"):
-        print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz files")
+        print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz or .mat files")
     for plugin, reason in plugin_errors().items():
         print(f"\nplug-in {plugin} failed to load: {reason}")
     return 0
@@ -210,7 +210,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         default="all",
         help="what to list (default: all)",
     )
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
 
     p = add_command(
         sub,
@@ -220,7 +220,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_show,
     )
     p.add_argument("problem", help="problem id of the suite, or path to an .npz file")
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz files")
+    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
     p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
 
     p = add_command(
@@ -253,7 +253,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_export,
     )
     p.add_argument(
-        "suite", nargs="?", default="default", help="suite name or directory of .npz files (default: default)"
+        "suite", nargs="?", default="default", help="suite name or directory of .npz or .mat files (default: default)"
     )
     p.add_argument(
         "--format",
