@@ -52,6 +52,12 @@ class {class_name}(ParquetTestSet):
     def sparse_only(self) -> bool:
         return False
 
+    def define_solver_settings(self) -> None:
+        """qpbenchmark's low, mid and high accuracy settings and tolerances, without "default": qpbench
+        asks solvers at those three only (its profiles), and its results.csv holds those three."""
+        super().define_solver_settings()
+        del self.solver_settings["default"], self.tolerances["default"]
+
     def __init__(self):
         super().__init__(Path(__file__).with_name("{parquet}"))
 '''
@@ -183,3 +189,43 @@ def _file_names(out: Path, problems: Sequence[QP]) -> list[Path]:
 def _identifier(suite: str) -> str:
     """A Python-module-safe version of a suite name (qpbenchmark imports the test-set file)."""
     return re.sub(r"\W", "_", Path(suite).name) or "suite"
+
+
+#: qpbenchmark's name for the solver settings of each qpbench profile (qpbench asks solvers the same).
+SETTINGS = {"low": "low_accuracy", "mid": "mid_accuracy", "high": "high_accuracy"}
+
+#: The results file in qpbenchmark's layout that ``qpbench run`` writes beside ``results.parquet``.
+RESULTS_CSV = "results.csv"
+
+#: qpbenchmark's results columns (:class:`qpbenchmark.results.Results`).
+QPBENCHMARK_COLUMNS = (
+    "problem", "solver", "settings", "runtime", "found", "primal_residual", "dual_residual", "duality_gap",
+)  # fmt: skip
+
+
+def qpbenchmark_results(frame: pd.DataFrame) -> pd.DataFrame:
+    """A run's rows in qpbenchmark's results layout, which its report reads.
+
+    ``settings`` is qpbenchmark's name of the profile's solver settings (:data:`SETTINGS`); where
+    a run holds a profile judged both ways (``mid`` and ``mid-absolute``: the same settings), the
+    absolute rows are kept, qpbenchmark's convention. ``runtime`` is qpbench's wall time (s),
+    ``found`` whether the solver returned a solution, and the residuals are the certificate's
+    absolute ones (NaN where none was found, as qpbenchmark writes them).
+    """
+    base = frame["profile"].str.removesuffix("-absolute")
+    rows = frame[base.isin(list(SETTINGS))].assign(settings=base.map(SETTINGS))
+    absolute = rows["profile"].str.endswith("-absolute")
+    keys = ["problem", "solver", "settings"]
+    rows = rows.assign(absolute=absolute).sort_values([*keys, "absolute"]).drop_duplicates(keys, keep="last")
+    found = rows["status"] == "solved"
+    table = pd.DataFrame(
+        {
+            "problem": rows["problem"].astype(str),
+            "solver": rows["solver"].astype(str),
+            "settings": rows["settings"],
+            "runtime": rows["wall_time"].astype(float),
+            "found": found.astype(bool),
+            **{name: rows[name].astype(float).where(found) for name in QPBENCHMARK_COLUMNS[5:]},
+        }
+    )
+    return table.sort_values(keys).reset_index(drop=True)

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from qpbench.cli import main
 from qpbench.exceptions import ProblemFileError
-from qpbench.export import read_parquet
-from qpbench.io import load_mat, load_qp
+from qpbench.export import QPBENCHMARK_COLUMNS, read_parquet
+from qpbench.io import load_mat, load_qp, save_qp
 
 KEYS = ("P", "q", "G", "h", "A", "b", "lb", "ub")
 
@@ -104,3 +105,28 @@ def test_hostile_problem_ids_and_suite_names_stay_inside_out(tmp_path, sample, m
     exec(compile(source, str(test_set), "exec"), {"__file__": str(test_set)})  # as qpbenchmark imports it
     assert not (tmp_path / "PWNED").exists()
     assert parquet.parent == test_set.parent == out
+
+
+def test_the_runs_results_csv_is_read_by_qpbenchmarks_own_report(tmp_path, default_suite):
+    from qpbenchmark.benchmark import load_test_set
+    from qpbenchmark.report import Report
+    from qpbenchmark.results import Results
+
+    chosen = [qp for qp in default_suite if qp.metadata.chapter == 4][:3]
+    suite = tmp_path / "suite"
+    for qp in chosen:
+        save_qp(qp, suite / f"{qp.problem_id}.npz")
+    run = tmp_path / "run"
+    assert main(["run", "--suite", str(suite), "--solver", "daqp", "--solver", "osqp", "--repeats", "1",
+                 "--in-process", "-q", "--out", str(run)]) == 0  # fmt: skip
+    frame = pd.read_csv(run / "results.csv")
+    assert tuple(frame.columns) == QPBENCHMARK_COLUMNS and len(frame) == 3 * 2 * 3
+    assert set(frame["settings"]) == {"low_accuracy", "mid_accuracy", "high_accuracy"}
+    assert frame["found"].dtype == bool
+    assert main(["export", str(suite), "--format", "parquet", "--out", str(tmp_path / "set")]) == 0
+    test_set = load_test_set(str(next((tmp_path / "set").glob("qpbench_*.py"))))
+    results = Results(str(run / "results.csv"), test_set)  # qpbenchmark checks the columns and types
+    assert results.nb_rows == 18
+    Report("qpbench", results).write(str(tmp_path / "report.md"))
+    written = (tmp_path / "report.md").read_text()
+    assert "daqp" in written and "osqp" in written and "high_accuracy" in written

@@ -128,6 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..cache import write_atomically
+    from ..export import RESULTS_CSV, qpbenchmark_results
     from ..results import write_results
     from ..runner import RunConfig, run, unique
     from ..solvers import default_solvers, get_solver
@@ -159,6 +160,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     frame = journal.frame()
     frame = frame[frame["problem"].isin(names) & frame["solver"].isin(solvers) & frame["profile"].isin(config.profiles)]
     path = write_results(frame.reset_index(drop=True), args.out)
+    csv = path.parent / RESULTS_CSV  # the same rows in qpbenchmark's layout
+    write_atomically(csv, lambda temporary: qpbenchmark_results(frame).to_csv(temporary, index=False))
     elapsed = time.perf_counter() - start
     environment = json.loads((path.parent / "environment.json").read_text())
     markdown = render_markdown(frame, environment, elapsed, invalid)
@@ -178,7 +181,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(terminal_table(table, full=str(path.parent / "summary.md")))
     print(
         f"\n{len(frame)} results for {len(names)} problems in {elapsed:.1f} s; "
-        f"wrote {path}, {path.parent / 'summary.md'}"
+        f"wrote {path}, {path.parent / 'summary.md'}, {csv} (qpbenchmark's layout)"
     )
     return 0
 
