@@ -96,3 +96,41 @@ def incorrect_answers(frame: pd.DataFrame) -> pd.DataFrame:
     )
     table = rows.assign(why=why)[["problem", "chapter", "solver", "profile", "outcome", "status", "why"]]
     return table.sort_values(["problem", "solver", "profile"]).reset_index(drop=True)
+
+
+def compare_runs(before: pd.DataFrame, after: pd.DataFrame) -> pd.DataFrame:
+    """Per (solver, profile) of two runs: the problems both answered correctly (``shared``), and the
+    geometric mean and the median of the time ratio after / before over them (below 1: faster)."""
+    keys = ["problem", "solver", "profile"]
+    answered = [frame.assign(outcome=classify_answers(frame)) for frame in (before, after)]
+    correct = [frame.loc[frame["outcome"] == "correct", [*keys, "wall_time"]] for frame in answered]
+    pairs = correct[0].merge(correct[1], on=keys, suffixes=("_before", "_after"))
+    pairs["ratio"] = pairs["wall_time_after"] / pairs["wall_time_before"]
+    rows = [
+        {
+            "solver": solver,
+            "profile": profile,
+            "shared": len(group),
+            "gm_ratio": float(np.exp(np.log(group["ratio"].to_numpy(dtype=float)).mean())),
+            "median_ratio": float(group["ratio"].median()),
+        }
+        for (solver, profile), group in pairs.groupby(["solver", "profile"], sort=True)
+    ]
+    return pd.DataFrame(rows, columns=["solver", "profile", "shared", "gm_ratio", "median_ratio"])
+
+
+def environment_differences(before: dict, after: dict) -> list[str]:
+    """What differs between two runs' environments (``environment.json``): the CPU, core count,
+    Python, commit and package versions, one line each."""
+    lines = [
+        f"{key}: {before.get(key)} -> {after.get(key)}"
+        for key in ("cpu", "cores", "python", "commit")
+        if before.get(key) != after.get(key)
+    ]
+    packages = [before.get("packages", {}), after.get("packages", {})]
+    lines += [
+        f"{name}: {packages[0].get(name)} -> {packages[1].get(name)}"
+        for name in sorted(set(packages[0]) | set(packages[1]))
+        if packages[0].get(name) != packages[1].get(name)
+    ]
+    return lines

@@ -21,6 +21,15 @@ TIMING = {
     "wall_time_s", "real_time_factor", "host", "cpu", "seconds", "elapsed_s", "started", "finished",
 }  # fmt: skip
 
+#: Parts of a column name that make it a measure of time (a sweep summary's ``median_real_time_factor``).
+TIMED = ("wall_time", "real_time_factor", "_seconds", "time_us")
+
+
+def timed(name: str) -> bool:
+    """Whether a column or key measures time or names the machine."""
+    return name in TIMING or any(part in name for part in TIMED)
+
+
 #: Files that describe the run rather than its results (the machine, the times, the journal's order).
 SKIPPED = {"environment.json", "summary.md"}
 
@@ -28,7 +37,7 @@ SKIPPED = {"environment.json", "summary.md"}
 def frame(path: Path) -> pd.DataFrame:
     """The table at ``path``, timing columns dropped, rows in a canonical order."""
     table = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
-    table = table.drop(columns=[c for c in table.columns if c in TIMING])
+    table = table.drop(columns=[c for c in table.columns if timed(c)])
     keys = table.astype(str)
     return table.iloc[keys.sort_values(list(keys.columns)).index].reset_index(drop=True)
 
@@ -38,7 +47,7 @@ def record(path: Path) -> object:
 
     def strip(value: object) -> object:
         if isinstance(value, dict):
-            return {k: strip(v) for k, v in value.items() if k not in TIMING}
+            return {k: strip(v) for k, v in value.items() if not timed(k)}
         if isinstance(value, list):
             return [strip(v) for v in value]
         return value

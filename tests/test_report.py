@@ -230,3 +230,22 @@ def test_the_page_fits_its_window_in_a_real_browser_and_sorts(report, width, tmp
     assert seen["errors"] == []  # no console error, no script error
     assert seen["scroll"] <= seen["width"]  # no horizontal overflow: the navigation wraps, tables scroll
     assert seen["first"] == "rnn-generic"  # two clicks on the head: sorted by solver, descending
+
+
+def test_a_report_of_two_runs_compares_their_times(tmp_path, default_suite):
+    from qpbench.io import save_qp
+
+    suite = tmp_path / "suite"
+    for qp in [qp for qp in default_suite if qp.metadata.chapter == 2][:2]:
+        save_qp(qp, suite / f"{qp.problem_id}.npz")
+    for run in ("a", "b"):
+        assert main(["run", "--suite", str(suite), "--solver", "daqp", "--profile", "mid", "--repeats", "1",
+                     "--in-process", "-q", "--out", str(tmp_path / run)]) == 0  # fmt: skip
+    assert main(["report", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "r"), "-q"]) == 0
+    markdown = (tmp_path / "r" / "report.md").read_text(encoding="utf-8")
+    section = markdown.split("## Comparing runs")[1].split("\n## ")[0]
+    assert "the same CPU, commit and package versions" in section
+    assert re.search(r"\| daqp +\| mid +\| 2 +\|", section)  # both runs answered both problems
+    single = tmp_path / "single"
+    assert main(["report", str(tmp_path / "a"), "--out", str(single), "-q"]) == 0
+    assert "## Comparing runs" not in (single / "report.md").read_text(encoding="utf-8")  # one run: nothing

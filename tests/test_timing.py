@@ -6,7 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from qpbench.timing import incorrect_answers, performance_profiles, shared_means
+from qpbench.timing import (
+    compare_runs,
+    environment_differences,
+    incorrect_answers,
+    performance_profiles,
+    shared_means,
+)
 
 
 def rows(*answers: tuple[str, str, float, str]) -> pd.DataFrame:
@@ -82,3 +88,19 @@ def test_every_answer_that_is_not_correct_is_listed_with_why():
         "slow": "claims infeasible; qpbench's LP check finds it feasible",
         "own": "certificate fails: primal_residual",
     }
+
+
+def test_two_runs_compare_on_the_problems_both_answered_correctly():
+    later = RUN.assign(wall_time=RUN["wall_time"] * 2.0)
+    later.loc[(later["problem"] == "p1") & (later["solver"] == "slow"), "certified"] = False  # now wrong
+    table = compare_runs(RUN, later).set_index("solver")
+    assert table.loc["fast", "shared"] == 3 and table.loc["fast", "gm_ratio"] == pytest.approx(2.0)
+    assert table.loc["slow", "shared"] == 2  # p2, p4: p1 no longer correct, p3 never was
+    assert table.loc["slow", "median_ratio"] == pytest.approx(2.0)
+
+
+def test_what_differs_between_two_machines_is_said_line_by_line():
+    before = {"cpu": "AMD EPYC", "cores": 2, "commit": "a", "packages": {"daqp": "0.11.0", "osqp": "1.1.3"}}
+    after = {"cpu": "Intel Xeon", "cores": 2, "commit": "a", "packages": {"daqp": "0.12.0", "osqp": "1.1.3"}}
+    assert environment_differences(before, after) == ["cpu: AMD EPYC -> Intel Xeon", "daqp: 0.11.0 -> 0.12.0"]
+    assert environment_differences(before, before) == []

@@ -37,7 +37,13 @@ from qpbench.problems.experiments.sweep import SWEEPS, read_sweep, summarize_swe
 from qpbench.results import JOURNAL, PARQUET, load_results
 from qpbench.rnn.verification import summarize_verdicts
 from qpbench.summary import OUTCOMES, RESIDUALS, SHIFT, SUMMARY_EXPLAINED, classify_answers, flagged, summarize
-from qpbench.timing import incorrect_answers, performance_profiles, shared_means
+from qpbench.timing import (
+    compare_runs,
+    environment_differences,
+    incorrect_answers,
+    performance_profiles,
+    shared_means,
+)
 from qpbench.tolerances import PROFILES
 
 from .document import Figure, Formula, Section, Table, Text, render_markdown, write_report
@@ -72,6 +78,7 @@ class Artefacts:
     bench: dict[str, pd.DataFrame] = field(default_factory=dict)
     sweeps: dict[str, tuple[Study, pd.DataFrame]] = field(default_factory=dict)
     left_out: list[str] = field(default_factory=list)  # damaged artefacts, each with what is wrong
+    runs: list[tuple[str, pd.DataFrame]] = field(default_factory=list)  # each directory's results, in order
 
 
 def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
@@ -93,6 +100,7 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
             results = _checked(found, directory, "results", load_results)
             if results is not None:
                 frames.append(results)
+                found.runs.append((directory.as_posix(), results))
                 found.environment = found.environment or results.attrs.get("environment", {})
         for where in (directory, directory / "loops"):
             for run in read_loops(where, found.left_out):  # a damaged run is left out there, named
@@ -175,8 +183,10 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         (studies_section, found.sweeps),
         (bench_section, found.bench),
         (errata_section, found.errata),
+        (comparison_section, found.runs),
     ]
-    sections = leave_out_empty([_drawn(build, artefact, found.left_out) for build, artefact in builders])
+    drawn = [_drawn(build, artefact, found.left_out) for build, artefact in builders]
+    sections = leave_out_empty([section for section in drawn if section.blocks])  # no blocks: nothing to say
     if found.left_out:
         left_out = pd.DataFrame({"left out of this report": found.left_out})
         sections.insert(1, Section("Left out", [Table(left_out, "damaged artefacts and what is wrong with each")]))
@@ -655,6 +665,31 @@ def errata_section(demos: pd.DataFrame | None) -> Section:
         blocks.append(_missing("qpbench errata --demo all --fast --out DIR"))
     blocks.append(Table(rows.fillna("")))
     return Section("Errata", blocks)
+
+
+def comparison_section(runs: list[tuple[str, pd.DataFrame]]) -> Section:
+    """Each later run's times over the first's, per solver and profile, on the problems both answered
+    correctly, and what differs between their machines and versions; nothing for one run."""
+    title = "Comparing runs"
+    if len(runs) < 2:
+        return Section(title, [])
+    first, base = runs[0]
+    blocks: list[Text | Table] = [
+        Text(
+            f"Ratios of wall time to the first run, `{first}`, over the problems both runs answered correctly "
+            "(below 1: faster). The other sections read the runs together, a later run's answer replacing an "
+            "earlier one's for the same problem, solver and profile."
+        )
+    ]
+    for label, frame in runs[1:]:
+        table = compare_runs(base, frame)
+        differences = environment_differences(base.attrs.get("environment", {}), frame.attrs.get("environment", {}))
+        said = "; ".join(differences) if differences else "the same CPU, commit and package versions"
+        blocks += [
+            Text(f"`{label}` against `{first}`: {said}."),
+            Table(table, f"time ratio {label} / {first}, per solver and profile", sortable=True),
+        ]
+    return Section(title, blocks)
 
 
 def studies_section(sweeps: dict[str, tuple[Study, pd.DataFrame]]) -> Section:
