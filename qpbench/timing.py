@@ -23,23 +23,31 @@ from .summary import classify_answers
 WHY = {"wrong": "certificate fails or infeasibility claimed on a feasible problem", "no_answer": "no answer"}
 
 
-def _ratios(frame: pd.DataFrame) -> pd.DataFrame:
-    """Per (problem, solver) of one profile: the wall time over the fastest correct answer to the
-    problem (inf where not correct), and whether the solver applies (not ``unsupported``)."""
+def _ratios(frame: pd.DataFrame, metric: str = "wall_time") -> pd.DataFrame:
+    """Per (problem, solver) of one profile: the ``metric`` over the least of any correct answer to
+    the problem (inf where not correct), for the solvers that apply (not ``unsupported``)."""
     rows = frame.assign(outcome=classify_answers(frame))
     rows = rows[rows["outcome"] != "unsupported"]
     correct = rows["outcome"] == "correct"
-    times = rows["wall_time"].where(correct)
+    times = rows[metric].astype(float).where(correct)
     best = times.groupby(rows["problem"]).transform("min")
     return pd.DataFrame(
         {"problem": rows["problem"], "solver": rows["solver"], "ratio": (times / best).fillna(np.inf)}
     ).reset_index(drop=True)
 
 
-def performance_profiles(frame: pd.DataFrame, profile: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Each solver's performance profile at ``profile``: the ratios ``tau`` (>= 1) at which its
-    fraction of problems solved steps up, and those fractions (of the problems it applies to)."""
-    ratios = _ratios(frame[frame["profile"] == profile])
+def performance_profiles(
+    frame: pd.DataFrame, profile: str, metric: str = "wall_time"
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each solver's performance profile at ``profile`` in ``metric`` (``wall_time``, or
+    ``iterations`` for the solvers that report them on every correct answer): the ratios ``tau``
+    (>= 1) at which its fraction of problems answered correctly steps up, and those fractions (of
+    the problems it applies to)."""
+    rows = frame[frame["profile"] == profile]
+    if metric != "wall_time":
+        counted = rows[classify_answers(rows) == "correct"].groupby("solver")[metric].apply(lambda v: v.notna().all())
+        rows = rows[rows["solver"].isin(counted.index[counted])]
+    ratios = _ratios(rows, metric)
     profiles = {}
     for solver, group in ratios.groupby("solver", sort=True):
         reached = np.sort(group["ratio"].to_numpy(dtype=float))
@@ -134,3 +142,28 @@ def environment_differences(before: dict, after: dict) -> list[str]:
         if packages[0].get(name) != packages[1].get(name)
     ]
     return lines
+
+
+def size_exponents(frame: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """Per solver at ``profile``: how its wall time grows with problem size, ``n`` + rows (variables
+    plus equality and inequality rows), over its correct answers: the exponent of the least-squares
+    fit ``log t = a + exponent log size`` (NaN with fewer than two sizes), and the sizes covered."""
+    rows = frame[(frame["profile"] == profile)]
+    rows = rows[classify_answers(rows) == "correct"]
+    size = (rows["n"] + rows["n_eq"] + rows["n_ineq"]).astype(float)
+    table = []
+    for solver, group in rows.assign(size=size).groupby("solver", sort=True):
+        sizes = group["size"].to_numpy(dtype=float)
+        distinct = np.unique(sizes)
+        times = group["wall_time"].to_numpy(dtype=float)
+        slope = np.polyfit(np.log(sizes), np.log(times), 1)[0] if len(distinct) > 1 else np.nan
+        table.append(
+            {
+                "solver": solver,
+                "exponent": float(slope),
+                "smallest": int(distinct[0]),
+                "largest": int(distinct[-1]),
+                "answers": len(group),
+            }
+        )
+    return pd.DataFrame(table, columns=["solver", "exponent", "smallest", "largest", "answers"])

@@ -69,8 +69,8 @@ def test_html_is_well_formed_self_contained_and_embeds_every_figure(report):
     figures = sorted((report / "figures").glob("*.png"))
     names = {path.name for path in figures}
     assert {"times.png", "rnn-ch4.png", "ch6-fixed-point-daqp.png", "ch4-single-obstacle-daqp.png"} <= names
-    assert "performance-mid.png" in names  # the performance profiles of the run's one profile
-    assert len(names) == 10  # times, profiles, 6 RNN curves (every chapter has one of the networks), 2 loops
+    assert {"performance-mid.png", "performance-iterations-mid.png", "time-size-mid.png"} <= names  # timing
+    assert len(names) == 12  # times, 3 timing, 6 RNN curves (every chapter has one of the networks), 2 loops
     formulas = text.count('class="formula"')
     assert len(checker.images) == len(figures) + formulas and formulas >= 6  # every chapter's formulation drawn
     for src in checker.images:

@@ -12,6 +12,7 @@ from qpbench.timing import (
     incorrect_answers,
     performance_profiles,
     shared_means,
+    size_exponents,
 )
 
 
@@ -104,3 +105,24 @@ def test_what_differs_between_two_machines_is_said_line_by_line():
     after = {"cpu": "Intel Xeon", "cores": 2, "commit": "a", "packages": {"daqp": "0.12.0", "osqp": "1.1.3"}}
     assert environment_differences(before, after) == ["cpu: AMD EPYC -> Intel Xeon", "daqp: 0.11.0 -> 0.12.0"]
     assert environment_differences(before, before) == []
+
+
+def test_the_size_exponent_is_the_slope_of_time_against_size_in_logs():
+    sizes = np.array([10.0, 100.0, 1000.0])
+    frame = pd.concat(
+        [
+            rows(*((f"p{k}", solver, 1e-6 * size**power, "correct") for k, size in enumerate(sizes)))
+            for solver, power in (("linear", 1.0), ("square", 2.0))
+        ]  # fmt: skip
+    )
+    frame["n"], frame["n_eq"], frame["n_ineq"] = np.tile(sizes, 2).astype(int), 0, 0
+    table = size_exponents(frame, "mid").set_index("solver")
+    assert table.loc["linear", "exponent"] == pytest.approx(1.0) and table.loc["square", "exponent"] == pytest.approx(
+        2.0
+    )
+    assert table.loc["square", "largest"] == 1000 and table.loc["square", "answers"] == 3
+
+
+def test_an_iterations_profile_holds_only_the_solvers_that_count_them():
+    frame = RUN.assign(iterations=np.where(RUN["solver"] == "slow", np.nan, 5.0))
+    assert set(performance_profiles(frame, "mid", "iterations")) == {"fast", "own"}

@@ -43,6 +43,7 @@ from qpbench.timing import (
     incorrect_answers,
     performance_profiles,
     shared_means,
+    size_exponents,
 )
 from qpbench.tolerances import PROFILES
 
@@ -51,6 +52,7 @@ from .figures import (
     plot_closed_loop,
     plot_convergence,
     plot_performance_profiles,
+    plot_time_against_size,
     plot_time_distributions,
     render_formula,
 )
@@ -480,6 +482,33 @@ def timing_section(frame: pd.DataFrame | None) -> Section:
                 "answered correctly within tau times the fastest correct answer",
             )
         )
+        counted = performance_profiles(frame, profile, "iterations")
+        if len(counted) > 1:
+            blocks.append(
+                Figure(
+                    f"performance-iterations-{profile}.png",
+                    plot_performance_profiles(counted, f"{profile} profile, iterations"),
+                    f"performance profiles in iterations, {profile} profile, of the solvers that report them (an "
+                    "iteration is not the same work across algorithm families: an ADMM step, an interior-point "
+                    "step, a network's Euler step)",
+                )
+            )
+    profile = SUMMARY_PROFILE if SUMMARY_PROFILE in order else order[0]
+    exponents = size_exponents(frame, profile)
+    answered = frame[(frame["profile"] == profile) & (classify_answers(frame) == "correct")]
+    blocks += [
+        Table(
+            exponents,
+            f"growth of wall time with problem size, {profile} profile: t ~ size^exponent "
+            "(least squares over each solver's correct answers)",
+            sortable=True,
+        ),  # fmt: skip
+        Figure(
+            f"time-size-{profile}.png",
+            plot_time_against_size(answered, exponents, f"{profile} profile, correct answers"),
+            f"wall time against problem size (variables + rows), {profile} profile, with each solver's exponent",
+        ),
+    ]
     return Section(title, blocks)
 
 

@@ -121,6 +121,27 @@ def plot_performance_profiles(profiles: dict[str, tuple[np.ndarray, np.ndarray]]
 
 
 @with_fonts
+def plot_time_against_size(frame: pd.DataFrame, exponents: pd.DataFrame, title: str) -> bytes:
+    """Wall time of each solver's correct answers against problem size (variables plus rows), log-log,
+    each solver's fitted exponent in its legend entry (:func:`~qpbench.timing.size_exponents`)."""
+    figure = new_figure(10, 5.5)
+    ax = figure.subplots()
+    palette, colours = colormaps["tab10"], 10
+    fitted = dict(zip(exponents["solver"], exponents["exponent"]))
+    for k, (solver, group) in enumerate(frame.groupby("solver", sort=True)):
+        size = group["n"] + group["n_eq"] + group["n_ineq"]
+        marker = "os^v"[(k // colours) % 4]
+        exponent = fitted.get(solver, float("nan"))
+        label = f"{solver} (size^{exponent:.2f})" if np.isfinite(exponent) else f"{solver} (one size)"
+        ax.scatter(size, 1e6 * group["wall_time"], s=10, color=palette(k % colours), marker=marker, label=label)
+    ax.set(xscale="log", yscale="log", xlabel="size: variables + equality and inequality rows",
+           ylabel="wall time (us)", title=title)  # fmt: skip
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return to_png(figure)
+
+
+@with_fonts
 def plot_convergence(histories: dict[str, np.ndarray], title: str) -> bytes:
     """Natural residual and primal distance to the reference optimum vs RNN time (units of eps).
 
