@@ -116,7 +116,7 @@ def test_an_episode_that_raises_is_an_error_row_and_the_sweep_goes_on(tmp_path):
 
 
 def test_a_process_warms_up_once_per_scenario_and_solver_before_it_times_an_episode(tmp_path, monkeypatch):
-    from qpbench.problems import sweep
+    from qpbench.problems.experiments import sweep
 
     sweep.warm_up.cache_clear()
     ticks, simulate = [], sweep.simulate
