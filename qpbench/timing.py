@@ -19,8 +19,8 @@ import pandas as pd
 
 from .summary import classify_answers
 
-#: What a row of :func:`incorrect_answers` says went wrong, by outcome.
-WHY = {"wrong": "certificate fails or infeasibility claimed on a feasible problem", "no_answer": "no answer"}
+#: The outcomes :func:`incorrect_answers` lists.
+INCORRECT = ("wrong", "no_answer")
 
 
 def _ratios(frame: pd.DataFrame, metric: str = "wall_time") -> pd.DataFrame:
@@ -30,6 +30,8 @@ def _ratios(frame: pd.DataFrame, metric: str = "wall_time") -> pd.DataFrame:
     rows = rows[rows["outcome"] != "unsupported"]
     correct = rows["outcome"] == "correct"
     times = rows[metric].astype(float).where(correct)
+    if metric == "iterations":  # an answer found in no iteration counts one: ratios stay finite
+        times = times.clip(lower=1.0)
     best = times.groupby(rows["problem"]).transform("min")
     return pd.DataFrame(
         {"problem": rows["problem"], "solver": rows["solver"], "ratio": (times / best).fillna(np.inf)}
@@ -93,7 +95,7 @@ def incorrect_answers(frame: pd.DataFrame) -> pd.DataFrame:
     profile, outcome (``wrong`` or ``no_answer``), the solver's status, and why (the failed
     certificate fields, or the solver's reason)."""
     rows = frame.assign(outcome=classify_answers(frame))
-    rows = rows[rows["outcome"].isin(list(WHY))]
+    rows = rows[rows["outcome"].isin(INCORRECT)]
     fields = rows["failed_fields"].fillna("").astype(str) if "failed_fields" in rows else ""
     reasons = rows["reason"].fillna("").astype(str)
     why = np.where(fields != "", "certificate fails: " + fields, reasons)
