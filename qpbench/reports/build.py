@@ -435,14 +435,16 @@ def success_section(frame: pd.DataFrame | None) -> Section:
                 outcomes.sort_values(["profile", "solver"]).astype({"profile": str}),
                 "correct / wrong / no answer / unsupported, per profile",
             ),
-            Table(flagged(frame).head(40), "solved but not certified (first 40)"),
+            Table(flagged(frame).head(40), "solved but not certified (first 40)")
+            if flagged(frame).size
+            else Text("No answer called solved fails its certificate."),
         ],
     )
 
 
 #: How to read the timing section.
 TIMING_EXPLAINED = (
-    "Two means of wall time, each over other problems. gm_time_shared: the geometric mean over the "
+    "Two means of wall time, over different problems. gm_time_shared: the geometric mean over the "
     "problems every compared solver answered correctly (shared_problems; compared: a solver that applies "
     "to every problem of the run, so not a chapter's own network), relative to the fastest: a ratio of "
     "speeds. sgm_time_qpbenchmark: qpbenchmark's shifted geometric mean (shift 10 s) over the problems "
