@@ -24,6 +24,7 @@ from .defaults import EXPORT_FORMATS
 from .exceptions import ProblemFileError, QPBenchError
 from .io import META_KEY, qp_from_arrays, qp_meta, save_mat, save_qp
 from .qp import QP
+from .tolerances import QPBENCHMARK_SETTINGS
 
 FORMATS = EXPORT_FORMATS
 
@@ -191,8 +192,8 @@ def _identifier(suite: str) -> str:
     return re.sub(r"\W", "_", Path(suite).name) or "suite"
 
 
-#: qpbenchmark's name for the solver settings of each qpbench profile (qpbench asks solvers the same).
-SETTINGS = {"low": "low_accuracy", "mid": "mid_accuracy", "high": "high_accuracy"}
+#: qpbenchmark's name for the solver settings of each qpbench profile.
+SETTINGS = QPBENCHMARK_SETTINGS
 
 #: The results file in qpbenchmark's layout that ``qpbench run`` writes beside ``results.parquet``.
 RESULTS_CSV = "results.csv"

@@ -247,7 +247,7 @@ def load_mat(path: str | Path) -> QP:
         data = scipy.io.loadmat(path)
         if MAROS_MESZAROS_KEYS <= set(data) and "G" not in data:
             return from_maros_meszaros({key: data[key] for key in MAROS_MESZAROS_KEYS}, path.stem, str(path))
-        arrays = {key: _dense(data[key]) for key in KEYS if key in data}
+        arrays = {key: as_dense(data[key]) for key in KEYS if key in data}
         meta = json.loads(str(data[META_KEY][0])) if META_KEY in data else {}
     except (
         OSError,
@@ -289,9 +289,9 @@ def from_maros_meszaros(data: Mapping[str, object], name: str, source: str) -> Q
     ProblemFileError
         If the arrays are not in that layout (the message names the field).
     """
-    P, q, A = _dense(data["P"]), _dense(data["q"]).reshape(-1), _dense(data["A"])
-    l, u = _dense(data["l"]).reshape(-1), _dense(data["u"]).reshape(-1)
-    n, m = int(_dense(data["n"]).reshape(-1)[0]), int(_dense(data["m"]).reshape(-1)[0])
+    P, q, A = as_dense(data["P"]), as_dense(data["q"]).reshape(-1), as_dense(data["A"])
+    l, u = as_dense(data["l"]).reshape(-1), as_dense(data["u"]).reshape(-1)
+    n, m = int(as_dense(data["n"]).reshape(-1)[0]), int(as_dense(data["m"]).reshape(-1)[0])
     if A.shape != (m, n) or l.shape != (m,) or u.shape != (m,) or m < n:
         raise ProblemFileError(
             f"{source}: 'A' is {A.shape}, 'l' {l.shape}, 'u' {u.shape}: expected A of (m, n) = ({m}, {n}) "
@@ -309,7 +309,7 @@ def from_maros_meszaros(data: Mapping[str, object], name: str, source: str) -> Q
     return qp_from_arrays(arrays, {"metadata": {"problem_id": name, "description": description}}, source)
 
 
-def _dense(value: object) -> np.ndarray:
+def as_dense(value: object) -> np.ndarray:
     """A ``.mat`` file's array (sparse ones included: the Maros-Meszaros matrices) as a dense float array."""
     if scipy.sparse.issparse(value):
         return np.asarray(value.toarray(), dtype=float)  # type: ignore[attr-defined]

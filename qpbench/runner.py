@@ -23,6 +23,7 @@ from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
 from .results import Journal, locked
 from .solvers import Solver, get_solver
+from .test_sets import KnownIssues
 from .tolerances import Profile, get_profile
 
 log = logging.getLogger(__name__)
@@ -49,6 +50,9 @@ class RunConfig:
     workers, scheduler :
         Solve on a Dask cluster (:mod:`qpbench.distributed`): a local one of ``workers``
         processes, or the scheduler at ``scheduler`` (an address).
+    known :
+        A test set's known solver issues and timeouts: those solves are not run, and their rows
+        say why (:class:`~qpbench.test_sets.KnownIssues`).
     """
 
     solvers: tuple[str, ...]
@@ -58,6 +62,7 @@ class RunConfig:
     time_limit: float | None = None
     workers: int | None = None
     scheduler: str | None = None
+    known: KnownIssues = KnownIssues()
 
     def profile(self, name: str) -> Profile:
         """The profile ``name`` with this run's time limit."""
@@ -201,8 +206,16 @@ def run(
                         "solver_version": solvers[name].version,
                         "repeats_asked": config.repeats,
                     }
-                    if not journal.has(key):
+                    if journal.has(key):
+                        continue
+                    reason = config.known.reason(qp.problem_id, name, profile)
+                    if reason is None:
                         todo.append((qp, name, profile))
+                    else:  # not run, as qpbenchmark does not run it: no answer, its time 0
+                        result = SolveResult(qp, name, solvers[name].version, profile.name, SolveStatus.NOT_SOLVED,
+                                             reason=reason)  # fmt: skip
+                        reference, diagnostics = compute_reference(qp), compute_diagnostics(qp)
+                        journal.append(result_row(result, [0.0], profile, reference, diagnostics, name, config.repeats))
         rows = collect(
             todo,
             solvers,

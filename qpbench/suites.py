@@ -26,6 +26,7 @@ from .io import load_mat, load_qp, save_qp
 from .plugins import load_plugins
 from .qp import QP
 from .reference import compute_reference
+from .test_sets import is_test_set, load_test_set
 
 SuiteBuilder = Callable[[], list[QP]]
 #: Cached builds kept per suite, the current one included.
@@ -62,8 +63,9 @@ PROBLEM_FILES = {".npz": load_qp, ".mat": load_mat}
 
 
 def load_suite(name: str = "default", use_cache: bool = True, invalid: list | None = None) -> list[QP]:
-    """Problems of suite ``name``: a registered suite, or a directory of problem files (qpsolvers'
-    ``.npz``, and ``.mat``: qpbench's own or the Maros-Meszaros set's, :func:`~qpbench.io.load_mat`).
+    """Problems of suite ``name``: a registered suite, a qpbenchmark test-set file ``FILE.py``
+    (:mod:`qpbench.test_sets`), or a directory of problem files (qpsolvers' ``.npz``, and ``.mat``:
+    qpbench's own or the Maros-Meszaros set's, :func:`~qpbench.io.load_mat`).
 
     With ``invalid`` (a list), a file of a directory that is not a valid problem, or of another kind
     (any file but a hidden one), is skipped and ``(file name, reason)`` appended to it: a bad file
@@ -78,6 +80,8 @@ def load_suite(name: str = "default", use_cache: bool = True, invalid: list | No
     """
     if name in list_suites():
         return _built_suite(name, use_cache)
+    if is_test_set(name):
+        return load_test_set(name)
     directory = Path(name)
     entries = sorted(p for p in directory.iterdir() if not p.name.startswith(".")) if directory.is_dir() else []
     files = [path for path in entries if path.is_file() and path.suffix in PROBLEM_FILES]

@@ -82,6 +82,9 @@ class Profile:
         return replace(self, name=f"{self.name}{ABSOLUTE_SUFFIX}", eps_rel=0.0)
 
 
+#: qpbenchmark's name for the solver settings of each qpbench profile (qpbench asks solvers the same).
+QPBENCHMARK_SETTINGS = {"low": "low_accuracy", "mid": "mid_accuracy", "high": "high_accuracy"}
+
 #: Suffix of a profile judged by absolute residuals only (``mid-absolute``).
 ABSOLUTE_SUFFIX = "-absolute"
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .common import (
+    SUITE_HELP,
     add_command,
     add_profile_option,
     add_repeats_option,
@@ -398,7 +399,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_verify_rnn,
     )
     p.add_argument("--variant", action="append", help="network (repeat; default: all)")
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
+    p.add_argument(
+        "--suite",
+        default="default",
+        help=SUITE_HELP,
+    )
     p.add_argument(
         "--method",
         choices=("euler", "rk4", "lsoda", "anderson"),
@@ -428,7 +433,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "`bench gate`: the solver gated (default rnn-generic-anderson)",
     )
     p.add_argument(
-        "--suite", help="suite name or directory of .npz or .mat files (default: default; scaling for `bench scaling`)"
+        "--suite",
+        help=f"{SUITE_HELP} (default: default; scaling for `bench scaling`)",
     )
     add_repeats_option(p)
     p.add_argument(

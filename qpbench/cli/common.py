@@ -30,6 +30,10 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         return text
 
 
+#: What ``--suite`` takes, in every command that has it.
+SUITE_HELP = "suite name (`qpbench list suites`), a directory of .npz and .mat files, or a qpbenchmark test set FILE.py"
+
+
 def say(text: str, indent: int = 2) -> None:
     """Print ``text`` wrapped to the terminal width, continuation lines indented."""
     import textwrap
@@ -110,7 +114,9 @@ def add_repeats_option(p: argparse.ArgumentParser) -> None:
 def add_selection_options(p: argparse.ArgumentParser) -> None:
     """``--suite``, ``--chapter`` and ``--problem``: which problems a command takes (both filters apply)."""
     p.add_argument(
-        "--suite", default="default", help="suite name (see `qpbench list suites`) or directory of .npz or .mat files"
+        "--suite",
+        default="default",
+        help=SUITE_HELP,
     )
     p.add_argument("--chapter", type=int, action="append", metavar="N", help="only chapter N's problems (repeat)")
     p.add_argument("--problem", action="append", metavar="ID", help="only the problem ID (repeat)")

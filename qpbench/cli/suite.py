@@ -9,6 +9,7 @@ from ..defaults import EXPORT_FORMATS
 from ..tolerances import PROFILES
 from .common import (
     ABSOLUTE_HELP,
+    SUITE_HELP,
     add_cluster_options,
     add_command,
     add_execution_options,
@@ -62,7 +63,10 @@ def cmd_list(args: argparse.Namespace) -> int:
             terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]}))
         )
     if args.what in ("suites", "all"):
-        print(f"\nSuites: {', '.join(list_suites())}, or a directory of .npz or .mat files")
+        print(
+            f"\nSuites: {', '.join(list_suites())}, a directory of .npz and .mat files, "
+            "or a qpbenchmark test set FILE.py"
+        )
     for plugin, reason in plugin_errors().items():
         print(f"\nplug-in {plugin} failed to load: {reason}")
     return 0
@@ -133,6 +137,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..runner import RunConfig, run, unique
     from ..solvers import default_solvers, get_solver
     from ..summary import render_markdown, summarize, terminal_table
+    from ..test_sets import KnownIssues, is_test_set, known_issues
     from ..tolerances import get_profile
 
     solvers = unique(args.solver) if args.solver else tuple(default_solvers())
@@ -148,6 +153,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         workers=args.workers,
         scheduler=args.scheduler,
+        known=known_issues(args.suite) if is_test_set(args.suite) else KnownIssues(),
     )
     start = time.perf_counter()
     problems, invalid = selected_problems(args)
@@ -213,7 +219,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         default="all",
         help="what to list (default: all)",
     )
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
+    p.add_argument(
+        "--suite",
+        default="default",
+        help=SUITE_HELP,
+    )
 
     p = add_command(
         sub,
@@ -223,7 +233,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_show,
     )
     p.add_argument("problem", help="problem id of the suite, or path to an .npz file")
-    p.add_argument("--suite", default="default", help="suite name or directory of .npz or .mat files")
+    p.add_argument(
+        "--suite",
+        default="default",
+        help=SUITE_HELP,
+    )
     p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
 
     p = add_command(
@@ -256,7 +270,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         cmd_export,
     )
     p.add_argument(
-        "suite", nargs="?", default="default", help="suite name or directory of .npz or .mat files (default: default)"
+        "suite",
+        nargs="?",
+        default="default",
+        help=f"{SUITE_HELP} (default: default)",
     )
     p.add_argument(
         "--format",
