@@ -2,7 +2,8 @@
 
 The file is loaded as qpbenchmark loads it (:func:`qpbenchmark.benchmark.load_test_set`: the class
 is named after the file, ``maros_meszaros.py`` holding ``MarosMeszaros``). Its problems become
-:class:`~qpbench.qp.QP` objects (dense), named as the test set names them. Its known solver
+:class:`~qpbench.qp.QP` objects (dense; an infinite box is no box, as in qpbench's files), named as
+the test set names them. Its known solver
 issues and known timeouts are honoured as qpbenchmark honours them: such a solve is not run, and
 its row says why (status ``not_solved``, so it counts as no answer, as qpbenchmark counts it).
 """
@@ -16,9 +17,12 @@ from pathlib import Path
 import numpy as np
 
 from .exceptions import SuiteError
-from .io import as_dense
-from .qp import QP, Metadata
+from .io import as_dense, qp_from_arrays
+from .qp import QP
 from .tolerances import QPBENCHMARK_SETTINGS, Profile
+
+#: The parts of a problem that are vectors.
+VECTORS = ("q", "h", "b", "lb", "ub")
 
 
 @dataclass(frozen=True)
@@ -90,10 +94,11 @@ def load_test_set(path: str) -> list[QP]:
     problems = []
     try:
         for problem in test_set:
-            G, h, A, b, lb, ub = (_optional(getattr(problem, key)) for key in ("G", "h", "A", "b", "lb", "ub"))
-            P, q = as_dense(problem.P), as_dense(problem.q).reshape(-1)
-            metadata = Metadata(problem_id=problem.name, description=f"{title}: {problem.name}")
-            problems.append(QP(P, q, G, _vector(h), A, _vector(b), _vector(lb), _vector(ub), metadata=metadata))
+            arrays = {key: _optional(getattr(problem, key)) for key in ("P", "q", "G", "h", "A", "b", "lb", "ub")}
+            arrays = {key: value.reshape(-1) if key in VECTORS and value is not None else value
+                      for key, value in arrays.items()}  # fmt: skip
+            meta = {"metadata": {"problem_id": problem.name, "description": f"{title}: {problem.name}"}}
+            problems.append(qp_from_arrays(arrays, meta, f"{path}: {problem.name}"))
     except Exception as error:  # noqa: BLE001 - a user's test set: whatever it raises is its fault
         kind = type(test_set).__name__
         raise SuiteError(f"{path}: a problem of {kind} is not a QP ({type(error).__name__}: {error})") from None
@@ -114,7 +119,3 @@ def known_issues(path: str) -> KnownIssues:
 
 def _optional(value: object) -> np.ndarray | None:
     return None if value is None else as_dense(value)
-
-
-def _vector(value: np.ndarray | None) -> np.ndarray | None:
-    return None if value is None else value.reshape(-1)
