@@ -63,10 +63,8 @@ def cmd_list(args: argparse.Namespace) -> int:
             terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]}))
         )
     if args.what in ("suites", "all"):
-        print(
-            f"\nSuites: {', '.join(list_suites())}, a directory of .npz and .mat files, "
-            "or a qpbenchmark test set FILE.py"
-        )
+        print(f"\nSuites: {', '.join(list_suites())}")
+        print("(or a directory of .npz and .mat files, or a qpbenchmark test set FILE.py)")
     for plugin, reason in plugin_errors().items():
         print(f"\nplug-in {plugin} failed to load: {reason}")
     return 0
