@@ -192,9 +192,6 @@ def _identifier(suite: str) -> str:
     return re.sub(r"\W", "_", Path(suite).name) or "suite"
 
 
-#: qpbenchmark's name for the solver settings of each qpbench profile.
-SETTINGS = QPBENCHMARK_SETTINGS
-
 #: The results file in qpbenchmark's layout that ``qpbench run`` writes beside ``results.parquet``.
 RESULTS_CSV = "results.csv"
 
@@ -207,14 +204,15 @@ QPBENCHMARK_COLUMNS = (
 def qpbenchmark_results(frame: pd.DataFrame) -> pd.DataFrame:
     """A run's rows in qpbenchmark's results layout, which its report reads.
 
-    ``settings`` is qpbenchmark's name of the profile's solver settings (:data:`SETTINGS`); where
+    ``settings`` is qpbenchmark's name of the profile's solver settings
+    (:data:`~qpbench.tolerances.QPBENCHMARK_SETTINGS`); where
     a run holds a profile judged both ways (``mid`` and ``mid-absolute``: the same settings), the
     absolute rows are kept, qpbenchmark's convention. ``runtime`` is qpbench's wall time (s),
     ``found`` whether the solver returned a solution, and the residuals are the certificate's
     absolute ones (NaN where none was found, as qpbenchmark writes them).
     """
     base = frame["profile"].str.removesuffix("-absolute")
-    rows = frame[base.isin(list(SETTINGS))].assign(settings=base.map(SETTINGS))
+    rows = frame[base.isin(list(QPBENCHMARK_SETTINGS))].assign(settings=base.map(QPBENCHMARK_SETTINGS))
     absolute = rows["profile"].str.endswith("-absolute")
     keys = ["problem", "solver", "settings"]
     rows = rows.assign(absolute=absolute).sort_values([*keys, "absolute"]).drop_duplicates(keys, keep="last")

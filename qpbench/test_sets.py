@@ -10,6 +10,8 @@ its row says why (status ``not_solved``, so it counts as no answer, as qpbenchma
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,24 +63,32 @@ def is_test_set(name: str) -> bool:
 
 
 def _instance(path: str):
-    """The test set of ``path``, as qpbenchmark loads it.
+    """The test set of ``path``: the class qpbenchmark would load (named after the file), from the
+    file itself. Unlike :func:`qpbenchmark.benchmark.load_test_set`, the module is imported under a
+    name of its own path, so two files of one name in one process are two test sets, and
+    ``sys.path`` is left as it was.
 
     Raises
     ------
     SuiteError
         If the file cannot be imported or holds no test-set class of its name.
     """
-    from qpbenchmark.benchmark import load_test_set
-
-    class_name = Path(path).stem.title().replace("_", "")
+    resolved = Path(path).resolve()
+    class_name = resolved.stem.title().replace("_", "")
+    name = f"qpbench_test_set_{hashlib.sha256(str(resolved).encode()).hexdigest()[:12]}"
     try:
-        return load_test_set(str(Path(path).resolve()))
-    except AttributeError:
-        raise SuiteError(
-            f"{path}: no class '{class_name}' (qpbenchmark names a test set's class after its file)"
-        ) from None
+        spec = importlib.util.spec_from_file_location(name, resolved)
+        assert spec is not None and spec.loader is not None  # a .py file always has both
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
     except Exception as error:  # noqa: BLE001 - a user's file: whatever it raises is its fault
         raise SuiteError(f"{path}: cannot load the test set ({type(error).__name__}: {error})") from None
+    if not hasattr(module, class_name):
+        raise SuiteError(f"{path}: no class '{class_name}' (qpbenchmark names a test set's class after its file)")
+    try:
+        return getattr(module, class_name)()
+    except Exception as error:  # noqa: BLE001
+        raise SuiteError(f"{path}: cannot make a {class_name} ({type(error).__name__}: {error})") from None
 
 
 def load_test_set(path: str) -> list[QP]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from scipy.stats import gmean
 
 from .summary import classify_answers
 
@@ -73,7 +74,7 @@ def shared_means(frame: pd.DataFrame) -> pd.DataFrame:
         correct = inside[inside["outcome"] == "correct"].groupby("problem")["solver"].nunique()
         shared = set(correct.index[correct == len(compared)]) if compared else set()
         means = {
-            solver: float(np.exp(np.log(times.to_numpy(dtype=float)).mean()))
+            solver: float(gmean(times.to_numpy(dtype=float)))
             for solver, times in inside[inside["problem"].isin(shared)].groupby("solver")["wall_time"]
         }
         fastest = min(means.values()) if means else np.nan
@@ -121,7 +122,7 @@ def compare_runs(before: pd.DataFrame, after: pd.DataFrame) -> pd.DataFrame:
             "solver": solver,
             "profile": profile,
             "shared": len(group),
-            "gm_ratio": float(np.exp(np.log(group["ratio"].to_numpy(dtype=float)).mean())),
+            "gm_ratio": float(gmean(group["ratio"].to_numpy(dtype=float))),
             "median_ratio": float(group["ratio"].median()),
         }
         for (solver, profile), group in pairs.groupby(["solver", "profile"], sort=True)

@@ -91,3 +91,25 @@ def test_a_file_without_its_test_set_class_is_one_error_line(tmp_path, capsys):
     assert main(["list", "problems", "--suite", str(broken)]) == 2
     err = capsys.readouterr().err
     assert "broken_set.py: cannot load the test set (RuntimeError: boom)" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("        return iter([])", r"EmptySet holds no problem"),
+        (
+            "        yield qpbenchmark.Problem(np.ones((2, 3)), np.ones(2), *[None] * 6, name='X')",
+            r"a problem of EmptySet is not a QP \(ProblemError: ",
+        ),
+    ],
+    ids=["no problem", "not a QP"],
+)
+def test_a_test_set_without_valid_problems_is_one_error_line(tmp_path, capsys, body, message):
+    source = TOY_SET.replace("class ToySet", "class EmptySet")
+    source = source[: source.index("    def __iter__(self):")] + "    def __iter__(self):\n" + body + "\n"
+    path = tmp_path / "empty_set.py"
+    path.write_text(textwrap.dedent(source))
+    with pytest.raises(SuiteError, match=message):
+        load_suite(str(path))
+    assert main(["list", "problems", "--suite", str(path)]) == 2
+    assert "Traceback" not in capsys.readouterr().err

@@ -418,6 +418,7 @@ def success_section(frame: pd.DataFrame | None) -> Section:
     title = "Success rate per solver and profile"
     if frame is None:
         return Section(title, [_missing("qpbench run --out DIR")])
+    not_certified = flagged(frame)
     summary = summarize(frame)
     order = profile_order(summary["profile"].unique())
     success = summary.pivot(index="solver", columns="profile", values="success_%")[order]
@@ -435,8 +436,8 @@ def success_section(frame: pd.DataFrame | None) -> Section:
                 outcomes.sort_values(["profile", "solver"]).astype({"profile": str}),
                 "correct / wrong / no answer / unsupported, per profile",
             ),
-            Table(flagged(frame).head(40), "solved but not certified (first 40)")
-            if flagged(frame).size
+            Table(not_certified.head(40), "solved but not certified (first 40)")
+            if not_certified.size
             else Text("No answer called solved fails its certificate."),
         ],
     )
