@@ -10,7 +10,11 @@ STUDIES ?= results/studies
 LOCK := requirements/constraints.txt
 LATEST ?= .venv-latest
 
-.PHONY: run test test-latest lock studies clean
+MM_OUT ?= results/mm
+#: The reference solvers and the book's generic networks of `make mm`.
+MM_SOLVERS ?= daqp proxqp osqp clarabel rnn-generic rnn-generic-anderson rnn-lvi rnn-lvi-anderson
+
+.PHONY: run test test-latest lock studies mm clean
 
 define need_python
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python >= 3.11 needed; set PYTHON=...)"; exit 1; }
@@ -35,6 +39,14 @@ run: $(BIN)/.installed
 studies: $(BIN)/.installed
 	for study in studies/*.toml; do $(BIN)/qpbench sweep $$study --out $(STUDIES) || exit 1; done
 	$(BIN)/qpbench report $$(ls -d $(OUT) 2>/dev/null) $(STUDIES) --out $(REPORT)
+
+# The book's networks and reference solvers on a Maros-Meszaros dense subset (not part of `make
+# run`: minutes to hours): QPBENCH_MM_DIR is a directory of its .mat files, or qpbenchmark's
+# maros_meszaros_dense.py test set. The report's section "Networks on standard problems" shows it.
+mm: $(BIN)/.installed
+	@test -n "$(QPBENCH_MM_DIR)" || { echo "error: set QPBENCH_MM_DIR to a directory of Maros-Meszaros .mat files or a qpbenchmark test set FILE.py"; exit 2; }
+	$(BIN)/qpbench run --suite $(QPBENCH_MM_DIR) $(foreach s,$(MM_SOLVERS),--solver $(s)) --profile low --profile mid --repeats 1 --out $(MM_OUT)
+	$(BIN)/qpbench report $(MM_OUT) --out $(MM_OUT)/report
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -n 2

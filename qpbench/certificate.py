@@ -23,6 +23,11 @@ decide the same way), where ``scale`` is the largest term the residual is made o
 - complementarity: ``max_i |z_i| max(|G_i x|, |h_i|)`` over rows and finite bounds;
 - duality gap: the largest of its terms ``|x^T P x|, |q^T x|, |b^T y|, |h^T z|, ...``.
 
+Each field also carries a bound on its own rounding error (:mod:`qpbench.rounding`): a field
+passes when ``value + bound <= limit``, fails when ``value - bound > limit``, and is otherwise
+*unresolved at this tolerance* (the exact value may lie on either side; :mod:`qpbench.exact`
+decides it), which is not a pass.
+
 ``eps_abs`` and ``eps_rel`` come from the profile (:mod:`qpbench.tolerances`); a profile with
 ``eps_rel = 0`` (``Profile.absolute()``, ``--absolute`` on the command line) is qpbenchmark's
 absolute convention. A certificate of a non-convex QP (``P`` indefinite) never passes: a KKT
@@ -43,6 +48,7 @@ import numpy as np
 from . import kkt
 from .kkt import compute_kkt_terms
 from .qp import QP
+from .rounding import FIELDS, compute_rounding_bounds, rounding_constant
 from .tolerances import Profile
 from .validation import as_vector
 
@@ -65,6 +71,8 @@ class Certificate:
         The largest term of each residual (module docstring), by field.
     primal_scale_blocks :
         The same for each named block's primal residual (reported, not used to decide).
+    bounds :
+        A bound on the rounding error of each checked field (:mod:`qpbench.rounding`), by field.
     convex :
         Whether the QP is convex; if not, the certificate fails (field ``convexity``).
     primal_distance :
@@ -84,23 +92,39 @@ class Certificate:
     complementarity_blocks: dict[str, float] = field(default_factory=dict)
     scales: dict[str, float] = field(default_factory=dict)
     primal_scale_blocks: dict[str, float] = field(default_factory=dict)
+    bounds: dict[str, float] = field(default_factory=dict)
     convex: bool = True
     primal_distance: float | None = None
     objective_gap: float | None = None
 
+    def limit(self, name: str, profile: Profile) -> float:
+        """The limit of field ``name`` at ``profile``: ``eps_abs + eps_rel * scale``."""
+        return profile.limits()[name] + profile.eps_rel * self.scales.get(name, 0.0)
+
     def violations(self, profile: Profile) -> list[tuple[str, float, float]]:
-        """``(field, value, limit)`` of every check that fails at ``profile`` (NaN fails).
+        """``(field, value, limit)`` of every check that fails at ``profile``: ``value - bound >
+        limit``, rounding aside (NaN fails).
 
         The limit is ``eps_abs + eps_rel * scale`` of that field; a non-convex QP gives
         ``("convexity", nan, nan)``.
         """
         found = []
-        for name, eps_abs in profile.limits().items():
-            value, limit = getattr(self, name), eps_abs + profile.eps_rel * self.scales.get(name, 0.0)
-            if not value <= limit:
+        for name in profile.limits():
+            value, limit = getattr(self, name), self.limit(name, profile)
+            if not value - self.bounds.get(name, 0.0) <= limit:
                 found.append((name, value, limit))
         if not self.convex:
             found.append(("convexity", np.nan, np.nan))
+        return found
+
+    def unresolved(self, profile: Profile) -> list[tuple[str, float, float, float]]:
+        """``(field, value, limit, bound)`` of every check that rounding leaves undecided at
+        ``profile``: ``value - bound <= limit < value + bound``."""
+        found = []
+        for name in profile.limits():
+            value, limit, bound = getattr(self, name), self.limit(name, profile), self.bounds.get(name, 0.0)
+            if value - bound <= limit < value + bound:
+                found.append((name, value, limit, bound))
         return found
 
     def failures(self, profile: Profile) -> list[str]:
@@ -108,8 +132,8 @@ class Certificate:
         return [name for name, _, _ in self.violations(profile)]
 
     def passes(self, profile: Profile) -> bool:
-        """Whether every KKT field meets ``profile``'s tolerances and the QP is convex."""
-        return not self.violations(profile)
+        """Whether every KKT field meets ``profile``'s tolerances beyond rounding, and the QP is convex."""
+        return not self.violations(profile) and not self.unresolved(profile)
 
     def as_dict(self) -> dict[str, float]:
         """Flat dictionary, block fields as ``primal_residual.<block>`` / ``complementarity.<block>``."""
@@ -127,6 +151,7 @@ class Certificate:
         d.update({f"complementarity.{k}": v for k, v in self.complementarity_blocks.items()})
         d.update({f"scale.{k}": v for k, v in self.scales.items()})
         d.update({f"scale.primal_residual.{k}": v for k, v in self.primal_scale_blocks.items()})
+        d.update({f"bound.{k}": v for k, v in self.bounds.items()})
         d.update({f"relative.{k}": relative(getattr(self, k), v) for k, v in self.scales.items()})
         return d
 
@@ -165,6 +190,18 @@ def _kkt_terms(
     )  # fmt: skip
 
 
+def _rounding_bounds(
+    qp: QP, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None, z_box: np.ndarray | None, has_duals: bool
+) -> np.ndarray:
+    """:func:`~qpbench.rounding.compute_rounding_bounds` of the candidate (the fields of ``FIELDS``)."""
+    P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
+    return compute_rounding_bounds(
+        P, q, A, b, G, h, lb, ub,
+        _candidate(x), *(_candidate(v) if v is not None and has_duals else _EMPTY for v in (y, z, z_box)),
+        qp.lb is not None, has_duals, rounding_constant(qp.n, qp.n_eq, qp.n_ineq),
+    )  # fmt: skip
+
+
 def compute_certificate(
     qp: QP,
     x: np.ndarray,
@@ -199,6 +236,7 @@ def compute_certificate(
     y, z, z_box = absent_as_empty(qp, y, z, z_box)
     has_duals = y is not None and z is not None and z_box is not None
     eq_res, eq_scale, ineq_res, ineq_scale, ineq_comp, scalars = _kkt_terms(qp, x, y, z, z_box)
+    bounds = _rounding_bounds(qp, x, y, z, z_box, has_duals)
     values = scalars.tolist()
     eq_names, ineq_names = _block_names(qp)
     primal, complementarity = eq_res.tolist() + ineq_res.tolist(), ineq_comp.tolist()
@@ -235,6 +273,7 @@ def compute_certificate(
         complementarity_blocks=dict(zip(ineq_names, complementarity)),
         scales=scales,
         primal_scale_blocks=dict(zip(eq_names + ineq_names, primal_scale)),
+        bounds=dict(zip(FIELDS, bounds.tolist())),
         convex=qp.is_convex,
         primal_distance=primal_distance,
         objective_gap=objective_gap,

@@ -115,7 +115,8 @@ def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]
     """Findings of one profile's rows.
 
     A row fails when the solver claims a solution whose certificate breaks a limit (one finding
-    per field, with the limit ``eps_abs + eps_rel * scale``), when it returns no
+    per field, with the limit ``eps_abs + eps_rel * scale``) or that rounding leaves
+    unresolved at it (the value, its bound and the limit), when it returns no
     solution, or an inaccurate one, on a problem whose reference is certified (a feasible
     problem), or, for a solver in ``against_reference``, when its answer is not the optimum:
     farther than ``profile.distance`` from a unique reference optimum, or, where solver
@@ -140,6 +141,9 @@ def check_rows(rows: pd.DataFrame, profile: Profile, against_reference: set[str]
                 )
             for field, value, limit in violations:
                 findings.append(Finding(solver, problem, field, _number(value), _number(limit)))
+            for field, value, limit, bound in json.loads(row.get("unresolved") or "[]"):  # not a pass either
+                value = f"{_number(value)} +- {bound:.2g} (unresolved at this tolerance)"
+                findings.append(Finding(solver, problem, field, value, _number(limit)))
             if solver in against_reference and row["reference_certified"]:
                 findings += _optimum_findings(row, profile)
         elif row["reference_certified"]:

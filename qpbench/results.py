@@ -36,6 +36,9 @@ NUMBER_FIELDS = (
     "n", "n_eq", "n_ineq", "iterations", "build_time", "solve_time", "wall_time", "wall_time_min",
     "wall_time_max", "reported_wall_time", "repeats",
 )  # fmt: skip
+#: The field of a journal line that stores the answer its certificate judged (``x, y, z, z_box``
+#: as lists, exactly: JSON's numbers round-trip binary64); :meth:`Journal.frame` leaves it out.
+ANSWER = "answer"
 LOCK = ".qpbench.lock"
 PARQUET = "results.parquet"
 ENVIRONMENT = "environment.json"
@@ -176,8 +179,12 @@ class Journal:
         self._keys[self._short_key(clean)] = clean
 
     def frame(self) -> pd.DataFrame:
-        """All recorded results as a DataFrame."""
-        return pd.DataFrame(self.rows)
+        """All recorded results as a DataFrame (the stored answers aside: :meth:`answers`)."""
+        return pd.DataFrame([{k: v for k, v in row.items() if k != ANSWER} for row in self.rows])
+
+    def answers(self, problem: str) -> list[dict]:
+        """The records of ``problem`` that store an answer (field :data:`ANSWER`), in journal order."""
+        return [row for row in self.rows if row.get("problem") == problem and isinstance(row.get(ANSWER), dict)]
 
 
 def _write_synced(path: str, text: str) -> None:

@@ -10,6 +10,8 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .certificate import compute_certificate
 from .defaults import DEFAULT_REPEATS
 from .diagnostics import Diagnostics, compute_diagnostics
@@ -21,7 +23,7 @@ from .progress import progress_bar
 from .qp import QP
 from .reference import Reference, compute_reference
 from .result import SolveResult, SolveStatus
-from .results import Journal, locked
+from .results import ANSWER, Journal, locked
 from .solvers import Solver, get_solver
 from .test_sets import KnownIssues
 from .tolerances import Profile, get_profile
@@ -77,12 +79,14 @@ def result_row(
     diagnostics: Diagnostics,
     name: str | None = None,
     repeats: int | None = None,
+    keep_answer: bool = False,
 ) -> dict:
     """Flat record of one timed result: problem, solver, status, certificate fields, times.
 
     ``name`` is the solver's name as asked for (``module:callable`` for a user's), ``repeats``
     the timed solves asked for; with the problem's content hash and the solver's version they
-    make the resume key (:data:`qpbench.results.KEY_FIELDS`).
+    make the resume key (:data:`qpbench.results.KEY_FIELDS`). ``keep_answer`` stores the
+    certified candidate too (field :data:`~qpbench.results.ANSWER`, for ``qpbench show --exact``).
     """
     qp = result.problem
     meta = qp.metadata
@@ -122,16 +126,23 @@ def result_row(
         "certified": False,
         "duals": "",
         "failed_fields": "",
+        "unresolved_fields": "",
         "violations": "[]",
+        "unresolved": "[]",
     }
     if result.x is not None and result.status in (SolveStatus.SOLVED, SolveStatus.INACCURATE):
         (y, z, z_box), row["duals"] = choose_duals(qp, result.x, result.y, result.z, result.z_box)
         cert = compute_certificate(qp, result.x, y, z, z_box, x_ref=reference.x)
-        violations = cert.violations(profile)
+        violations, unresolved = cert.violations(profile), cert.unresolved(profile)
         row.update(cert.as_dict())
-        row["certified"] = result.found and not violations
+        row["certified"] = result.found and not violations and not unresolved
         row["failed_fields"] = ",".join(cert.failures(profile))
+        row["unresolved_fields"] = ",".join(name for name, *_ in unresolved)
+        if keep_answer:
+            candidate = {"x": result.x, "y": y, "z": z, "z_box": z_box}
+            row[ANSWER] = {key: None if v is None else np.asarray(v, float).tolist() for key, v in candidate.items()}
         row["violations"] = json.dumps([[field, _finite(value), _finite(limit)] for field, value, limit in violations])
+        row["unresolved"] = json.dumps([[field, value, limit, bound] for field, value, limit, bound in unresolved])
     return row
 
 
@@ -149,13 +160,15 @@ def collect(
     in_process: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
+    keep_answers: bool = False,
 ) -> Iterator[dict]:
     """Time and certify each ``(problem, solver name, profile)`` of ``todo``; yield its row.
 
     Solves run in an isolated worker (:class:`~qpbench.execution.IsolatedExecutor`) unless
     ``in_process``, or on a Dask cluster with ``workers`` or ``scheduler``
     (:class:`~qpbench.distributed.DaskExecutor`), one solver's items after another;
-    certificates are computed here, on the problem as stated.
+    certificates are computed here, on the problem as stated (each row with its answer if
+    ``keep_answers``: :func:`result_row`).
     """
     known: dict[str, tuple[Reference, Diagnostics]] = {}
     executor = DaskExecutor(workers, scheduler) if workers or scheduler else make_executor(in_process)
@@ -171,7 +184,10 @@ def collect(
                     bar.update()
                     if result.extras.get(OUTPUT_KEY):
                         log.debug("%s on %s printed:\n%s", name, qp.problem_id, result.extras[OUTPUT_KEY].rstrip())
-                    yield result_row(result, times, profile, *known[qp.problem_id], name=name, repeats=repeats)
+                    yield result_row(
+                        result, times, profile, *known[qp.problem_id], name=name, repeats=repeats,
+                        keep_answer=keep_answers,
+                    )  # fmt: skip
     finally:
         executor.close()
 
@@ -224,6 +240,7 @@ def run(
             in_process=config.in_process,
             workers=config.workers,
             scheduler=config.scheduler,
+            keep_answers=True,
         )
         for row in rows:
             journal.append(row)

@@ -15,16 +15,18 @@ RESIDUALS = ("primal_residual", "dual_residual", "duality_gap")
 
 
 #: What each answer counts as in the summary, by :func:`classify_answers`.
-OUTCOMES = ("correct", "wrong", "no_answer", "unsupported")
+OUTCOMES = ("correct", "wrong", "unresolved", "no_answer", "unsupported")
 
 
 def classify_answers(frame: pd.DataFrame) -> pd.Series:
-    """``correct``, ``wrong``, ``no_answer`` or ``unsupported`` for each row of a run.
+    """``correct``, ``wrong``, ``unresolved``, ``no_answer`` or ``unsupported`` for each row of a run.
 
     - correct: a certified answer, or ``primal_infeasible`` on a problem that qpbench's LP check
       finds infeasible (the right answer there);
     - wrong: ``solved`` with a certificate that fails, ``primal_infeasible`` on a problem the LP
       check finds feasible, ``dual_infeasible`` where the reference certifies an optimum;
+    - unresolved: ``solved``, no field fails, but rounding leaves one undecided at the profile's
+      tolerance (:meth:`~qpbench.certificate.Certificate.unresolved`; ``qpbench show --exact``);
     - unsupported: outside the solver's class (its ``unsupported`` status) or outside convex QP
       (an indefinite ``P``: no answer can be certified);
     - no_answer: the rest (iteration or time limit, errors, inaccurate answers, ...).
@@ -43,6 +45,10 @@ def classify_answers(frame: pd.DataFrame) -> pd.Series:
         | ((status == "dual_infeasible") & reference)
     )
     outcome[wrong] = "wrong"
+    if "unresolved_fields" in frame:  # results written before rounding bounds have none
+        failed = frame["failed_fields"].fillna("").astype(str) != ""
+        undecided = frame["unresolved_fields"].fillna("").astype(str) != ""
+        outcome[(status == "solved") & ~certified & ~failed & undecided] = "unresolved"
     outcome[(status == "unsupported") | ~convex] = "unsupported"
     return outcome
 
@@ -50,7 +56,7 @@ def classify_answers(frame: pd.DataFrame) -> pd.Series:
 def summarize(frame: pd.DataFrame) -> pd.DataFrame:
     """One row per (solver, profile).
 
-    Columns: ``problems``; ``correct``, ``wrong``, ``no_answer``, ``unsupported``
+    Columns: ``problems``; ``correct``, ``wrong``, ``unresolved``, ``no_answer``, ``unsupported``
     (:func:`classify_answers`); ``success_%`` (correct among the problems the solver applies
     to, that is all but the unsupported ones); ``sgm_time`` (shifted geometric mean of wall time
     over the same problems, shift 10 s, the time limit for an answer that is not correct,
@@ -92,7 +98,9 @@ SUMMARY_EXPLAINED = (
     "correct: the answer passes qpbench's certificate at the profile (each residual at most eps_abs + "
     "eps_rel * scale, its largest term; eps_rel = 0 for a profile named *-absolute), or the solver "
     "reports primal infeasibility where qpbench's LP check finds the constraints infeasible. wrong: "
-    "solved but not certified, or infeasibility claimed on a feasible problem. unsupported: outside "
+    "solved but not certified, or infeasibility claimed on a feasible problem. unresolved: no field "
+    "fails, but one is within its rounding-error bound of its limit (`qpbench show --exact` decides "
+    "it). unsupported: outside "
     "the solver's class (quadprog on a PSD P, a chapter's network on another chapter) or a non-convex "
     "QP; no_answer: the rest (limits, errors, inaccurate). success_% = correct over the problems the "
     "solver applies to (all but unsupported). Times: one untimed warm-up solve, then the median of "

@@ -10,6 +10,7 @@ failures, not speed. This module gives the measures that separate the two:
 - :func:`shared_means`: the geometric mean of wall time over the problems that every compared
   solver (one that applies to every problem of the run) answered correctly, relative to the fastest.
 - :func:`incorrect_answers`: every answer that is not correct, with its outcome and reason.
+- :func:`network_standing`: the book's networks on the problems of a test set (no chapter).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from scipy.stats import gmean
 from .summary import classify_answers
 
 #: The outcomes :func:`incorrect_answers` lists.
-INCORRECT = ("wrong", "no_answer")
+INCORRECT = ("wrong", "unresolved", "no_answer")
 
 
 def _ratios(frame: pd.DataFrame, metric: str = "wall_time") -> pd.DataFrame:
@@ -93,13 +94,15 @@ def shared_means(frame: pd.DataFrame) -> pd.DataFrame:
 
 def incorrect_answers(frame: pd.DataFrame) -> pd.DataFrame:
     """Every answer that is neither correct nor outside the solver's class: problem, chapter, solver,
-    profile, outcome (``wrong`` or ``no_answer``), the solver's status, and why (the failed
-    certificate fields, or the solver's reason)."""
+    profile, outcome (:data:`INCORRECT`), the solver's status, and why (the failed certificate
+    fields, the fields rounding leaves undecided with their values and bounds, or the solver's
+    reason)."""
     rows = frame.assign(outcome=classify_answers(frame))
     rows = rows[rows["outcome"].isin(INCORRECT)]
     fields = rows["failed_fields"].fillna("").astype(str) if "failed_fields" in rows else ""
     reasons = rows["reason"].fillna("").astype(str)
-    why = np.where(fields != "", "certificate fails: " + fields, reasons)
+    why = np.where(rows["outcome"] == "unresolved", [_undecided(row) for row in rows.to_dict("records")], reasons)
+    why = np.where(fields != "", "certificate fails: " + fields, why)
     why = np.where(
         (rows["status"] == "primal_infeasible") & rows["primal_feasible"].eq(True),
         "claims infeasible; qpbench's LP check finds it feasible",
@@ -107,6 +110,13 @@ def incorrect_answers(frame: pd.DataFrame) -> pd.DataFrame:
     )
     table = rows.assign(why=why)[["problem", "chapter", "solver", "profile", "outcome", "status", "why"]]
     return table.sort_values(["problem", "solver", "profile"]).reset_index(drop=True)
+
+
+def _undecided(row: dict) -> str:
+    """Why a row is ``unresolved``: each undecided field's value and rounding bound."""
+    names = [name for name in str(row.get("unresolved_fields") or "").split(",") if name]
+    parts = [f"{name} = {row.get(name, np.nan):.3g} +- {row.get(f'bound.{name}', np.nan):.2g}" for name in names]
+    return "unresolved at this tolerance: " + ", ".join(parts) + " (qpbench show --exact)"
 
 
 def compare_runs(before: pd.DataFrame, after: pd.DataFrame) -> pd.DataFrame:
@@ -170,3 +180,42 @@ def size_exponents(frame: pd.DataFrame, profile: str) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(table, columns=["solver", "exponent", "smallest", "largest", "answers"])
+
+
+#: Solvers whose names begin so are the book's networks (:mod:`qpbench.rnn`).
+NETWORK_PREFIX = "rnn-"
+
+
+def outside_the_book(frame: pd.DataFrame) -> pd.DataFrame:
+    """The rows of problems that belong to no chapter of the book (a test set's: Maros-Meszaros, ...)."""
+    chapter = frame["chapter"] if "chapter" in frame else pd.Series(None, index=frame.index)
+    return frame[chapter.isna()]
+
+
+def network_standing(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per network (solver named ``rnn-*``) and profile, on the problems outside the book
+    (:func:`outside_the_book`): the problems it applies to, how many it answered correctly, wrong,
+    unresolved or not at all, the largest size (variables + rows) it answered correctly, the
+    exponent of its time against size (:func:`size_exponents`), and the problems it answered
+    correctly, by size."""
+    rows = outside_the_book(frame)
+    rows = rows[rows["solver"].astype(str).str.startswith(NETWORK_PREFIX)].assign(outcome=classify_answers(rows))
+    rows = rows.assign(size=rows["n"] + rows["n_eq"] + rows["n_ineq"])
+    table = []
+    for (solver, profile), group in rows.groupby(["solver", "profile"], sort=True):
+        applies = group[group["outcome"] != "unsupported"]
+        correct = applies[applies["outcome"] == "correct"].sort_values(["size", "problem"])
+        exponent = size_exponents(group, str(profile))["exponent"]
+        table.append(
+            {
+                "solver": solver,
+                "profile": profile,
+                "problems": len(applies),
+                **{outcome: int((applies["outcome"] == outcome).sum()) for outcome in ("correct", *INCORRECT)},
+                "largest_correct": int(correct["size"].max()) if len(correct) else np.nan,
+                "exponent": float(exponent.iloc[0]) if len(exponent) else np.nan,
+                "correct_problems": ", ".join(correct["problem"]),
+            }
+        )
+    columns = ["solver", "profile", "problems", "correct", *INCORRECT, "largest_correct", "exponent"]
+    return pd.DataFrame(table, columns=[*columns, "correct_problems"])

@@ -95,3 +95,26 @@ def test_the_run_certifies_answers_on_a_maros_meszaros_directory(tmp_path, capsy
     summary = (out / "summary.md").read_text()
     assert "daqp" in summary and "osqp" in summary
     assert isinstance(load_suite(str(directory))[0], QP)
+
+
+def test_the_report_shows_the_networks_on_a_test_set_and_leaves_it_out_of_the_book(tmp_path):
+    directory = tmp_path / "mm"
+    directory.mkdir()
+    for k, scale in enumerate((1.0, 10.0, 100.0)):  # three sizes of one family: an exponent to fit
+        n = 3 * (k + 1)
+        C_k = np.kron(np.eye(k + 1), C)
+        write_mm(directory / f"TOY{n}.mat", C_k, -np.ones(n), np.ones(n), -np.ones(n), np.ones(n),
+                 q=scale * np.linspace(1.0, 3.0, n))  # fmt: skip
+    out = tmp_path / "run"
+    args = ["--solver", "daqp", "--solver", "rnn-generic", "--profile", "low", "--repeats", "1", "--in-process", "-q"]
+    assert main(["run", "--suite", str(directory), *args, "--out", str(out)]) == 0
+    assert main(["report", str(out), "--out", str(tmp_path / "report")]) == 0
+    page = (tmp_path / "report" / "report.md").read_text()
+    section = page.split("## Networks on standard problems")[1].split("\n## ")[0]
+    assert "Of 3 problems," in section and "| rnn-generic" in section and "standard-time-size-low.png" in section
+    assert "| daqp" not in section.split("standard-time-size")[0]  # the table holds the networks only
+    assert (tmp_path / "report" / "figures" / "standard-time-size-low.png").is_file()
+    book = tmp_path / "book"
+    assert main(["run", "--problem", "ch1-random-00", *args, "--out", str(book)]) == 0
+    assert main(["report", str(book), "--out", str(tmp_path / "book-report")]) == 0
+    assert "Networks on standard problems" not in (tmp_path / "book-report" / "report.md").read_text()

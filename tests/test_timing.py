@@ -10,6 +10,7 @@ from qpbench.timing import (
     compare_runs,
     environment_differences,
     incorrect_answers,
+    network_standing,
     performance_profiles,
     shared_means,
     size_exponents,
@@ -126,3 +127,24 @@ def test_the_size_exponent_is_the_slope_of_time_against_size_in_logs():
 def test_an_iterations_profile_holds_only_the_solvers_that_count_them():
     frame = RUN.assign(iterations=np.where(RUN["solver"] == "slow", np.nan, 5.0))
     assert set(performance_profiles(frame, "mid", "iterations")) == {"fast", "own"}
+
+
+def test_the_networks_standing_counts_their_answers_outside_the_book_only():
+    sizes = {"p1": 10, "p2": 100, "p3": 1000}
+    frame = rows(
+        ("p1", "rnn-a", 1e-5, "correct"),
+        ("p2", "rnn-a", 1e-3, "correct"),
+        ("p3", "rnn-a", 1.0, "none"),
+        ("p1", "daqp", 1e-5, "correct"),
+        ("p2", "daqp", 1e-4, "correct"),
+        ("p3", "daqp", 1e-3, "correct"),
+        ("b1", "rnn-a", 1e-5, "wrong"),  # a problem of the book: not counted
+    )
+    frame["chapter"] = [None] * 6 + [4]
+    frame["n"], frame["n_eq"], frame["n_ineq"] = [sizes.get(p, 5) for p in frame["problem"]], 0, 0
+    table = network_standing(frame)
+    assert list(table["solver"]) == ["rnn-a"]
+    row = table.iloc[0]
+    assert (row["problems"], row["correct"], row["wrong"], row["no_answer"]) == (3, 2, 0, 1)
+    assert row["largest_correct"] == 100 and row["correct_problems"] == "p1, p2"
+    assert row["exponent"] == pytest.approx(2.0)

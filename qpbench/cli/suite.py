@@ -84,6 +84,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     from .common import say
 
     qp = find_problem(args.problem, args.suite)
+    exact = _exact_table(qp, args.exact) if args.exact else None  # bad input: one line, before the rest
     meta = qp.metadata
     theta = "-" if meta.theta is None else np.array2string(np.array(meta.theta), precision=4)
     say(f"{qp.problem_id}: {meta.description}")
@@ -114,6 +115,8 @@ def cmd_show(args: argparse.Namespace) -> int:
             f"unique: {reference.unique}",
             indent=4,
         )
+    if exact is not None:
+        _print_exact(exact, args.exact)
     if args.save:
         try:
             saved = save_qp(qp, args.save)
@@ -123,11 +126,61 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _exact_table(qp, run_dir: str):
+    """The binary64 and exact fields of every answer to ``qp`` stored in ``run_dir``'s journal.
+
+    Raises
+    ------
+    ResultsError
+        If ``run_dir`` holds no journal, no answer to ``qp``, or answers to another problem of that id.
+    """
+    from pathlib import Path
+
+    from ..exact import exact_verdicts
+    from ..exceptions import ResultsError
+    from ..results import JOURNAL, Journal
+
+    if not (Path(run_dir) / JOURNAL).is_file():
+        raise ResultsError(f"--exact {run_dir}: no {JOURNAL} there (the directory of a `qpbench run --out`)")
+    records = Journal(run_dir, read_only=True).answers(qp.problem_id)
+    if not records:
+        raise ResultsError(
+            f"--exact {run_dir}: no stored answer to {qp.problem_id} "
+            "(a run stores the answers it certifies; older runs did not)"
+        )
+    other = sorted({r["solver"] for r in records if r.get("problem_hash") != qp.content_hash})
+    if other:
+        raise ResultsError(
+            f"--exact {run_dir}: the run solved another {qp.problem_id} (content hash differs, "
+            f"answers of {', '.join(other)}); show it from the suite the run used (--suite)"
+        )
+    return exact_verdicts(qp, records)
+
+
+def _print_exact(table, run_dir: str) -> None:
+    """Print :func:`_exact_table` answer by answer, and what exact arithmetic decided."""
+    from ..summary import terminal_table
+
+    print(f"\nCertificate of each answer stored in {run_dir}: binary64 value +- rounding bound, and exact")
+    for (solver, profile), fields in table.groupby(["solver", "profile"], sort=False):
+        print(f"\n{solver} at {profile}:\n")
+        print(terminal_table(fields.drop(columns=["solver", "profile"])))
+    undecided = table[table["binary64"] == "unresolved"]
+    if len(undecided):
+        passed = int((undecided["verdict"] == "pass").sum())
+        print(
+            f"\n{len(undecided)} fields left unresolved by rounding, decided exactly: "
+            f"{passed} pass, {len(undecided) - passed} fail"
+        )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the suite with the solvers and profiles asked for; write results and a summary."""
     import json
     import time
     from pathlib import Path
+
+    import pandas as pd
 
     from ..cache import write_atomically
     from ..export import RESULTS_CSV, qpbenchmark_results
@@ -177,10 +230,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         "success_%": "success %",
         "correct": "correct",
         "wrong": "wrong",
+        "unresolved": "unresolved",
         "no_answer": "no answer",
         "unsupported": "unsupp.",
         "median_time_us": "median us",
     }
+    if not summary.get("unresolved", pd.Series(dtype=int)).any():
+        del shown["unresolved"]  # a column of zeros: rounding decided every verdict
     table = summary[[c for c in shown if c in summary]].rename(columns=shown)
     print(terminal_table(table, full=str(path.parent / "summary.md")))
     print(
@@ -237,6 +293,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help=SUITE_HELP,
     )
     p.add_argument("--save", metavar="FILE", help="also save the problem as .npz (qpsolvers layout)")
+    p.add_argument(
+        "--exact",
+        metavar="RUN",
+        help="recompute the certificate of each answer stored in RUN (a `qpbench run --out` directory) for "
+        "this problem in exact rational arithmetic, beside the binary64 values and their rounding bounds",
+    )
 
     p = add_command(
         sub,

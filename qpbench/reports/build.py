@@ -58,6 +58,7 @@ from .figures import (
 )
 from .scaling_figures import kkt_rate, plot_scaling
 from .schemas import check_frame
+from .standard_problems import standard_problems_section
 from .sweep_figures import plot_sweep
 
 #: Profile of the summary and of the time distributions.
@@ -176,6 +177,7 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         (success_section, found.results),
         (timing_section, found.results),
         (incorrect_section, found.results),
+        (standard_problems_section, found.results),
         (sgm_section, found.results),
         (times_section, found.results),
         (rnn_convergence_section, found.curves),
@@ -516,7 +518,7 @@ def timing_section(frame: pd.DataFrame | None) -> Section:
 
 
 def incorrect_section(frame: pd.DataFrame | None) -> Section:
-    """Every answer that is not correct (wrong or no answer), with why; one anchor per problem."""
+    """Every answer that is not correct (wrong, unresolved or no answer), with why; one anchor per problem."""
     title = "Answers not correct"
     if frame is None:
         return Section(title, [_missing("qpbench run --out DIR")])
@@ -528,13 +530,20 @@ def incorrect_section(frame: pd.DataFrame | None) -> Section:
         title,
         [
             Text(
-                f"{counts.get('wrong', 0)} wrong answers and {counts.get('no_answer', 0)} without an answer, "
-                "each with its reason (the failed certificate fields, or the solver's). The first row of each "
+                f"{counts.get('wrong', 0)} wrong answers, {_unresolved(counts)}{counts.get('no_answer', 0)} without "
+                "an answer, each with its reason (the failed certificate fields, those rounding leaves undecided, "
+                "or the solver's). The first row of each "
                 "problem is its anchor (`#problem-ID`); sort by a column's head."
             ),
             Table(table, "answers that are not correct", sortable=True, anchors="problem"),
         ],
     )
+
+
+def _unresolved(counts: pd.Series) -> str:
+    """``"N unresolved at this tolerance, "`` where there are any."""
+    n = int(counts.get("unresolved", 0))
+    return f"{n} unresolved at this tolerance (rounding decides them), " if n else ""
 
 
 def sgm_section(frame: pd.DataFrame | None) -> Section:
