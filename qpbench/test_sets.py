@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,8 +66,9 @@ def is_test_set(name: str) -> bool:
 def _instance(path: str):
     """The test set of ``path``: the class qpbenchmark would load (named after the file), from the
     file itself. Unlike :func:`qpbenchmark.benchmark.load_test_set`, the module is imported under a
-    name of its own path, so two files of one name in one process are two test sets, and
-    ``sys.path`` is left as it was.
+    name of its own path, so two files of one name in one process are two test sets; the file's
+    directory is on ``sys.path`` while it is imported only (qpbenchmark's own test sets import their
+    siblings: ``maros_meszaros_dense.py`` imports ``maros_meszaros``).
 
     Raises
     ------
@@ -80,7 +82,11 @@ def _instance(path: str):
         spec = importlib.util.spec_from_file_location(name, resolved)
         assert spec is not None and spec.loader is not None  # a .py file always has both
         module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        sys.path.insert(0, str(resolved.parent))
+        try:
+            spec.loader.exec_module(module)
+        finally:
+            sys.path.remove(str(resolved.parent))
     except Exception as error:  # noqa: BLE001 - a user's file: whatever it raises is its fault
         raise SuiteError(f"{path}: cannot load the test set ({type(error).__name__}: {error})") from None
     if not hasattr(module, class_name):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import textwrap
 
 import pandas as pd
@@ -113,3 +114,25 @@ def test_a_test_set_without_valid_problems_is_one_error_line(tmp_path, capsys, b
         load_suite(str(path))
     assert main(["list", "problems", "--suite", str(path)]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_test_set_that_subclasses_its_sibling_loads_as_qpbenchmark_loads_it(toy_set):
+    """qpbenchmark's ``maros_meszaros_dense.py`` imports ``maros_meszaros`` from its own folder."""
+    subset = toy_set.parent / "toy_subset.py"
+    subset.write_text(
+        textwrap.dedent(
+            """
+            from toy_set import ToySet
+
+
+            class ToySubset(ToySet):
+                def __iter__(self):
+                    for problem in super().__iter__():
+                        if problem.name == "TOY2":
+                            yield problem
+            """
+        )
+    )
+    before = list(sys.path)
+    assert [qp.problem_id for qp in load_suite(str(subset))] == ["TOY2"]
+    assert sys.path == before  # the folder was on it for the import only
