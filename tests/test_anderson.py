@@ -41,3 +41,23 @@ def test_a_network_with_a_nonlinear_term_is_unsupported_by_anderson(default_suit
     qp = next(qp for qp in default_suite if qp.metadata.chapter == 5)
     result = RNNSolver("rnn-ch5-printed", method="anderson").solve(qp, PROFILES["mid"])
     assert result.status.value == "unsupported" and "nonlinear term" in result.reason
+
+
+@pytest.fixture(scope="module")
+def hard(default_suite):
+    """Where the unguarded Anderson iteration diverged: the infeasible problems and chapter 6."""
+    return [qp for qp in default_suite if qp.metadata.chapter == 6 or not compute_reference(qp).certified]
+
+
+@pytest.mark.parametrize("network", ["rnn-generic", "rnn-lvi"])
+def test_the_safeguard_keeps_anderson_from_diverging_where_the_plain_network_does_not(hard, network):
+    plain, accelerated = get_solver(network), get_solver(f"{network}-anderson")
+    assert len(hard) >= 20
+    rejected = []
+    for qp in hard:
+        b = accelerated.solve(qp, PROFILES["mid"])
+        if b.status.value == "diverged":
+            assert plain.solve(qp, PROFILES["mid"]).status.value == "diverged", (qp.problem_id, b.reason)
+        assert b.status.value != "inaccurate", (qp.problem_id, b.reason)
+        rejected.append(b.extras["anderson_rejected"])
+    assert max(rejected) > 0  # the safeguard did undo mixed steps there

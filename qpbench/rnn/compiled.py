@@ -121,11 +121,13 @@ def advance(
 ):  # fmt: skip  # pragma: no cover - compiled
     """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does, on the network
     ``form`` built anew (a microsecond: no array crosses into Python); where it converges,
-    :func:`certify` the state. Returns ``(outcome, steps, residual, passed, x, y, z, z_box)``."""
+    :func:`certify` the state. Returns ``(outcome, steps, residual, rejected, passed, x, y, z, z_box)``
+    (``rejected``: the mixed steps the Anderson safeguard undid)."""
     _, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
     (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
+    rejected = 0
     if method == ANDERSON:
-        outcome, steps, residual = kernels.run_anderson(
+        outcome, steps, residual, rejected = kernels.run_anderson(
             Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
         )
     else:
@@ -133,11 +135,11 @@ def advance(
             Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == RK4
         )
     if outcome != kernels.CONVERGED:
-        return outcome, steps, residual, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
+        return outcome, steps, residual, rejected, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
     passed, x, y, z, z_box = certify(
         xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
     )
-    return outcome, steps, residual, passed, x, y, z, z_box
+    return outcome, steps, residual, rejected, passed, x, y, z, z_box
 
 
 #: What :func:`tracking_tick` returns where it does not run the tick (its other codes are the kernels').
@@ -236,11 +238,11 @@ class CompiledNetwork:
     def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
         """:func:`~qpbench.rnn.integrators.integrate` of this network, in place."""
         problem, (limits, eps_rel) = self._problem, self._judge
-        outcome, steps, residual, passed, *answer = advance(
+        outcome, steps, residual, rejected, passed, *answer = advance(
             *problem, limits, eps_rel, xi, tau, max_steps, tol, self._method
         )
         self._verdict = (self._answer(answer), passed) if outcome == kernels.CONVERGED else None
-        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual))
+        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual), int(rejected))
 
     def certify(self, xi: np.ndarray) -> tuple[Answer, list[tuple[str, float, float]]]:
         """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""

@@ -25,12 +25,14 @@ BACKENDS = ("numba", "python")
 
 @dataclass(frozen=True)
 class Integration:
-    """End of an integration: outcome (``converged``, ``budget``, ``diverged``), steps, RNN time (eps)."""
+    """End of an integration: outcome (``converged``, ``budget``, ``diverged``), steps (evaluations of
+    the map), RNN time (eps), natural residual, and the mixed steps the Anderson safeguard undid."""
 
     outcome: str
     steps: int
     time_eps: float
     residual: float
+    rejected: int = 0
 
 
 OUTCOMES = {kernels.CONVERGED: "converged", kernels.BUDGET: "budget", kernels.DIVERGED: "diverged"}
@@ -59,9 +61,10 @@ def integrate(
         (Kp, Ki, Kx), (Wp, Wi, Wx) = network.sparse
         c, lower, upper, has_W = network.c, network.lower, network.upper, network.W is not None
         if method == "anderson":
-            outcome, steps, residual = kernels.run_anderson(
+            outcome, steps, residual, rejected = kernels.run_anderson(
                 Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
             )
+            return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual), int(rejected))
         else:
             outcome, steps, residual = kernels.run_loop(
                 Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == "rk4"

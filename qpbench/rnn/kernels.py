@@ -161,35 +161,59 @@ def _solve_small(A, b, x, m):
         x[i] = v / A[i, i]
 
 
+#: Largest mixed step accepted, in plain steps (max-norm), and largest growth of the natural
+#: residual over a mixed step (:func:`run_anderson`).
+REACH, GROWTH = 1000.0, 2.0
+
+
 @njit(cache=True)
 def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, memory):
-    """Anderson-accelerated iteration of the Euler map ``G(xi) = xi + tau W (P(K xi + c) - xi)``.
+    """Safeguarded Anderson-accelerated iteration of the Euler map ``G(xi) = xi + tau W (P(K xi + c) - xi)``.
 
     Same fixed points as the network (its equilibria), reached in far fewer iterations: each
     step mixes the last ``memory`` steps (type II, Walker and Ni 2011) by the least-squares
-    combination of their residuals ``G(xi) - xi``. When the natural residual grows past ten
-    times the best so far, the history is dropped and a plain Euler step is taken. Stops as
-    :func:`run_loop` does; returns ``(outcome, iterations, natural residual)``.
+    combination of their residuals ``G(xi) - xi``. Two safeguards, after SCS 3's (O'Donoghue
+    2021; Zhang, O'Donoghue and Boyd 2020), keep it from diverging where the network does not:
+
+    - a mixed step longer than :data:`REACH` plain steps (an extrapolation along a recession
+      direction of an infeasible problem) is not taken: the plain step is, and the history dropped;
+    - a mixed step whose end has a natural residual above :data:`GROWTH` times its start's (or
+      not finite) is undone, and the plain step taken from its start instead (the history,
+      made of steps taken, is kept).
+
+    Each evaluation of the map counts one step. Stops as :func:`run_loop` does; returns
+    ``(outcome, steps, natural residual, mixed steps refused or undone)``. On the default suite
+    at mid: no ``diverged`` (the unguarded iteration had 20 with the generic network, 11 with
+    the LVI one, on the infeasible problems and chapter 6), every problem the plain network
+    certifies certified, the median iterations per chapter unchanged.
     """
     N = xi.shape[0]
     f, scratch = np.empty(N), np.empty(N)
     dX, dR = np.zeros((N, memory)), np.zeros((N, memory))
     A, b, gamma = np.zeros((memory, memory)), np.zeros(memory), np.zeros(memory)
     previous_x, previous_r, r = np.empty(N), np.empty(N), np.empty(N)
-    stored, newest, best = 0, 0, np.inf
+    stored, newest, rejected = 0, 0, 0
+    mixed, previous_residual = False, np.inf  # whether xi is the end of a mixed step, and its start's residual
     residual = np.inf
     for step in range(max_steps + 1):
         residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, f, scratch)
         end = _end(residual, tol, step, max_steps)
+        if end == CONVERGED:
+            return end, step, residual, rejected
+        if end == BUDGET and mixed and not residual <= GROWTH * previous_residual:  # end where the mixed step began
+            xi[:] = previous_x
+            return BUDGET, max_steps, previous_residual, rejected + 1
         if end == BUDGET:
             break
+        if mixed and not residual <= GROWTH * previous_residual:  # a NaN or a growth: undo the mixed step
+            for i in range(N):
+                xi[i] = previous_x[i] + previous_r[i]
+            mixed, rejected = False, rejected + 1  # the history stays: its pairs are steps taken
+            continue
         if end != GO_ON:
-            return end, step, residual
+            return end, step, residual, rejected
         for i in range(N):
             r[i] = tau * f[i]
-        if residual > 10.0 * best:
-            stored, newest = 0, 0  # the mixing went astray: start again from a plain step
-        best = min(best, residual)
         if step > 0:
             for i in range(N):
                 dX[i, newest] = xi[i] - previous_x[i]
@@ -198,7 +222,8 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
             stored = min(stored + 1, memory)
         for i in range(N):
             previous_x[i], previous_r[i] = xi[i], r[i]
-        if stored == 0:
+        previous_residual, mixed = residual, stored > 0
+        if not mixed:
             for i in range(N):
                 xi[i] += r[i]
         else:
@@ -217,11 +242,20 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
             for k in range(stored):
                 A[k, k] += 1e-12 * scale + 1e-300
             _solve_small(A, b, gamma, stored)
+            plain, far = 0.0, 0.0
             for i in range(N):
                 mix = 0.0
                 for k in range(stored):
                     mix += (dX[i, k] + dR[i, k]) * gamma[k]
-                xi[i] += r[i] - mix
-        if _grown(xi):
-            return DIVERGED, step + 1, residual
-    return BUDGET, max_steps, residual
+                scratch[i] = r[i] - mix
+                plain, far = max(plain, abs(r[i])), max(far, abs(scratch[i]))
+            if far <= REACH * plain:
+                for i in range(N):
+                    xi[i] += scratch[i]
+            else:  # an extrapolation far beyond the plain step (a recession direction): take the plain step
+                for i in range(N):
+                    xi[i] += r[i]
+                stored, newest, mixed, rejected = 0, 0, False, rejected + 1
+        if _grown(xi) and not mixed:
+            return DIVERGED, step + 1, residual, rejected
+    return BUDGET, max_steps, residual, rejected

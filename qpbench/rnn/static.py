@@ -147,7 +147,7 @@ class RNNSolver(Solver):
                 tau = network.norm_step() if self.method == "anderson" else network.stable_step()
             max_steps = int(min(self.budget.max_steps, self.budget.max_time_eps / tau))
         xi = network.initial_state()
-        steps, time_eps = 0, 0.0
+        steps, time_eps, rejected = 0, 0.0, 0
         integration: Integration | None = None
         history: list[tuple[float, float, float]] = []
         states: list[np.ndarray] = []
@@ -164,6 +164,7 @@ class RNNSolver(Solver):
                 integration = network.advance(xi, tau, chunk, fraction * profile.primal)
                 answer = None  # the state moved on
                 steps, time_eps = steps + integration.steps, time_eps + integration.time_eps
+                rejected += integration.rejected
                 if self.history_every is not None:
                     x = xi[: qp.n]  # the answer's x (the state's first block)
                     history.append((time_eps, integration.residual, compute_certificate(qp, x).primal_residual))
@@ -180,6 +181,8 @@ class RNNSolver(Solver):
         result.wall_time = time.perf_counter() - start
         result.iterations = steps
         result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
+        if self.method == "anderson":
+            result.extras["anderson_rejected"] = rejected  # mixed steps the safeguard undid
         if self.history_every is not None:
             result.extras["history"] = np.array(history)
             result.extras["history_x"] = np.array(states)
