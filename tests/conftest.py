@@ -37,17 +37,26 @@ def pytest_unconfigure(config):
         shutil.rmtree(_OWN_CACHE, ignore_errors=True)
 
 
+#: The ``qpbench`` logger as the process starts: level, propagation, handlers.
+_LOGGER = logging.getLogger("qpbench")
+_PRISTINE = _LOGGER.level, _LOGGER.propagate, list(_LOGGER.handlers)
+
+
 @pytest.fixture(autouse=True)
 def qpbench_logger():
-    """The ``qpbench`` logger's level, propagation and handlers restored after each test: a command
-    run by ``main()`` sets them for its process (``-q``: errors only, not propagated), which would
-    hide later tests' records from ``caplog``."""
-    logger = logging.getLogger("qpbench")
-    saved = logger.level, logger.propagate, list(logger.handlers)
+    """The ``qpbench`` logger's level, propagation and handlers as the process started, before and
+    after each test: a command run by ``main()`` sets them for its process (``-q``: errors only,
+    not propagated), which would hide later tests' records from ``caplog`` (a module fixture that
+    runs a command sets them before any test's own fixtures)."""
+    _restore_logger()
     yield
-    logger.setLevel(saved[0])
-    logger.propagate = saved[1]
-    logger.handlers[:] = saved[2]
+    _restore_logger()
+
+
+def _restore_logger() -> None:
+    _LOGGER.setLevel(_PRISTINE[0])
+    _LOGGER.propagate = _PRISTINE[1]
+    _LOGGER.handlers[:] = _PRISTINE[2]
 
 
 @pytest.fixture
