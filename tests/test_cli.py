@@ -161,3 +161,7 @@ def test_a_speed_goal_is_met_not_met_or_not_measured():
     assert goals["real-time factor with DAQP in the loop (x)"] == "not met"
     assert goals["real-time factor with the network in the loop (x)"] == "met"
     assert goals["tick outside the solver with DAQP (us)"] == "not met"
+    batch = pd.DataFrame({"network": ["rnn-generic-anderson", "rnn-lvi-anderson"], "ratio": [0.7, 0.45]})
+    judged = judge_goals({"batch": batch}).set_index("goal")
+    assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "verdict"] == "met"  # the best: 0.45
+    assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "of"] == "rnn-lvi-anderson"

@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from qpbench.exceptions import ProblemError
 from qpbench.problems.book import Ch4SingleObstacle
 from qpbench.problems.loop.simulation import simulate
 from qpbench.qp import QP, Constraint
 from qpbench.reference import compute_reference
 from qpbench.result import SolveStatus
 from qpbench.rnn import RNNSolver, TrackingRNN
-from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.batch import solve_batch, solve_batch_anderson
 from qpbench.rnn.integrators import integrate
 from qpbench.rnn.network import spectral_norm, stable_step, stable_step_of_rate
 from qpbench.rnn.saddle import saddle_squares
@@ -300,3 +301,23 @@ def test_tracking_network_runs_alongside_the_adaptation_laws(scenario_name, vari
         K_p_hat = trajectory.measures["K_p_hat"]
         assert K_p_hat[-1] != K_p_hat[0] and abs(K_p_hat[-1] - scenario.K_p) < abs(K_p_hat[0] - scenario.K_p)
     assert np.isfinite(trajectory.measures["gap"]).any()  # the per-tick gap to the exact optimum is logged
+
+
+@pytest.mark.parametrize("variant", ["rnn-generic", "rnn-lvi"])
+def test_the_anderson_batch_certifies_what_the_single_solves_certify(feasible, variant):
+    pairs = [(qp, x_ref) for qp, x_ref in feasible[4] if (qp.n, qp.n_eq, qp.n_ineq) == (4, 2, 7)][:8]
+    problems = [qp for qp, _ in pairs]
+    solved = solve_batch_anderson(problems, variant, PROFILES["mid"])
+    single = get_solver(f"{variant}-anderson")
+    for k, (qp, x_ref) in enumerate(pairs):
+        assert solved.certified[k] == (single.solve(qp, PROFILES["mid"]).status is SolveStatus.SOLVED), qp.problem_id
+        assert solved.outcomes[k] == "converged" and solved.rejected[k] >= 0
+        assert np.max(np.abs(solved.states[k, : qp.n] - x_ref)) < 1e3 * PROFILES["mid"].primal, qp.problem_id
+
+
+def test_an_anderson_batch_of_mixed_shapes_or_of_a_network_without_array_form_is_refused(feasible):
+    shapes = {(qp.n, qp.n_eq, qp.n_ineq): qp for qp, _ in feasible[4]}
+    with pytest.raises(ProblemError, match="problems: a batch needs one size and block layout, got 2"):
+        solve_batch_anderson(list(shapes.values())[:2], "rnn-generic", PROFILES["mid"])
+    with pytest.raises(ProblemError, match="variant: rnn-ch3-printed has no array form"):
+        solve_batch_anderson([feasible[4][0][0]], "rnn-ch3-printed", PROFILES["mid"])

@@ -66,6 +66,13 @@ def _step_exponent(steps: pd.DataFrame) -> tuple[float, str]:
     return float(exponents.max()), str(exponents.idxmax())
 
 
+def _batch(table: pd.DataFrame) -> tuple[float, str]:
+    if table.empty:
+        return np.nan, ""
+    best = table.loc[table["ratio"].idxmin()]
+    return float(best["ratio"]), str(best["network"])
+
+
 def _loop(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:
     def measure(loops: pd.DataFrame) -> tuple[float, str]:
         rows = loops[loops["scenario"] == LOOP_SCENARIO]
@@ -80,6 +87,7 @@ GOALS = (
     Goal("book network as printed / DAQP, ch. 2 (x)", "cold", _printed_network(2), 5.0),
     Goal("book network as printed / DAQP, ch. 4 (x)", "cold", _printed_network(4), 5.0),
     Goal("exponent of step time in nonzeros", "steps", _step_exponent, 1.1),
+    Goal("batch / the same solves one by one, ch. 4 (x)", "batch", _batch, 0.5),
     Goal("real-time factor with DAQP in the loop (x)", "loops", _loop("rtf_daqp"), 20.0, at_most=False),
     Goal("real-time factor with the network in the loop (x)", "loops", _loop("rtf_net"), 10.0, at_most=False),
     Goal("tick outside the solver with DAQP (us)", "loops", _loop("outside_us_daqp"), 30.0),

@@ -17,7 +17,7 @@ from qpbench.problems.loop.simulation import simulate
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.rnn import ACCELERATED
-from qpbench.rnn.batch import solve_batch
+from qpbench.rnn.batch import solve_batch_anderson
 from qpbench.rnn.integrators import integrate
 from qpbench.rnn.network import norm_step
 from qpbench.rnn.tracking import TrackingRNN
@@ -40,8 +40,9 @@ BENCH_FILES = {
         "bench-cold.csv",
     ),
     "batch": (
-        "Batch mode on chapter 4 (one compiled call for the largest same-shape group; per problem: the "
-        "call's time over the group, a mean, where the cold table gives medians)",
+        "Batch mode on chapter 4: the largest same-shape group cold-solved by the Anderson networks in one "
+        "parallel compiled call against the same solves one by one, in the same run (per problem: the group's "
+        "time over its size, median of 5 rounds; slowest_share: the steps of the batch's slowest problem)",
         "bench-batch.csv",
     ),
     "loops": (
@@ -113,23 +114,50 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     return frame
 
 
-def bench_batch(problems: list[QP], variant: str = "rnn-generic") -> dict[str, float | int | str]:
-    """Per-problem time of the batch mode on the largest same-shape group of a suite."""
+#: Networks whose batch mode ``bench_batch`` times, and the rounds of each timing (their median is kept).
+BATCH_NETWORKS, BATCH_ROUNDS = ("rnn-generic", "rnn-lvi"), 5
+
+
+def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
+    """The Anderson batch mode (:func:`~qpbench.rnn.batch.solve_batch_anderson`) against the same
+    solves one by one, on the largest same-shape group of the feasible problems, in one run.
+
+    Per network: the group's size, the problems the batch certifies, and per problem the batch's
+    time and the single cold solves' (each the median of ``rounds`` timings of the whole group),
+    their ratio, and the share of the batch's work that its slowest problem holds (a batch ends
+    with its slowest problem, so that share bounds what the cores can gain).
+    """
     groups: dict[tuple, list[QP]] = {}
     for qp in problems:
         if compute_reference(qp).certified:
-            groups.setdefault((qp.n, qp.n_eq, qp.n_ineq), []).append(qp)
+            layout = (qp.n, qp.n_eq, qp.n_ineq, qp.lb is not None, *((b.name, b.stop) for b in qp.blocks))
+            groups.setdefault(layout, []).append(qp)
     group = max(groups.values(), key=len)
-    solve_batch(group[:1], variant)  # compile
-    start = time.perf_counter()
-    _, _, outcomes, _ = solve_batch(group, variant, tol=PROFILES["mid"].primal)
-    elapsed = time.perf_counter() - start
-    return {
-        "variant": variant,
-        "batch": len(group),
-        "converged": outcomes.count("converged"),
-        "per_problem_us": 1e6 * elapsed / len(group),
-    }
+    profile, rows = PROFILES["mid"], []
+    for variant in BATCH_NETWORKS:
+        solver = get_solver(f"{variant}-anderson")
+        solve_batch_anderson(group[:2], variant, profile), solver.solve(group[0], profile)  # compile, warm
+        batch, singles = [], []
+        for _ in range(rounds):
+            start = time.perf_counter()
+            solved = solve_batch_anderson(group, variant, profile)
+            batch.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            for qp in group:
+                solver.solve(qp, profile)
+            singles.append(time.perf_counter() - start)
+        rows.append(
+            {
+                "network": f"{variant}-anderson",
+                "batch": len(group),
+                "certified": int(solved.certified.sum()),
+                "batch_us": 1e6 * statistics.median(batch) / len(group),
+                "single_us": 1e6 * statistics.median(singles) / len(group),
+                "ratio": statistics.median(batch) / statistics.median(singles),
+                "slowest_share": float(solved.steps.max() / max(solved.steps.sum(), 1)),
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 #: Networks whose step cost ``bench_steps`` measures, and the steps timed per problem.

@@ -129,7 +129,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
     tables = {
         "cold": lambda: bench_cold(problems, args.repeats),
-        "batch": lambda: pd.DataFrame([bench_batch(ch4)]),
+        "batch": lambda: bench_batch(ch4),
         "steps": lambda: bench_steps(load_problems("scaling")[0]),
         "loops": lambda: bench_closed_loop(args.duration),
     }

@@ -23,6 +23,7 @@ import functools
 import math
 
 import numpy as np
+from numba import prange
 
 from qpbench import kkt
 from qpbench.certificate import compute_certificate, kernel_arrays
@@ -142,8 +143,48 @@ def advance(
     return outcome, steps, residual, rejected, passed, x, y, z, z_box
 
 
-#: What :func:`tracking_tick` returns where it does not run the tick (its other codes are the kernels').
+#: What :func:`tracking_tick` returns (and :func:`solve_batch` writes) where it does not run the tick
+#: (its other codes are the kernels').
 NOT_APPLICABLE, NOT_A_SADDLE = -3, -2
+
+
+@njit(cache=True, parallel=True)
+def solve_batch(
+    form, has_W, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel,
+    targets, max_steps, max_time_eps, cap, xi, outcome, steps, rejected, passed,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Anderson cold solves of a batch of same-shape QPs (leading axis: the problem), spread over
+    the machine's cores (numba ``prange``), each as :class:`~qpbench.rnn.static.RNNSolver` does one:
+    the network ``form`` built, the step of :func:`prepare`, :func:`~qpbench.rnn.kernels.run_anderson`
+    to each natural-residual target of ``targets`` in turn from the state it left, until the
+    certificate passes (:func:`certify`). Writes each problem's final state into ``xi`` and its
+    outcome (a kernel code, or :data:`NOT_APPLICABLE`), steps, safeguard rejections and verdict."""
+    for e in prange(xi.shape[0]):
+        applies, K, W, c, lower, upper = _network(form, has_W, P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e])
+        if not applies:
+            outcome[e] = NOT_APPLICABLE
+            continue
+        rate = K - np.eye(K.shape[0])
+        if has_W:
+            rate = np.dot(W, rate)
+        flat = rate.ravel()
+        tau = min(cap, 1.0 / max(np.sqrt(np.dot(flat, flat)), 1e-300))
+        budget = int(min(max_steps, max_time_eps / tau))
+        (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
+        for target in targets:
+            o, s, _, r = kernels.run_anderson(
+                Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi[e], tau, budget - steps[e], target, ANDERSON_MEMORY
+            )
+            outcome[e], steps[e], rejected[e] = o, steps[e] + s, rejected[e] + r
+            if o != kernels.CONVERGED:
+                break
+            ok, _, _, _, _ = certify(
+                xi[e], y_sign, P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e], eq_stops, ineq_stops, P_norm[e],
+                limits, eps_rel,
+            )  # fmt: skip
+            passed[e] = ok
+            if ok:
+                break
 
 
 @njit(cache=True)
@@ -189,7 +230,7 @@ def tracking_ticks(
 
 
 @functools.lru_cache(maxsize=32)
-def _limits(profile: Profile) -> np.ndarray:
+def limits_of(profile: Profile) -> np.ndarray:
     """The absolute tolerances of :data:`~qpbench.kkt.CHECKED` at ``profile``."""
     limits = profile.limits()
     return np.array([limits[name] for name in kkt.CHECKED])
@@ -208,7 +249,7 @@ class CompiledNetwork:
         self.size = self._rate.shape[0]
         P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
         self._problem = (form.form, form.has_W, form.y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
-        self._judge = (_limits(profile), profile.eps_rel)
+        self._judge = (limits_of(profile), profile.eps_rel)
         self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
 
     @classmethod

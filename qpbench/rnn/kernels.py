@@ -162,8 +162,8 @@ def _solve_small(A, b, x, m):
 
 
 #: Largest mixed step accepted, in plain steps (max-norm), and largest growth of the natural
-#: residual over a mixed step (:func:`run_anderson`).
-REACH, GROWTH = 1000.0, 2.0
+#: residual over a mixed step (:func:`run_anderson`; measured there).
+REACH, GROWTH = 1e6, 10.0
 
 
 @njit(cache=True)
@@ -183,9 +183,11 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
 
     Each evaluation of the map counts one step. Stops as :func:`run_loop` does; returns
     ``(outcome, steps, natural residual, mixed steps refused or undone)``. On the default suite
-    at mid: no ``diverged`` (the unguarded iteration had 20 with the generic network, 11 with
-    the LVI one, on the infeasible problems and chapter 6), every problem the plain network
-    certifies certified, the median iterations per chapter unchanged.
+    at mid, against the unguarded iteration: its 20 (generic) and 11 (LVI) ``diverged``, on the
+    infeasible problems and chapter 6, end ``max_iter`` as the plain networks do; its 83
+    certified problems stay certified, in the same steps but on ``ch4-random-11`` (2006 -> 17866
+    generic, 502 -> 14457 LVI). A reach of 1000 cost the LVI network 20-39 thousand steps on
+    chapter-4 problems it solved in 5: Anderson steps legitimately reach far beyond a plain one.
     """
     N = xi.shape[0]
     f, scratch = np.empty(N), np.empty(N)
