@@ -180,8 +180,9 @@ class InProcessExecutor:
 
 
 def _worker_batch(solver: Solver, items: list[Item], repeats: int, queue) -> None:
-    """In the worker: say it is ready, then time each item and send its result's fields (not the
-    problem) as soon as it is done."""
+    """In the worker: prepare the solver (:meth:`~qpbench.solvers.base.Solver.prepare`), say it is
+    ready, then time each item and send its result's fields (not the problem) as soon as it is done."""
+    solver.prepare()
     queue.put(_READY)
     for index, (qp, profile) in enumerate(items):
         result, times = time_solve(solver, qp, profile, repeats)

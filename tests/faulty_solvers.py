@@ -131,3 +131,18 @@ class SlowToStart(Faulty):
     def __setstate__(self, state):
         time.sleep(4.0)
         self.__dict__.update(state)
+
+
+class SlowToPrepare(Faulty):
+    """Well behaved, but its set-up takes 4 s once per process (a cold cache of compiled kernels)."""
+
+    prepared = False
+
+    def prepare(self):
+        time.sleep(4.0)
+        type(self).prepared = True
+
+    def misbehave(self, qp, result):
+        if not type(self).prepared:  # a solve before the set-up: a bug of the executor
+            raise RuntimeError("solved before prepare()")
+        return result

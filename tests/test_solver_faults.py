@@ -118,3 +118,9 @@ def test_a_workers_start_is_not_charged_to_its_first_solve(fault_suite, tmp_path
     """A 4 s start against a hard limit of 3 s a solve (time limit 0.5 s): every solve is on time."""
     mine = _run(fault_suite, faulty.SlowToStart(), tmp_path)
     assert list(mine[mine["solver"] == "slowtostart"]["status"]) == ["solved"] * 3
+
+
+def test_a_solvers_set_up_is_not_charged_to_its_first_solve(fault_suite, tmp_path):
+    """``prepare()`` takes 4 s against a hard limit of 3 s a solve: it runs before the clocks start."""
+    mine = _run(fault_suite, faulty.SlowToPrepare(), tmp_path)
+    assert list(mine[mine["solver"] == "slowtoprepare"]["status"]) == ["solved"] * 3

@@ -162,7 +162,7 @@ def _solve_small(A, b, x, m):
 
 
 #: Largest mixed step accepted, in plain steps (max-norm), and largest growth of the natural
-#: residual over a mixed step (:func:`run_anderson`; measured there).
+#: residual over the least one so far (:func:`run_anderson`; measured there).
 REACH, GROWTH = 1e6, 10.0
 
 
@@ -177,17 +177,19 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
 
     - a mixed step longer than :data:`REACH` plain steps (an extrapolation along a recession
       direction of an infeasible problem) is not taken: the plain step is, and the history dropped;
-    - a mixed step whose end has a natural residual above :data:`GROWTH` times its start's (or
-      not finite) is undone, and the plain step taken from its start instead (the history,
-      made of steps taken, is kept).
+    - a mixed step whose end has a natural residual above :data:`GROWTH` times the least one of
+      the iteration so far (or not finite) is undone, and the plain step taken from its start
+      instead (the history, made of steps taken, is kept).
 
     Each evaluation of the map counts one step. Stops as :func:`run_loop` does; returns
     ``(outcome, steps, natural residual, mixed steps refused or undone)``. On the default suite
     at mid, against the unguarded iteration: its 20 (generic) and 11 (LVI) ``diverged``, on the
     infeasible problems and chapter 6, end ``max_iter`` as the plain networks do; its 83
-    certified problems stay certified, in the same steps but on ``ch4-random-11`` (2006 -> 17866
+    certified problems stay certified, in the same steps but on ``ch4-random-11`` (2006 -> 85394
     generic, 502 -> 14457 LVI). A reach of 1000 cost the LVI network 20-39 thousand steps on
-    chapter-4 problems it solved in 5: Anderson steps legitimately reach far beyond a plain one.
+    chapter-4 problems it solved in 5 (Anderson steps legitimately reach far beyond a plain
+    one); a growth bound relative to the step's start let the residual grow tenfold per step
+    (Maros-Meszaros ``DPKLO1`` diverged).
     """
     N = xi.shape[0]
     f, scratch = np.empty(N), np.empty(N)
@@ -195,19 +197,19 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
     A, b, gamma = np.zeros((memory, memory)), np.zeros(memory), np.zeros(memory)
     previous_x, previous_r, r = np.empty(N), np.empty(N), np.empty(N)
     stored, newest, rejected = 0, 0, 0
-    mixed, previous_residual = False, np.inf  # whether xi is the end of a mixed step, and its start's residual
+    mixed, previous_residual, best = False, np.inf, np.inf  # xi ends a mixed step?; its start's residual; the least
     residual = np.inf
     for step in range(max_steps + 1):
         residual = _direction(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, f, scratch)
         end = _end(residual, tol, step, max_steps)
         if end == CONVERGED:
             return end, step, residual, rejected
-        if end == BUDGET and mixed and not residual <= GROWTH * previous_residual:  # end where the mixed step began
+        if end == BUDGET and mixed and not residual <= GROWTH * best:  # end where the mixed step began
             xi[:] = previous_x
             return BUDGET, max_steps, previous_residual, rejected + 1
         if end == BUDGET:
             break
-        if mixed and not residual <= GROWTH * previous_residual:  # a NaN or a growth: undo the mixed step
+        if mixed and not residual <= GROWTH * best:  # a NaN or a growth: undo the mixed step
             for i in range(N):
                 xi[i] = previous_x[i] + previous_r[i]
             mixed, rejected = False, rejected + 1  # the history stays: its pairs are steps taken
@@ -224,7 +226,7 @@ def run_anderson(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_st
             stored = min(stored + 1, memory)
         for i in range(N):
             previous_x[i], previous_r[i] = xi[i], r[i]
-        previous_residual, mixed = residual, stored > 0
+        previous_residual, best, mixed = residual, min(best, residual), stored > 0
         if not mixed:
             for i in range(N):
                 xi[i] += r[i]

@@ -119,6 +119,11 @@ class RNNSolver(Solver):
             return None
         return CompiledNetwork.for_qp(qp, self.variant.array_form, self.method, profile)
 
+    def prepare(self) -> None:
+        """Compile the kernels of the numba backend (:func:`compile_kernels`; some 30 s on a cold cache)."""
+        if self.backend == "numba":
+            compile_kernels()
+
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Integrate from the zero state until the certificate passes ``profile`` or the budget ends."""
         if self.backend == "numba":
@@ -249,7 +254,7 @@ def compile_kernels() -> None:
     """Compile the cold solves' kernels, or load them from numba's disk cache: once per process.
 
     :meth:`RNNSolver.solve` calls it before its clock starts. Numba compiles a kernel at its first
-    call, and in a fresh environment (no disk cache yet) that takes some 15 s: a first solve timed
+    call, and in a fresh environment (no disk cache yet) that takes some 30 s: a first solve timed
     with it would report a timeout. The kernels are compiled for the array types every QP gives
     them, on a QP of two variables, with every compiled method, with and without ``W``.
     """

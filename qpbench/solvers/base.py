@@ -38,6 +38,13 @@ class Solver(ABC):
     def solve(self, qp: QP, profile: Profile) -> SolveResult:
         """Solve ``qp`` to the accuracy of ``profile``."""
 
+    def prepare(self) -> None:  # noqa: B027 - an optional hook, a no-op by default
+        """Set-up that is not solving (compiling kernels), once per process before its first solve.
+
+        An isolated worker calls it before its items' clocks start, within the start-up limit
+        (:data:`~qpbench.execution.STARTUP_LIMIT`), so that a cold disk cache is not a timeout.
+        """
+
     def start_episode(self, dt: float) -> None:  # noqa: B027 - an optional hook, a no-op by default
         """Called once before a closed-loop run with control period ``dt`` (s).
 
