@@ -49,7 +49,8 @@ def performance_profiles(
     the problems it applies to)."""
     rows = frame[frame["profile"] == profile]
     if metric != "wall_time":
-        counted = rows[classify_answers(rows) == "correct"].groupby("solver")[metric].apply(lambda v: v.notna().all())
+        correct = rows[classify_answers(rows) == "correct"]
+        counted = correct.groupby("solver")[metric].apply(lambda v: v.notna().all()).astype(bool)  # none: empty
         rows = rows[rows["solver"].isin(counted.index[counted])]
     ratios = _ratios(rows, metric)
     profiles = {}

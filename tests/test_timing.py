@@ -148,3 +148,10 @@ def test_the_networks_standing_counts_their_answers_outside_the_book_only():
     assert (row["problems"], row["correct"], row["wrong"], row["no_answer"]) == (3, 2, 0, 1)
     assert row["largest_correct"] == 100 and row["correct_problems"] == "p1, p2"
     assert row["exponent"] == pytest.approx(2.0)
+
+
+def test_a_profile_with_no_correct_answer_has_empty_profiles_in_time_and_iterations():
+    frame = rows(("p1", "a", 1e-5, "wrong"), ("p1", "b", 1e-5, "none")).assign(iterations=[3.0, np.nan])
+    for metric in ("wall_time", "iterations"):
+        profiles = performance_profiles(frame, "mid", metric)
+        assert all(len(reached) == 0 for reached, _ in profiles.values()), metric

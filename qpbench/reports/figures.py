@@ -137,7 +137,8 @@ def plot_time_against_size(frame: pd.DataFrame, exponents: pd.DataFrame, title: 
     ax.set(xscale="log", yscale="log", xlabel="size: variables + equality and inequality rows",
            ylabel="wall time (us)", title=title)  # fmt: skip
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    if len(frame):  # no correct answer: an empty frame, no legend to draw
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return to_png(figure)
 
 
