@@ -65,8 +65,9 @@ def qp_after(scenario_name: str, seconds: float) -> QP:
     return trajectory.harvested[-1]
 
 
-def save_figure(name: str, png: bytes) -> Path:
-    """Write a PNG figure to :data:`OUT`, say where, and show it inline when run as a notebook."""
+def save_figure(name: str, png: bytes) -> None:
+    """Write a PNG figure to :data:`OUT`, say where, and show it inline when run as a notebook
+    (nothing returned: a notebook's last cell would show the path's repr beside the figure)."""
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / name
     path.write_bytes(png)
@@ -75,7 +76,6 @@ def save_figure(name: str, png: bytes) -> Path:
         from IPython.display import Image, display
 
         display(Image(data=png))
-    return path
 
 
 def _in_notebook() -> bool:

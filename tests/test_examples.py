@@ -48,3 +48,5 @@ def test_example_executes_as_a_notebook_with_its_figure_inline(script, tmp_path,
     images = [output for output in outputs if "image/png" in output.get("data", {})]
     assert len(images) == 1  # the chapter's figure, shown inline
     assert not [output for output in outputs if output.output_type == "error"]
+    results = [output["data"].get("text/plain", "") for output in outputs if output.output_type == "execute_result"]
+    assert not [r for r in results if "PosixPath(" in r]  # no cell ends by showing a path
