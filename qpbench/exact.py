@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from .certificate import absent_as_empty, compute_certificate
-from .exceptions import ProblemError
+from .exceptions import ProblemError, ResultsError
 from .qp import QP
 from .tolerances import get_profile
 from .validation import as_vector
@@ -138,6 +138,28 @@ def _verdict(value: float, bound: float, limit: float) -> str:
     return "pass" if value + bound <= limit else "unresolved"
 
 
+def _stored_answer(record: dict) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """``(x, y, z, z_box)`` of a journal record's stored answer.
+
+    Raises
+    ------
+    ResultsError
+        If the record's answer is not four lists of numbers (``x`` one, the others or ``None``).
+    """
+    answer = record["answer"]
+    try:
+        x, *duals = (None if answer.get(k) is None else np.asarray(answer[k], dtype=float) for k in ANSWER_KEYS)
+    except (TypeError, ValueError) as error:
+        raise ResultsError(f"the stored answer of {record.get('solver')} is not lists of numbers ({error})") from None
+    if x is None or any(v.ndim != 1 for v in (x, *duals) if v is not None):
+        raise ResultsError(f"the stored answer of {record.get('solver')} has no x, or a field that is not a vector")
+    return x, duals[0], duals[1], duals[2]
+
+
+#: The fields of a stored answer (:data:`~qpbench.results.ANSWER`).
+ANSWER_KEYS = ("x", "y", "z", "z_box")
+
+
 def exact_verdicts(qp: QP, records: Sequence[dict]) -> pd.DataFrame:
     """Each checked field of each stored answer, in binary64 and exactly, with both verdicts.
 
@@ -156,11 +178,13 @@ def exact_verdicts(qp: QP, records: Sequence[dict]) -> pd.DataFrame:
         printing; an exact zero is 0), the limit, the binary64 verdict (``pass``, ``fail``,
         ``unresolved``) and the exact one (``pass`` or ``fail``).
     """
+    if (terms := exact_terms(qp)) > EXACT_TERMS:
+        raise ProblemError("size", f"{terms} nonzeros in P, A and G; exact arithmetic takes at most {EXACT_TERMS}")
     rows = []
     for record in records:
-        answer = {key: None if v is None else np.asarray(v, dtype=float) for key, v in record["answer"].items()}
-        x, y, z, z_box = np.asarray(record["answer"]["x"], dtype=float), answer["y"], answer["z"], answer["z_box"]
-        cert, exact = compute_certificate(qp, x, y, z, z_box), compute_exact_fields(qp, x, y, z, z_box)
+        x, y, z, z_box = _stored_answer(record)
+        cert = compute_certificate(qp, x, y, z, z_box)
+        exact = {} if not np.all(np.isfinite(x)) else compute_exact_fields(qp, x, y, z, z_box)  # NaN: no exact value
         profile = get_profile(record["profile"])
         for name in profile.limits():
             value, bound, limit = getattr(cert, name), cert.bounds.get(name, 0.0), cert.limit(name, profile)

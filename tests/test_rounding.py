@@ -7,6 +7,7 @@ field is 0, while binary64 sums terms of ~1e8 and rounds them to ~1e-8.
 
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 
 import numpy as np
@@ -150,3 +151,44 @@ def test_show_exact_of_another_problem_of_the_same_name_is_one_error_line(cancel
     problem = Journal(cancelling_run / "run", read_only=True).frame()["problem"][0]
     assert main(["show", problem, "--suite", str(tmp_path), "--exact", str(cancelling_run / "run")]) == 2
     assert "content hash differs, answers of daqp" in capsys.readouterr().err
+
+
+def _copy_run(cancelling_run, tmp_path, answer=None):
+    """The cancelling run's journal in ``tmp_path``, its stored answer replaced by ``answer``."""
+    line = json.loads((cancelling_run / "run" / "results.jsonl").read_text().splitlines()[0])
+    if answer is not None:
+        line["answer"] = answer
+    (tmp_path / "results.jsonl").write_text(json.dumps(line) + "\n")
+    return line["problem"]
+
+
+@pytest.mark.parametrize(
+    "answer, text",
+    [
+        ({"x": ["a", 1.0], "y": [0.5], "z": [], "z_box": []}, "the stored answer of daqp is not lists of numbers"),
+        ({"x": None, "y": [0.5], "z": [], "z_box": []}, "the stored answer of daqp has no x"),
+        ({"x": [1.0], "y": [0.5], "z": [], "z_box": []}, "x: expected shape (2,)"),
+    ],
+)
+def test_show_exact_of_a_damaged_stored_answer_is_one_error_line(cancelling_run, tmp_path, capsys, answer, text):
+    problem = _copy_run(cancelling_run, tmp_path, answer)
+    assert main(["show", problem, "--suite", str(cancelling_run / "suite"), "--exact", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and text in err
+
+
+def test_show_exact_of_a_problem_too_large_is_one_error_line(cancelling_run, tmp_path, capsys, monkeypatch):
+    problem = _copy_run(cancelling_run, tmp_path)
+    monkeypatch.setattr(exact, "EXACT_TERMS", 2)
+    assert main(["show", problem, "--suite", str(cancelling_run / "suite"), "--exact", str(tmp_path)]) == 2
+    assert "size: 4 nonzeros in P, A and G" in capsys.readouterr().err
+
+
+def test_an_answer_with_nan_fails_exactly_and_the_others_are_still_shown(cancelling_run, tmp_path, capsys):
+    line = json.loads((cancelling_run / "run" / "results.jsonl").read_text().splitlines()[0])
+    broken = dict(line, solver="broken", answer=dict(line["answer"], x=[float("nan"), 1.0]))
+    (tmp_path / "results.jsonl").write_text(json.dumps(line) + "\n" + json.dumps(broken) + "\n")
+    qp, _, _ = cancelling_qp()
+    table = exact.exact_verdicts(qp, Journal(tmp_path, read_only=True).answers(line["problem"]))
+    assert set(table.loc[table["solver"] == "broken", "verdict"]) == {"fail"}
+    assert set(table.loc[table["solver"] == "daqp", "verdict"]) == {"pass"}
