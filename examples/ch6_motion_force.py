@@ -43,7 +43,7 @@ for warning in compute_diagnostics(qp).warnings:
 # %% [markdown]
 # ## Reference solvers, and the networks
 # Plain Euler on the book's network needs a step of ~1e-6 eps (stiff force rows); the LVI network
-# on the equilibrated QP (unit-norm rows, ||P|| <= 1) is the improved neural solver.
+# on the equilibrated QP (unit-norm rows, ||P|| <= 2) is the improved neural solver.
 
 # %%
 for name in ("daqp", "clarabel", "rnn-ch6-corrected", "rnn-lvi-equilibrated"):

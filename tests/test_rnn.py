@@ -92,7 +92,7 @@ def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
     qp, x_ref = feasible[6][0]
     scaled, scales = equilibrate(qp)
     assert np.allclose(np.linalg.norm(scaled.A, axis=1)[np.linalg.norm(qp.A, axis=1) > 0], 1.0)
-    assert np.linalg.norm(scaled.P, 2) <= 1.0 + 1e-12
+    assert np.linalg.norm(scaled.P, 2) <= 2.0 + 1e-12  # 2: the unit augmented term (ch. 6's P = A^T S A)
     reference = compute_reference(scaled)
     assert np.max(np.abs(reference.x - x_ref)) < 1e-6 or abs(
         qp.objective(reference.x) - qp.objective(x_ref)
@@ -103,21 +103,21 @@ def test_equilibration_keeps_the_minimizer_and_maps_the_duals_back(feasible):
     integrate(network, xi, stable_step(network), 20_000, 1e-10)
     x, y, z, z_box = network.split(xi)
     certificate = compute_certificate(qp, x, y, z, z_box)
-    assert certificate.dual_residual <= 1e-6 * scales.objective
+    assert certificate.dual_residual <= 1e-6 * certificate.scales["dual_residual"]  # rounding of P x ~ 1e12
+    assert certificate.passes(PROFILES["mid"])
 
 
-def test_lvi_needs_fewer_steps_than_the_projection_network_on_equilibrated_ch6(default_suite):
-    """Merely PSD P (chapter 6): LVI-PDNN's (I + M^T) factor reaches the same verdicts in far fewer steps."""
+def test_both_networks_reach_the_optimum_of_every_equilibrated_ch6_problem(default_suite):
+    """Merely PSD P that is an augmented term (chapter 6): with its unit replacement both networks
+    reach every random problem's optimum (with the objective only scaled, the projection network
+    needed over 5x LVI-PDNN's steps, and half the problems were out of reach)."""
     from qpbench.rnn.verification import verify
 
     ch6 = [qp for qp in default_suite if qp.problem_id.startswith("ch6-random")]
     detail, _ = verify(ch6, ["rnn-generic-equilibrated", "rnn-lvi-equilibrated"])
-    pairs = detail.pivot(index="problem", columns="variant", values=["verdict", "steps"])
-    converged = pairs["verdict"]["rnn-lvi-equilibrated"].str.startswith("converges to")
-    assert converged.sum() >= 4
-    assert (pairs["verdict"]["rnn-generic-equilibrated"] == pairs["verdict"]["rnn-lvi-equilibrated"]).all()
-    ratio = pairs["steps"]["rnn-generic-equilibrated"][converged] / pairs["steps"]["rnn-lvi-equilibrated"][converged]
-    assert ratio.min() >= 5.0
+    pairs = detail.pivot(index="problem", columns="variant", values="verdict")
+    assert pairs["rnn-lvi-equilibrated"].str.startswith("converges to").all()
+    assert (pairs["rnn-generic-equilibrated"] == pairs["rnn-lvi-equilibrated"]).all()
 
 
 def test_cold_solve_is_certified_at_every_profile(feasible):

@@ -57,6 +57,9 @@ class AffineNetwork:
         The QP the network solves.
     nonlinear :
         ``g(xi)`` added inside the projection, or ``None`` (affine network).
+    y_shift :
+        ``(T, t)``: qpsolvers' ``y`` is ``y_sign * l + T x - t`` (an equilibrated network whose
+        objective was an augmented term, see :mod:`~qpbench.rnn.equilibration`), or ``None``.
     """
 
     K: np.ndarray
@@ -71,6 +74,7 @@ class AffineNetwork:
     z_sign: float | np.ndarray
     qp: QP
     nonlinear: Callable[[np.ndarray], np.ndarray] | None = None
+    y_shift: tuple[np.ndarray, np.ndarray] | None = None
 
     @cached_property
     def sparse(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -125,6 +129,9 @@ class AffineNetwork:
         qp, n, m = self.qp, self.n, self.n_eq
         x = xi[:n]
         y = self.y_sign * xi[n : n + m]
+        if self.y_shift is not None:
+            T, t = self.y_shift
+            y = y + T @ x - t
         z = self.z_sign * xi[n + m :]
         z_box = None
         if (bounds := qp.bounds) is not None:

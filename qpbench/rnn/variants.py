@@ -244,7 +244,11 @@ class Variant:
         network = self.build_network(scaled)
         y_scale, z_scale = scales.dual_scales()
         return replace(
-            network, qp=qp, y_sign=network.y_sign * y_scale, z_sign=network.z_sign * z_scale
+            network,
+            qp=qp,
+            y_sign=network.y_sign * y_scale,
+            z_sign=network.z_sign * z_scale,
+            y_shift=scales.dual_shift(scaled),
         )  # z_box follows from stationarity on qp
 
     def try_build(self, qp: QP) -> tuple[AffineNetwork | None, str]:
@@ -276,14 +280,14 @@ VARIANTS: dict[str, Variant] = {
             "rnn-generic-equilibrated",
             "SPEC 5 on the equilibrated QP",
             build_generic,
-            "projection network, unit-norm rows and ||P|| <= 1",
+            "projection network, unit-norm rows and ||P|| <= 2",
             equilibrated=True,
         ),
         Variant(
             "rnn-lvi-equilibrated",
             "LVI-PDNN on the equilibrated QP",
             build_lvi,
-            "LVI primal-dual network, unit-norm rows and ||P|| <= 1",
+            "LVI primal-dual network, unit-norm rows and ||P|| <= 2",
             equilibrated=True,
         ),
         Variant(
