@@ -147,6 +147,7 @@ def test_a_speed_goal_is_met_not_met_or_not_measured():
         {
             "chapter": [4, 4, 4],
             "solver": ["daqp", "rnn-generic", "rnn-ch4-printed"],
+            "problems": [3, 3, 3],
             "certified": [3, 3, 0],
             "ratio_to_daqp": [1.0, 1.2, np.nan],
         }

@@ -1,6 +1,6 @@
 """The speed goals of the neural solvers and the closed loop, judged on one run of ``qpbench bench rnn``.
 
-The goals are the ones issues 12 and 13 set. Each is read off the tables that the same run
+The goals are the ones issues 12, 13 and 26 set. Each is read off the tables that the same run
 measured (cold solves, network steps, closed loops), never timed in a test. A goal whose table
 lacks the row (a smaller ``--suite``) is ``not measured``.
 """
@@ -50,6 +50,44 @@ def _best_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
     return measure
 
 
+def _fastest_complete_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    """The least ratio to DAQP of the networks that certify every feasible problem of ``chapter``."""
+
+    def measure(cold: pd.DataFrame) -> tuple[float, str]:
+        rows = cold[(cold["chapter"] == chapter) & cold["solver"].str.startswith("rnn-")]
+        rows = rows[rows["certified"] == rows["problems"]]
+        if rows.empty:
+            return np.inf if (cold["chapter"] == chapter).any() else np.nan, "no network certifies all"
+        best = rows.loc[rows["ratio_to_daqp"].idxmin()]
+        return float(best["ratio_to_daqp"]), str(best["solver"])
+
+    return measure
+
+
+def _certified_share(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    """The largest share of ``chapter``'s feasible problems one network certifies."""
+
+    def measure(cold: pd.DataFrame) -> tuple[float, str]:
+        rows = cold[(cold["chapter"] == chapter) & cold["solver"].str.startswith("rnn-")]
+        if rows.empty:
+            return np.nan, ""
+        share = rows["certified"] / rows["problems"]
+        best = rows.loc[share.idxmax()]
+        return float(share.max()), f"{best['solver']} ({best['certified']} of {best['problems']})"
+
+    return measure
+
+
+def _to_pink(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    """The largest ratio of qpbench's arm tick to Pink's over the arm scenarios."""
+
+    def measure(arms: pd.DataFrame) -> tuple[float, str]:
+        ratios = arms.set_index("scenario")[column].dropna()
+        return (float(ratios.max()), str(ratios.idxmax())) if len(ratios) else (np.nan, "")
+
+    return measure
+
+
 def _printed_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
     def measure(cold: pd.DataFrame) -> tuple[float, str]:
         name = f"rnn-ch{chapter}-printed"
@@ -84,6 +122,12 @@ def _loop(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:
 GOALS = (
     Goal("best network / DAQP, ch. 2 cold solve (x)", "cold", _best_network(2), 1.5),
     Goal("best network / DAQP, ch. 4 cold solve (x)", "cold", _best_network(4), 1.5),
+    *(
+        Goal(f"fastest network certifying all of ch. {c} / DAQP (x)", "cold", _fastest_complete_network(c), 1.0)
+        for c in range(1, 7)
+    ),
+    Goal("feasible ch. 6 problems one network certifies (share)", "cold", _certified_share(6), 1.0, at_most=False),
+    Goal("ch. 6 network certifying all / DAQP (x)", "cold", _fastest_complete_network(6), 2.0),
     Goal("book network as printed / DAQP, ch. 2 (x)", "cold", _printed_network(2), 5.0),
     Goal("book network as printed / DAQP, ch. 4 (x)", "cold", _printed_network(4), 5.0),
     Goal("exponent of step time in nonzeros", "steps", _step_exponent, 1.1),
@@ -91,9 +135,11 @@ GOALS = (
     Goal("real-time factor with DAQP in the loop (x)", "loops", _loop("rtf_daqp"), 20.0, at_most=False),
     Goal("real-time factor with the network in the loop (x)", "loops", _loop("rtf_net"), 10.0, at_most=False),
     Goal("tick outside the solver with DAQP (us)", "loops", _loop("outside_us_daqp"), 30.0),
+    Goal("arm tick with DAQP / Pink's on the same arm (x)", "arms", _to_pink("daqp_to_pink"), 0.5),
+    Goal("arm tick with the network / Pink's on the same arm (x)", "arms", _to_pink("net_to_pink"), 0.5),
 )
 
 
 def judge_goals(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
-    """Every goal of :data:`GOALS` judged on the tables of one ``bench rnn`` run."""
-    return pd.DataFrame([goal.judge(tables) for goal in GOALS])
+    """Every goal of :data:`GOALS` whose table the run measured (``bench loop`` measures one), judged on them."""
+    return pd.DataFrame([goal.judge(tables) for goal in GOALS if goal.table in tables])

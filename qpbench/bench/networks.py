@@ -50,13 +50,19 @@ BENCH_FILES = {
         "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
         "bench-loops.csv",
     ),
+    "arms": (
+        "Chapter 4's loop on URDF arms against Pink's differential IK on the same arm, same circle, period and "
+        "duration (Pink: FrameTask + PostureTask, DAQP; its QP has no obstacle rows): us per tick, ratios to "
+        "Pink's tick, largest tracking error after 1 s (or half the run) (m)",
+        "bench-arms.csv",
+    ),
     "steps": (
         "Cost of one compiled network step on the scaling suite against the nonzeros of K and W (the "
         "exponent is the log-log slope of the step time in nnz over the problems with at least 1,000)",
         "bench-steps.csv",
     ),
     "goals": (
-        "Speed goals judged on this run's tables (issues 12 and 13; a goal is never a timed test)",
+        "Speed goals judged on this run's tables (issues 12, 13 and 26; a goal is never a timed test)",
         "bench-goals.csv",
     ),
     "sweep": (

@@ -110,12 +110,14 @@ def cmd_verify_rnn(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Benchmarks with ratios measured in one run (never timed assertions)."""
+    from collections.abc import Callable
     from pathlib import Path
 
     import pandas as pd
 
     from ..bench.goals import judge_goals
     from ..bench.networks import BENCH_FILES, bench_batch, bench_closed_loop, bench_cold, bench_steps
+    from ..bench.pink import bench_pink
     from ..results import write_frame
     from ..summary import terminal_table
 
@@ -125,14 +127,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return _bench_scaling(args)
     if args.what == "gate":
         return _bench_gate(args)
-    problems = load_problems(args.suite or "default")[0]
-    ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
-    tables = {
-        "cold": lambda: bench_cold(problems, args.repeats),
-        "batch": lambda: bench_batch(ch4),
-        "steps": lambda: bench_steps(load_problems("scaling")[0]),
-        "loops": lambda: bench_closed_loop(args.duration),
-    }
+    tables: dict[str, Callable[[], pd.DataFrame]] = {"arms": lambda: bench_pink(args.duration)}
+    if args.what == "rnn":
+        problems = load_problems(args.suite or "default")[0]
+        ch4 = [qp for qp in problems if qp.metadata.chapter == 4]
+        tables = {
+            "cold": lambda: bench_cold(problems, args.repeats),
+            "batch": lambda: bench_batch(ch4),
+            "steps": lambda: bench_steps(load_problems("scaling")[0]),
+            "loops": lambda: bench_closed_loop(args.duration),
+            **tables,
+        }
     measured: dict[str, pd.DataFrame] = {}
     for key, measure in {**tables, "goals": lambda: judge_goals(measured)}.items():
         title, name = BENCH_FILES[key]
@@ -416,14 +421,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub,
         "bench",
-        "benchmarks measured in one run: `qpbench bench rnn | sweep | scaling`",
+        "benchmarks measured in one run: `qpbench bench rnn | loop | sweep | scaling | gate`",
         "qpbench bench rnn --repeats 5 --duration 2",
         cmd_bench,
     )
     p.add_argument(
         "what",
-        choices=("rnn", "sweep", "scaling", "gate"),
-        help="rnn: neural solvers against DAQP; sweep: a sweep on 1 and 2 Dask workers; scaling: cost growth in n "
+        choices=("rnn", "loop", "sweep", "scaling", "gate"),
+        help="rnn: neural solvers against DAQP (and the loop's tables); loop: chapter 4's loop on URDF arms against "
+        "Pink's on the same arm; sweep: a sweep on 1 and 2 Dask workers; scaling: cost growth in n "
         "and rows (suite scaling); gate: `check --baseline` unchanged and with the solver 3x slower, --runs times",
     )
     p.add_argument(

@@ -22,14 +22,15 @@ from .common import (
 )
 
 
-def _problems_table(suite: str):
-    """One row per problem of ``suite``: id, chapter, variables, equality and inequality rows, diagnostics."""
+def _problems_table(args: argparse.Namespace):
+    """One row per problem ``--suite``, ``--chapter`` and ``--problem`` select: id, chapter, variables,
+    equality and inequality rows, diagnostics."""
     import pandas as pd
 
     from ..diagnostics import compute_diagnostics
 
     rows = []
-    for qp in load_problems(suite)[0]:
+    for qp in selected_problems(args)[0]:
         rows.append(
             {
                 "problem": qp.problem_id,
@@ -43,8 +44,30 @@ def _problems_table(suite: str):
     return pd.DataFrame(rows)
 
 
+def _scenarios_table():
+    """One row per closed-loop scenario: chapter, arm and its joints, duration (s) and period (ms)."""
+    import pandas as pd
+
+    from ..problems.book import SCENARIOS
+
+    rows = []
+    for name, make in SCENARIOS.items():
+        scenario = make()
+        rows.append(
+            {
+                "scenario": name,
+                "ch": scenario.chapter,
+                "robot": scenario.robot.name,
+                "joints": scenario.robot.n,
+                "duration_s": scenario.duration,
+                "dt_ms": 1e3 * scenario.dt,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def cmd_list(args: argparse.Namespace) -> int:
-    """Print the suite's problems, the available solvers and suites."""
+    """Print the suite's problems, the closed-loop scenarios, the available solvers and suites."""
     import pandas as pd
 
     from ..plugins import plugin_errors
@@ -53,7 +76,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     from ..summary import terminal_table
 
     if args.what in ("problems", "all"):
-        table = _problems_table(args.suite)
+        table = _problems_table(args)
         print(f"Problems of suite '{args.suite}' ({len(table)}):\n")
         print(terminal_table(table, full="`qpbench show PROBLEM`"))
     if args.what in ("solvers", "all"):
@@ -62,6 +85,10 @@ def cmd_list(args: argparse.Namespace) -> int:
         print(
             terminal_table(pd.DataFrame({"solver": [s.name for s in solvers], "version": [s.version for s in solvers]}))
         )
+    if args.what in ("scenarios", "all"):
+        table = _scenarios_table()
+        print(f"\nClosed-loop scenarios ({len(table)}; `qpbench simulate SCENARIO`):\n")
+        print(terminal_table(table))
     if args.what in ("suites", "all"):
         print(f"\nSuites: {', '.join(list_suites())}")
         print("(or a directory of .npz and .mat files, or a qpbenchmark test set FILE.py)")
@@ -264,20 +291,20 @@ def cmd_export(args: argparse.Namespace) -> int:
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     """Register ``list``, ``show``, ``run`` and ``export``."""
     p = add_command(
-        sub, "list", "list the suite's problems, the available solvers and suites", "qpbench list solvers", cmd_list
+        sub,
+        "list",
+        "list the suite's problems, the closed-loop scenarios, the available solvers and suites",
+        "qpbench list scenarios",
+        cmd_list,
     )
     p.add_argument(
         "what",
         nargs="?",
-        choices=("all", "problems", "solvers", "suites"),
+        choices=("all", "problems", "scenarios", "solvers", "suites"),
         default="all",
         help="what to list (default: all)",
     )
-    p.add_argument(
-        "--suite",
-        default="default",
-        help=SUITE_HELP,
-    )
+    add_selection_options(p)
 
     p = add_command(
         sub,

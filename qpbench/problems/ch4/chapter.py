@@ -12,6 +12,7 @@ from qpbench.problems.blocks.class_k import SHAPES, ClassK
 from qpbench.problems.blocks.limits import JointLimits
 from qpbench.problems.blocks.obstacles import PointObstacle, measure_distances
 from qpbench.problems.blocks.paths import CirclePath
+from qpbench.problems.ch4.arms import STARTS, ArmStart, arm_fields
 from qpbench.problems.ch4.batch import Ch4BatchTick
 from qpbench.problems.ch4.obstacle import Ch4Inputs, build_ch4_qp
 from qpbench.problems.ch4.tick import Ch4TickEngine
@@ -117,6 +118,11 @@ def _variant(name: str, section: str, **fields) -> Callable[..., Ch4SingleObstac
     return partial(Ch4SingleObstacle, name=name, section=section, **fields)
 
 
+def _arm(start: ArmStart) -> Callable[..., Ch4SingleObstacle]:
+    """The scenario of a URDF arm (:mod:`~qpbench.problems.ch4.arms`), its URDF read when it is made."""
+    return lambda **fields: Ch4SingleObstacle(**{**arm_fields(start), **fields})
+
+
 #: Sect. 4.4.3-4.4.5. The class-K comparison's common gain K is not given: K = 200, as in
 #: Sect. 4.4.2. The rectangle case gives no path or start: those of Sect. 4.4.2. The two-obstacle
 #: start, printed "[1.5, -1 -1, 0]" and read [1.5, -1, -1, 0], puts A1 0.093 m from O1, inside
@@ -141,6 +147,7 @@ CH4_SCENARIOS: dict[str, Callable[..., Ch4SingleObstacle]] = {
         "4.4.5",
         obstacles=tuple(PointObstacle(np.array([x, 0.55])) for x in (0.05, 0.15, 0.25, 0.35)),
     ),
+    **{f"ch4-{name}-circle": _arm(start) for name, start in STARTS.items()},  # ours: the arms Pink drives
 }
 
 

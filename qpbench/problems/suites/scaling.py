@@ -24,8 +24,7 @@ import numpy as np
 
 from qpbench.problems.blocks.class_k import ClassK
 from qpbench.problems.blocks.limits import JointLimits
-from qpbench.problems.blocks.obstacles import PointObstacle
-from qpbench.problems.blocks.paths import CirclePath
+from qpbench.problems.ch4.arms import GAIN, D, circle_through, draw_obstacles
 from qpbench.problems.ch4.chapter import Ch4SingleObstacle
 from qpbench.problems.ch4.pose import PoseTracking
 from qpbench.problems.loop.simulation import simulate
@@ -44,10 +43,6 @@ ROBOT_ROWS = 1000
 HARVEST_TICKS = 60
 #: Draws of the obstacle points tried for one problem.
 DRAWS = 5
-#: Safety distance (m); each obstacle point is drawn this much farther from a random key point
-#: (m), and no nearer than the least of it to any other; the class-K gain (1/s) is low enough
-#: for rows to bind while the arm moves.
-D, CLEARANCE, GAIN = 0.05, (0.005, 0.05), 5.0
 
 
 def loop_scenario(
@@ -62,33 +57,17 @@ def loop_scenario(
 ) -> Ch4SingleObstacle:
     """The chapter-4 scenario ``name`` on ``robot`` from ``theta0``: a 5 cm circle through the start
     of the end effector, ``points`` obstacle points drawn near the arm's key points on their +y
-    side, where the circle starts to go (just beyond the safety distance, :data:`CLEARANCE`),
+    side, where the circle starts to go (:func:`~qpbench.problems.ch4.arms.draw_obstacles`),
     ``rows`` nearest pairs kept (all when None); ``kind`` is the scenario class (the position task
     of chapter 4, or :class:`~qpbench.problems.ch4.pose.PoseTracking`)."""
-    x0 = robot.compute_position(theta0)
-    m = len(x0)
-    basis = np.eye(m)[:, :2]
-    path = CirclePath(x0 - 0.05 * basis[:, 0], 0.05, 1.0, basis)
-    key_points, _ = robot.compute_key_points(theta0)
-    obstacles: list[PointObstacle] = []
-    side = np.eye(m)[1]  # points on the +y side of the key points only: a wall, not a cage
-    while len(obstacles) < points:
-        direction = rng.normal(size=m)
-        if direction @ side < 0.5 * np.linalg.norm(direction):
-            continue
-        candidate = key_points[rng.integers(len(key_points))] + (
-            D + rng.uniform(*CLEARANCE)
-        ) * direction / np.linalg.norm(direction)
-        if np.min(np.linalg.norm(key_points - candidate, axis=1)) >= D + CLEARANCE[0]:
-            obstacles.append(PointObstacle(candidate))
     return kind(
         name=name,
         section="ours",
         duration=HARVEST_TICKS * 1e-3,
         robot=robot,
         theta0=theta0,
-        path=path,
-        obstacles=tuple(obstacles),
+        path=circle_through(robot, theta0),
+        obstacles=draw_obstacles(robot, theta0, points, rng),
         limits=limits,
         d=D,
         g=ClassK("linear", GAIN),
