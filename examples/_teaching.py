@@ -1,4 +1,5 @@
-"""What the chapter examples share: where figures go, the fast switch, solve-and-certify printing.
+"""What the chapter examples share: where figures go, the fast switch, a harvested QP (plotting and set-up
+only: each notebook solves and certifies in its own cells).
 
 The examples are jupytext percent scripts: ``python examples/ch4_obstacle.py`` runs one, and
 Jupyter (with jupytext) opens it as a notebook, where the figures show inline. Figures are drawn
@@ -10,10 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from qpbench.certificate import compute_certificate
 from qpbench.qp import QP
-from qpbench.reference import compute_reference
-from qpbench.result import SolveResult
 from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
 
@@ -27,30 +25,6 @@ FAST_DURATION = 0.5
 def duration(full: float) -> float:
     """The closed-loop duration to simulate (s)."""
     return min(full, FAST_DURATION) if FAST else full
-
-
-def solve_and_certify(qp: QP, solver_name: str, profile: str = "high") -> SolveResult:
-    """Solve ``qp`` with ``solver_name``, print its status, certificate and distance to the reference."""
-    result = get_solver(solver_name).solve(qp, PROFILES[profile])
-    line = f"{solver_name:>22}: {result.status.value}"
-    if result.found:
-        reference = compute_reference(qp)
-        certificate = compute_certificate(qp, result.x, result.y, result.z, result.z_box, x_ref=reference.x)
-        failures = certificate.failures(PROFILES[profile])
-        distance = (
-            "no certified reference"
-            if not reference.certified
-            else (f"distance to the reference {certificate.primal_distance:.1e} rad/s")
-        )
-        line += (
-            f", certified at {profile}: {not failures}"
-            + (f" (fails {', '.join(failures)})" if failures else "")
-            + f", primal residual {certificate.primal_residual:.1e}, {distance}"
-        )
-    else:
-        line += f" - {result.reason}"
-    print(line)
-    return result
 
 
 def qp_after(scenario_name: str, seconds: float) -> QP:

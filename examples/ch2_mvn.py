@@ -16,15 +16,22 @@
 #
 # JACO2 tracks a tilted circle with uncertain link lengths a_hat. Per tick, (2.10):
 #
-#     min 1/2 ||u||^2   s.t.   J(theta, a_hat) u = b_0 = xd_dot + k (x_d - x)   (2.6), (2.10b)
-#                              u in the escape-velocity box                      (2.10c)
+# $$
+# \begin{aligned}
+# \min_u\ & \tfrac12 \|u\|^2 && \text{(2.10a)}\\
+# \text{s.t.}\ & J(\theta, \hat a)\, u = b_0 = \dot x_d + k (x_d - x) && \text{(2.6), (2.10b), block } \texttt{task}\\
+# & u \in \Omega,\ \text{the escape-velocity box} && \text{(2.10c), box } \texttt{escape\_velocity}
+# \end{aligned}
+# $$
 #
-# solved online by the network (2.12): ``eps u' = -u + P(-J^T lambda)``, ``eps lambda' = J u - b_0``.
+# solved online by the network (2.12): $\varepsilon \dot u = -u + P_\Omega(-J^T\lambda)$,
+# $\varepsilon \dot\lambda = J u - b_0$.
 
 # %%
 import numpy as np
-from _teaching import save_figure, solve_and_certify
+from _teaching import save_figure
 
+from qpbench.certificate import compute_certificate
 from qpbench.problems.book import get_scenario
 from qpbench.problems.ch2.mvn import Ch2Inputs, build_ch2_qp
 from qpbench.problems.loop.simulation import simulate
@@ -32,6 +39,7 @@ from qpbench.reference import compute_reference
 from qpbench.reports.figures import plot_convergence
 from qpbench.rnn import RNNSolver
 from qpbench.solvers import get_solver
+from qpbench.teaching import grade
 from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch2-circle")
@@ -49,8 +57,16 @@ print(qp, "book", " ".join(qp.metadata.equations))
 # ## Reference solver against the book's network (2.12) and the LVI network
 
 # %%
+profile = PROFILES["high"]
+results = {}
 for name in ("daqp", "osqp", "rnn-ch2-printed", "rnn-lvi-equilibrated"):
-    solve_and_certify(qp, name)
+    result = results[name] = get_solver(name).solve(qp, profile)
+    if not result.found:
+        print(f"{name:>22}: {result.status.value} - {result.reason}")
+        continue
+    certificate = compute_certificate(qp, result.x, result.y, result.z, result.z_box)
+    failures = certificate.failures(profile)
+    print(f"{name:>22}: {result.status.value}, certified at {profile.name}: {not failures}", *failures)
 
 # %% [markdown]
 # ## How the networks converge: residual and distance to the optimum vs time in units of eps
@@ -65,3 +81,21 @@ for variant in ("rnn-ch2-printed", "rnn-generic", "rnn-lvi-equilibrated"):
     curves[variant] = np.column_stack([history[:, 0], history[:, 1], distance])
     print(f"{variant}: {result.iterations} Euler steps, {result.extras['time_eps']:.0f} eps")
 save_figure("ch2_mvn.png", plot_convergence(curves, "ch2-example"))
+
+# %% [markdown]
+# ## Exercises (graded by qpbench; solutions in `examples/solutions/`)
+# 1. **The network's Euler step.** One explicit-Euler step of length $\tau$ (units of
+#    $\varepsilon$) of $\varepsilon \dot\xi = P_\Omega(K\xi + c) - \xi$; qpbench runs it to the
+#    equilibrium on this chapter's problems and certifies the answer.
+# 2. **Predict the status** of this chapter's QP with its joint-velocity box shrunk to zero.
+
+
+# %%
+def euler_step(xi, K, c, lower, upper, tau):
+    """The state after one explicit-Euler step of eps xi' = P(K xi + c) - xi."""
+    return None  # your code here
+
+
+prediction = None  # your answer: a status such as "solved"
+print(grade("ch2-euler-step", euler_step))
+print(grade("ch2-empty-box", prediction))

@@ -18,18 +18,27 @@
 # turns the force error into a reference velocity along the normal,
 # ``x_r' = K_d^-1 F_d - K_d^-1 K_p (x - x_d) + xd_dot``, and (3.10) asks for
 #
-#     min ||omega||^2   s.t.   J(theta, a_hat) omega = x_r'   (6 rows: position and orientation)
-#                              omega in the escape-velocity box (3.10c-d)
+# $$
+# \begin{aligned}
+# \min_\omega\ & \|\omega\|^2 && \text{(3.10a)}\\
+# \text{s.t.}\ & J(\theta, \hat a)\, \omega = \dot x_r,\ \ \dot x_r = K_d^{-1} F_d - K_d^{-1} K_p (x - x_d) + \dot x_d
+#   && \text{(3.9), (3.10b), block } \texttt{admittance}\ \text{(6 rows)}\\
+# & \omega \in \Omega,\ \text{the escape-velocity box} && \text{(3.10c-d), box } \texttt{escape\_velocity}
+# \end{aligned}
+# $$
 #
 # Sect. 3.4.2 compares the QP with the pseudo-inverse (JMPI) controller, which ignores the limits.
 
 # %%
 import numpy as np
-from _teaching import duration, qp_after, save_figure, solve_and_certify
+from _teaching import duration, qp_after, save_figure
 
+from qpbench.certificate import compute_certificate
 from qpbench.problems.book import get_scenario
 from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.reports.figures import plot_closed_loop
+from qpbench.solvers import get_solver
+from qpbench.teaching import grade
 from qpbench.tolerances import PROFILES
 
 scenario = get_scenario("ch3-comparison", duration=duration(3.0))
@@ -43,10 +52,17 @@ print(qp.metadata.description)
 # run shows that it cannot converge; with (3.11b)'s term it does.
 
 # %%
+profile = PROFILES["high"]
+results = {}
 for name in ("daqp", "jmpi", "rnn-ch3-printed", "rnn-ch3-corrected"):
-    result = solve_and_certify(qp, name)
-    if result.found:
-        print(f"{'':>24}peak |omega_i| = {np.max(np.abs(result.x)):.2f} rad/s (limit 2)")
+    result = results[name] = get_solver(name).solve(qp, profile)
+    if not result.found:
+        print(f"{name:>22}: {result.status.value} - {result.reason}")
+        continue
+    certificate = compute_certificate(qp, result.x, result.y, result.z, result.z_box)
+    failures = certificate.failures(profile)
+    print(f"{name:>22}: {result.status.value}, certified at {profile.name}: {not failures}", *failures)
+    print(f"{'':>24}peak |omega_i| = {np.max(np.abs(result.x)):.2f} rad/s (limit 2)")
 
 # %% [markdown]
 # ## Closed loop: QP controller against the JMPI baseline (Fig. 3.4)
@@ -59,3 +75,21 @@ for name in ("ch3-comparison", "ch3-comparison-jmpi"):
     speed = np.linalg.norm(runs[name].u, axis=1).max()
     print(f"{name}: peak ||omega|| {speed:.2f} rad/s, final force error {runs[name].measures['force_error'][-1]:.2e} N")
 save_figure("ch3_admittance.png", plot_closed_loop(runs["ch3-comparison"], scenario, "daqp"))
+
+# %% [markdown]
+# ## Exercises (graded by qpbench; solutions in `examples/solutions/`)
+# 1. **The network's Euler step.** One explicit-Euler step of length $\tau$ (units of
+#    $\varepsilon$) of $\varepsilon \dot\xi = P_\Omega(K\xi + c) - \xi$; qpbench runs it to the
+#    equilibrium on this chapter's problems and certifies the answer.
+# 2. **Predict the status** of this chapter's QP with its joint-velocity box shrunk to zero.
+
+
+# %%
+def euler_step(xi, K, c, lower, upper, tau):
+    """The state after one explicit-Euler step of eps xi' = P(K xi + c) - xi."""
+    return None  # your code here
+
+
+prediction = None  # your answer: a status such as "solved"
+print(grade("ch3-euler-step", euler_step))
+print(grade("ch3-empty-box", prediction))

@@ -50,3 +50,17 @@ def test_example_executes_as_a_notebook_with_its_figure_inline(script, tmp_path,
     assert not [output for output in outputs if output.output_type == "error"]
     results = [output["data"].get("text/plain", "") for output in outputs if output.output_type == "execute_result"]
     assert not [r for r in results if "PosixPath(" in r]  # no cell ends by showing a path
+
+
+@pytest.mark.parametrize("script", CHAPTERS, ids=lambda p: p.stem)
+def test_a_notebook_typesets_its_qp_names_its_blocks_certifies_and_poses_graded_exercises(script, default_suite):
+    notebook = jupytext.read(script)
+    markdown = "\n".join(cell.source for cell in notebook.cells if cell.cell_type == "markdown")
+    code = "\n".join(cell.source for cell in notebook.cells if cell.cell_type == "code")
+    assert "$$" in markdown and "\\text{(" in markdown  # display maths with the book's equation numbers
+    chapter = int(script.name[2])
+    qp = next(qp for qp in default_suite if qp.metadata.chapter == chapter)
+    for block in qp.blocks:
+        assert "\\texttt{" + block.name.replace("_", "\\_") + "}" in markdown, block.name
+    assert "compute_certificate(qp" in code  # the certificate in the notebook, not in a helper
+    assert "grade(" in code and f'"ch{chapter}-euler-step"' in code and f'"ch{chapter}-empty-box"' in code
