@@ -46,6 +46,11 @@ def save_figure(name: str, png: bytes) -> None:
     path = OUT / name
     path.write_bytes(png)
     print(f"figure: {path}")
+    show_figure(png)
+
+
+def show_figure(png: bytes) -> None:
+    """Show a PNG figure inline when run as a notebook (as a script: nowhere, it is not saved)."""
     if _in_notebook():
         from IPython.display import Image, display
 

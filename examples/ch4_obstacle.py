@@ -35,14 +35,19 @@
 # find it.
 
 # %%
-from _teaching import duration, save_figure
+from dataclasses import replace
+
+import numpy as np
+from _teaching import duration, save_figure, show_figure
 
 from qpbench.certificate import compute_certificate
+from qpbench.problems.blocks.obstacles import PointObstacle
 from qpbench.problems.book import get_scenario
 from qpbench.problems.ch4.obstacle import Ch4Inputs, build_ch4_qp
 from qpbench.problems.loop.simulation import loop_solver, simulate
 from qpbench.reports.figures import plot_closed_loop
-from qpbench.rnn import TrackingRNN
+from qpbench.reports.velocity_set import plot_velocity_set
+from qpbench.rnn import RNNSolver, TrackingRNN
 from qpbench.solvers import get_solver
 from qpbench.teaching import grade
 from qpbench.tolerances import PROFILES
@@ -103,6 +108,40 @@ print(
     f"final tracking error {trajectory.measures['tracking_error'][-1]:.2e} m"
 )
 save_figure("ch4_obstacle.png", plot_closed_loop(trajectory, scenario, "rnn-ch4-printed"))
+
+# %% [markdown]
+# ## The feasible velocity set, interactively
+# The task rows leave two degrees of freedom: $\dot\theta = x_p + N w$, $x_p$ the least-norm task
+# velocity and $N$ a basis of the null space of $J$. In the plane of $w$ every other row is a
+# half-plane; the minimum-norm optimum is the feasible point nearest to $w = 0$. Move the obstacle
+# and the safety distance: the QP is rebuilt, DAQP's optimum and the network's path
+# (`rnn-ch4-printed` from $\dot\theta = 0$) redrawn. The sliders need `pip install qpbench[teaching]`
+# (ipywidgets); without it the figure is drawn once.
+
+
+# %%
+def redraw(obstacle_x=-0.1, obstacle_y=0.2, d=0.1):
+    """Rebuild (4.11) with the obstacle at (obstacle_x, obstacle_y) m and safety distance d m, and draw it."""
+    moved = replace(inputs, obstacles=(PointObstacle(np.array([obstacle_x, obstacle_y])),), d=d)
+    problem = build_ch4_qp(moved, problem_id="ch4-interactive")
+    optimum = get_solver("daqp").solve(problem, PROFILES["mid"])
+    network = RNNSolver("rnn-ch4-printed", history_every=5).solve(problem, PROFILES["mid"])
+    print(f"DAQP: {optimum.status.value}; network: {network.status.value} after {network.iterations} steps")
+    path = network.extras.get("history_x")
+    show_figure(plot_velocity_set(problem, optimum.x if optimum.found else None, path))
+
+
+try:
+    from ipywidgets import FloatSlider, interact
+except ImportError:  # the optional extra is not installed: one drawing
+    redraw()
+else:
+    interact(
+        redraw,
+        obstacle_x=FloatSlider(value=-0.1, min=-0.4, max=0.4, step=0.01, description="obstacle x (m)"),
+        obstacle_y=FloatSlider(value=0.2, min=0.0, max=0.6, step=0.01, description="obstacle y (m)"),
+        d=FloatSlider(value=0.1, min=0.02, max=0.2, step=0.01, description="d (m)"),
+    )
 
 # %% [markdown]
 # ## Why the network comes 0.7 mm inside d

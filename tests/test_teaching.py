@@ -103,3 +103,31 @@ def test_an_answer_that_is_not_one_is_graded_not_a_crash(name, answer, text):
 def test_an_unknown_exercise_is_one_error_naming_the_known_ones():
     with pytest.raises(QPBenchError, match=r"unknown exercise 'ch9-nothing', expected one of \['ch1-empty-box'"):
         grade("ch9-nothing", None)
+
+
+def test_the_velocity_set_figure_puts_the_optimum_nearest_to_the_least_norm_velocity(default_suite):
+    from qpbench.reference import compute_reference
+    from qpbench.reports.velocity_set import half_planes, plot_velocity_set, task_plane
+
+    qp = next(qp for qp in default_suite if qp.problem_id == "ch4-single-obstacle-t00.600")
+    x_star = compute_reference(qp).x
+    x_p, N = task_plane(qp)
+    assert np.allclose(qp.A @ (x_p + N @ np.array([0.3, -0.2])), qp.b)  # the plane meets the task rows
+    w_star = N.T @ (x_star - x_p)
+    assert np.allclose(x_p + N @ w_star, x_star, atol=1e-9)
+    planes = half_planes(qp, x_p, N)
+    assert all(a @ w_star <= beta + 1e-9 for _, a, beta in planes)  # the optimum is feasible in the plane
+    rng = np.random.default_rng(1)
+    for w in rng.uniform(-2, 2, size=(2000, 2)):  # no feasible point is nearer to w = 0
+        if all(a @ w <= beta for _, a, beta in planes):
+            assert np.linalg.norm(w) >= np.linalg.norm(w_star) - 1e-9
+    assert plot_velocity_set(qp, x_star, np.zeros((1, qp.n))).startswith(b"\x89PNG")
+
+
+def test_the_velocity_set_figure_refuses_a_qp_without_two_degrees_of_freedom(default_suite):
+    from qpbench.exceptions import ProblemError
+    from qpbench.reports.velocity_set import plot_velocity_set
+
+    ch2 = next(qp for qp in default_suite if qp.metadata.chapter == 2)  # JACO2: 6 joints, 3 task rows
+    with pytest.raises(ProblemError, match="leave 3 degrees of freedom, the figure needs 2"):
+        plot_velocity_set(ch2)

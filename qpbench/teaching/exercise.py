@@ -59,7 +59,8 @@ class Exercise(ABC):
 
 @functools.cache
 def chapter_problems(chapter: int) -> tuple[QP, ...]:
-    """The first :data:`CASES` feasible problems of ``chapter`` in the default suite."""
+    """The first :data:`CASES` feasible problems of ``chapter`` in the default suite (the first call
+    in a fresh cache builds the suite: some 35 s, with a progress bar)."""
     chapter_qps = (qp for qp in load_suite() if qp.metadata.chapter == chapter)
     return tuple(itertools.islice((qp for qp in chapter_qps if compute_reference(qp).certified), CASES))
 
