@@ -39,25 +39,16 @@ class Goal:
         return {"goal": self.name, "measured": value, "target": goal, "verdict": verdict, "of": source}
 
 
-def _best_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
-    def measure(cold: pd.DataFrame) -> tuple[float, str]:
-        rows = cold[(cold["chapter"] == chapter) & cold["solver"].str.startswith("rnn-") & (cold["certified"] > 0)]
-        if rows.empty:
-            return np.nan, ""
-        best = rows.loc[rows["ratio_to_daqp"].idxmin()]
-        return float(best["ratio_to_daqp"]), str(best["solver"])
-
-    return measure
-
-
-def _fastest_complete_network(chapter: int) -> Callable[[pd.DataFrame], tuple[float, str]]:
-    """The least ratio to DAQP of the networks that certify every feasible problem of ``chapter``."""
+def _best_network(chapter: int, complete: bool = False) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    """The least ratio to DAQP of the networks that certify some of ``chapter``'s feasible problems
+    or, with ``complete``, every one (none: not met, where the chapter was measured)."""
 
     def measure(cold: pd.DataFrame) -> tuple[float, str]:
         rows = cold[(cold["chapter"] == chapter) & cold["solver"].str.startswith("rnn-")]
-        rows = rows[rows["certified"] == rows["problems"]]
+        rows = rows[rows["certified"] == rows["problems"]] if complete else rows[rows["certified"] > 0]
         if rows.empty:
-            return np.inf if (cold["chapter"] == chapter).any() else np.nan, "no network certifies all"
+            measured = complete and bool((cold["chapter"] == chapter).any())
+            return (np.inf, "no network certifies all") if measured else (np.nan, "")
         best = rows.loc[rows["ratio_to_daqp"].idxmin()]
         return float(best["ratio_to_daqp"]), str(best["solver"])
 
@@ -123,11 +114,11 @@ GOALS = (
     Goal("best network / DAQP, ch. 2 cold solve (x)", "cold", _best_network(2), 1.5),
     Goal("best network / DAQP, ch. 4 cold solve (x)", "cold", _best_network(4), 1.5),
     *(
-        Goal(f"fastest network certifying all of ch. {c} / DAQP (x)", "cold", _fastest_complete_network(c), 1.0)
+        Goal(f"fastest network certifying all of ch. {c} / DAQP (x)", "cold", _best_network(c, complete=True), 1.0)
         for c in range(1, 7)
     ),
     Goal("feasible ch. 6 problems one network certifies (share)", "cold", _certified_share(6), 1.0, at_most=False),
-    Goal("ch. 6 network certifying all / DAQP (x)", "cold", _fastest_complete_network(6), 2.0),
+    Goal("ch. 6 network certifying all / DAQP (x)", "cold", _best_network(6, complete=True), 2.0),
     Goal("book network as printed / DAQP, ch. 2 (x)", "cold", _printed_network(2), 5.0),
     Goal("book network as printed / DAQP, ch. 4 (x)", "cold", _printed_network(4), 5.0),
     Goal("exponent of step time in nonzeros", "steps", _step_exponent, 1.1),
