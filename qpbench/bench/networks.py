@@ -14,6 +14,7 @@ import pandas as pd
 from qpbench.certificate import compute_certificate
 from qpbench.problems.book import CHAPTERS
 from qpbench.problems.loop.simulation import simulate
+from qpbench.progress import progress_bar
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
 from qpbench.rnn import ACCELERATED
@@ -97,7 +98,8 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     """
     feasible = [qp for qp in problems if compute_reference(qp).certified]
     rows = []
-    for chapter in sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None}):
+    chapters = sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None})
+    for chapter in progress_bar(chapters, desc="qpbench bench: cold solves", unit="chapter"):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
         for name in (*REFERENCES, *VARIANTS, *ACCELERATED):
             if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
@@ -221,7 +223,8 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
     rows = []
-    for chapter, (name, make) in ((c, item) for c in CHAPTERS for item in c.scenarios.items()):
+    scenarios = [(c, item) for c in CHAPTERS for item in c.scenarios.items()]
+    for chapter, (name, make) in progress_bar(scenarios, desc="qpbench bench: closed loops", unit="loop"):
         scenario = make() if duration is None else make(duration=min(duration, make().duration))
         if scenario.controller:
             continue

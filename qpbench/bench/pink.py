@@ -27,6 +27,7 @@ from qpbench.problems.ch4.arms import STARTS
 from qpbench.problems.ch4.chapter import Ch4SingleObstacle
 from qpbench.problems.loop.metrics import compute_metrics
 from qpbench.problems.loop.simulation import simulate
+from qpbench.progress import progress_bar
 from qpbench.rnn.tracking import TrackingRNN
 from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
@@ -96,7 +97,7 @@ def bench_pink(duration: float | None = None) -> pd.DataFrame:
     loop's largest tracking error after :func:`settled` (m)."""
     version, rows = pink_version(), []
     network = get_chapter(4).loop_network
-    for name in ARM_SCENARIOS:
+    for name in progress_bar(ARM_SCENARIOS, desc="qpbench bench: the arms against Pink", unit="arm"):
         scenario = get_scenario(name) if duration is None else get_scenario(name, duration=duration)
         assert isinstance(scenario, Ch4SingleObstacle)  # the arm scenarios are chapter 4's
         row: dict[str, object] = {"scenario": name, "joints": scenario.robot.n}
