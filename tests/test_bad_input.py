@@ -130,6 +130,7 @@ def test_a_bad_file_in_a_suite_directory_costs_that_problem_only(tmp_path, defau
         (["list", "problems", "--chapter", "9"], "no problem of suite 'default' is in chapter(s) [9]"),
         (["list", "cars"], "invalid choice: 'cars'"),
         (["bench", "loop", "--duration", "-1"], "finite positive number"),
+        (["bench", "loop", "--duration", "1e-9"], "0 control periods"),
     ],
 )
 def test_bad_command_lines_are_one_error_and_exit_2(args, text, capsys, tmp_path):

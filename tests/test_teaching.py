@@ -131,3 +131,13 @@ def test_the_velocity_set_figure_refuses_a_qp_without_two_degrees_of_freedom(def
     ch2 = next(qp for qp in default_suite if qp.metadata.chapter == 2)  # JACO2: 6 joints, 3 task rows
     with pytest.raises(ProblemError, match="leave 3 degrees of freedom, the figure needs 2"):
         plot_velocity_set(ch2)
+
+
+def test_a_state_entry_is_named_by_its_block_and_row(default_suite):
+    from qpbench.teaching.exercise import state_entry
+
+    qp = next(qp for qp in default_suite if qp.problem_id == "ch4-single-obstacle-t00.000")  # n 4, task 2, obstacle 7
+    assert state_entry(qp, 3) == "theta_dot[3] (the escape_velocity box)"
+    assert state_entry(qp, 5) == "multiplier of equality block 'task', row 1"
+    assert state_entry(qp, 6) == "multiplier of inequality block 'obstacle', row 0"
+    assert state_entry(qp, 12) == "multiplier of inequality block 'obstacle', row 6"

@@ -53,11 +53,12 @@ def settled(scenario: Ch4SingleObstacle) -> float:
 
 def time_pink_loop(scenario: Ch4SingleObstacle) -> tuple[float, float]:
     """``(us per tick, largest tracking error after settled() in m)`` of Pink's loop on the scenario's
-    arm and path (module docstring), timed after one untimed run."""
+    arm and path (module docstring): the error from an untimed run, the time from a second run that
+    measures nothing but the clock (qpbench's loop records its measures in compiled code)."""
     import pink
     from pink.tasks import FrameTask, PostureTask
 
-    def run() -> tuple[float, float]:
+    def run(measure: bool) -> tuple[float, float]:
         model = scenario.robot.model
         configuration = pink.Configuration(model, model.createData(), scenario.theta0.copy())
         ee = FrameTask("ee", position_cost=1.0, orientation_cost=0.0)
@@ -65,20 +66,21 @@ def time_pink_loop(scenario: Ch4SingleObstacle) -> tuple[float, float]:
         ee.set_target_from_configuration(configuration)
         posture.set_target(scenario.theta0.copy())
         target, dt = ee.transform_target_to_world.copy(), scenario.dt
-        ticks, error = int(round(scenario.duration / dt)), 0.0
+        ticks, error, previous = int(round(scenario.duration / dt)), 0.0, None
         start = time.perf_counter()
         for tick in range(ticks):
             target.translation = scenario.path(tick * dt)[0]
+            if measure and previous is not None and tick * dt >= settled(scenario):  # where the last tick got to
+                error = max(error, float(np.linalg.norm(previous - target.translation)))
             ee.set_target(target)
             velocity = pink.solve_ik(configuration, [ee, posture], dt, solver=PINK_SOLVER)
             configuration.integrate_inplace(velocity, dt)
-            if tick * dt >= settled(scenario):
-                reached = configuration.get_transform_frame_to_world("ee").translation
-                error = max(error, float(np.linalg.norm(reached - scenario.path((tick + 1) * dt)[0])))
+            if measure:
+                previous = configuration.get_transform_frame_to_world("ee").translation.copy()
         return 1e6 * (time.perf_counter() - start) / ticks, error
 
-    run()
-    return run()
+    _, error = run(measure=True)
+    return run(measure=False)[0], error
 
 
 def time_qpbench_loop(scenario: Ch4SingleObstacle, solver) -> tuple[float, float]:

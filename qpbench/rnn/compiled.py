@@ -59,6 +59,21 @@ def _network(form, has_W, P, q, A, b, G, h, lb, ub):  # pragma: no cover - compi
 
 
 @njit(cache=True)
+def _linear_rate(K, W, has_W):  # pragma: no cover - compiled
+    """The network's linear rate ``W (K - I)`` (``K - I`` without ``W``)."""
+    rate = K - np.eye(K.shape[0])
+    return np.dot(W, rate) if has_W else rate
+
+
+@njit(cache=True)
+def _norm_step(rate, cap):  # pragma: no cover - compiled
+    """:func:`~qpbench.rnn.network.norm_step` of a network of linear rate ``rate``, ``min(cap, 1 / ||rate||_F)``."""
+    flat = rate.ravel()
+    norm = np.sqrt(np.dot(flat, flat))  # NumPy's Frobenius norm, summed as it sums
+    return min(cap, 1.0 / max(norm, 1e-300))
+
+
+@njit(cache=True)
 def prepare(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - compiled
     """What a cold solve needs before it iterates: ``(applies, rate, norm_step, step_work)``.
 
@@ -67,14 +82,9 @@ def prepare(form, has_W, P, q, A, b, G, h, lb, ub, cap):  # pragma: no cover - c
     and ``step_work`` :attr:`~qpbench.rnn.network.AffineNetwork.step_work`.
     """
     applies, K, W, _, _, _ = _network(form, has_W, P, q, A, b, G, h, lb, ub)
-    N = K.shape[0]
-    rate = K - np.eye(N)
-    if has_W:
-        rate = np.dot(W, rate)
-    flat = rate.ravel()
-    norm = np.sqrt(np.dot(flat, flat))  # NumPy's Frobenius norm, summed as it sums
-    step_work = N + np.count_nonzero(K) + np.count_nonzero(W)
-    return applies, rate, min(cap, 1.0 / max(norm, 1e-300)), step_work
+    rate = _linear_rate(K, W, has_W)
+    step_work = K.shape[0] + np.count_nonzero(K) + np.count_nonzero(W)
+    return applies, rate, _norm_step(rate, cap), step_work
 
 
 @njit(cache=True)
@@ -164,11 +174,7 @@ def solve_batch(
         if not applies:
             outcome[e] = NOT_APPLICABLE
             continue
-        rate = K - np.eye(K.shape[0])
-        if has_W:
-            rate = np.dot(W, rate)
-        flat = rate.ravel()
-        tau = min(cap, 1.0 / max(np.sqrt(np.dot(flat, flat)), 1e-300))
+        tau = _norm_step(_linear_rate(K, W, has_W), cap)
         budget = int(min(max_steps, max_time_eps / tau))
         (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
         for target in targets:
@@ -202,8 +208,7 @@ def tracking_tick(
     applies, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
     if not applies:
         return NOT_APPLICABLE
-    rate = K - np.eye(K.shape[0])
-    squares = saddle_squares(np.dot(W, rate) if has_W else rate, q.shape[0])
+    squares = saddle_squares(_linear_rate(K, W, has_W), q.shape[0])
     if squares.shape[0] == 0:
         return NOT_A_SADDLE
     steps = min(max(1, math.ceil(period_eps / min(cap, safety * saddle_bound(squares)))), max_steps)

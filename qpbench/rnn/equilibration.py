@@ -78,10 +78,9 @@ def _row_norms(M: np.ndarray | None) -> np.ndarray:
     return np.where(norms > 0, norms, 1.0)  # an all-zero row (a dependent one) stays as it is
 
 
-def compute_augmented_weight(P: np.ndarray, A: np.ndarray | None) -> np.ndarray | None:
-    """``S`` with ``P = A^T S A`` (to :data:`IN_SPAN`), or None where ``P`` leaves the rows' span."""
-    if A is None or not P.any():
-        return None if A is None else np.zeros((A.shape[0], A.shape[0]))
+def compute_augmented_weight(P: np.ndarray, A: np.ndarray) -> np.ndarray | None:
+    """``S`` with ``P = A^T S A`` (to :data:`IN_SPAN`; zero for ``P = 0``), or None where ``P``
+    leaves the span of the rows of ``A``."""
     gram = np.linalg.pinv(A @ A.T)
     S = gram @ A @ P @ A.T @ gram
     return S if np.linalg.norm(P - A.T @ S @ A) <= IN_SPAN * np.linalg.norm(P) else None
@@ -92,10 +91,10 @@ def equilibrate(qp: QP) -> tuple[QP, Equilibration]:
     r_A, r_G = _row_norms(qp.A), _row_norms(qp.G)
     A = None if qp.A is None else qp.A / r_A[:, None]
     b = None if qp.b is None else qp.b / r_A
-    S = compute_augmented_weight(qp.P, A)
+    S = compute_augmented_weight(qp.P, A) if A is not None and A.any() else None
     rho = 0.0
-    if S is None or A is None or b is None or not A.any():
-        S, s = None, max(1.0, float(np.linalg.norm(qp.P, 2)))
+    if S is None or A is None or b is None:  # (A and b: both there where S is)
+        s = max(1.0, float(np.linalg.norm(qp.P, 2)))
         P, q = qp.P / s, qp.q / s
     else:
         cost = qp.q + A.T @ (S @ b)  # the objective on the feasible set, up to a constant

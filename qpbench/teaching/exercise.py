@@ -69,11 +69,8 @@ def state_entry(qp: QP, index: int) -> str:
     """What entry ``index`` of a network state ``[x; multipliers of A; multipliers of G]`` is."""
     if index < qp.n:
         return f"theta_dot[{index}] (the {qp.box_name} box)"
-    index -= qp.n
-    for blocks in (qp.eq_blocks, qp.ineq_blocks):
-        for block in blocks:
-            if block.start <= index < block.stop:
-                kind = "equality" if blocks is qp.eq_blocks else "inequality"
-                return f"multiplier of {kind} block '{block.name}', row {index - block.start}"
-        index -= qp.n_eq if blocks is qp.eq_blocks else 0
-    return f"entry {index} (beyond the state)"
+    row = index - qp.n
+    kind, blocks = ("equality", qp.eq_blocks) if row < qp.n_eq else ("inequality", qp.ineq_blocks)
+    row -= 0 if row < qp.n_eq else qp.n_eq
+    block = next(b for b in blocks if b.start <= row < b.stop)
+    return f"multiplier of {kind} block '{block.name}', row {row - block.start}"
