@@ -33,6 +33,7 @@ run: $(BIN)/.installed
 	$(BIN)/qpbench verify-rnn --out $(OUT)
 	$(BIN)/qpbench claims --out $(OUT)
 	$(BIN)/qpbench errata --demo all --fast --out $(OUT)
+	$(BIN)/qpbench gallery --out $(OUT)
 	$(BIN)/qpbench report $(OUT) --out $(REPORT)
 
 # The shipped studies (studies/*.toml) on a local Dask cluster, then the report with them.

@@ -4,6 +4,7 @@ as scripts, and as the notebooks that Jupyter opens them as (jupytext, executed 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ from pathlib import Path
 import jupytext
 import pytest
 from nbclient import NotebookClient
+
+from qpbench.teaching.notebook_html import REMOTE, UNTYPESET, notebook_html
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 CHAPTERS = sorted(EXAMPLES.glob("ch*_*.py"))
@@ -50,6 +53,14 @@ def test_example_executes_as_a_notebook_with_its_figure_inline(script, tmp_path,
     assert not [output for output in outputs if output.output_type == "error"]
     results = [output["data"].get("text/plain", "") for output in outputs if output.output_type == "execute_result"]
     assert not [r for r in results if "PosixPath(" in r]  # no cell ends by showing a path
+    # Its gallery page: every formula typeset as MathML, nothing fetched, the figures inside.
+    page = notebook_html(notebook, script.stem)
+    markdown = "\n".join(cell.source for cell in notebook.cells if cell.cell_type == "markdown")
+    formulas = len(re.findall(r"\$\$.+?\$\$|\$[^$]+?\$", markdown, re.S))
+    assert page.count("<math ") == formulas and f'class="{UNTYPESET}"' not in page
+    assert "<mi>\\" not in page  # no TeX command latex2mathml does not know, shown as its name
+    assert not REMOTE.search(page)
+    assert page.count('src="data:image/png;base64,') >= len(images)
 
 
 @pytest.mark.parametrize("script", CHAPTERS, ids=lambda p: p.stem)

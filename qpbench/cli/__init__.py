@@ -1,5 +1,5 @@
-"""Command line: ``qpbench list | show | run | export | check | baseline | report | simulate | claims |
-errata | verify-rnn | bench | sweep``.
+"""Command line: ``qpbench list | show | run | export | check | baseline | report | gallery | simulate |
+claims | errata | verify-rnn | bench | sweep``.
 
 One module per group of commands; each declares its commands with
 :func:`~qpbench.cli.common.add_command` in ``add_parsers`` and imports what a command needs

@@ -8,7 +8,8 @@ Each directory may hold any of these artefacts (later directories override earli
 - ``rnn-verdicts.parquet`` and ``rnn-curves.parquet``: ``qpbench verify-rnn --out DIR``;
 - ``errata-demos.csv``: ``qpbench errata --demo all --out DIR``;
 - ``bench-*.csv``: ``qpbench bench rnn --out DIR``;
-- ``sweeps/NAME.parquet`` and ``NAME.json``: ``qpbench sweep STUDY --out DIR``.
+- ``sweeps/NAME.parquet`` and ``NAME.json``: ``qpbench sweep STUDY --out DIR``;
+- ``gallery/`` (the executed notebooks as HTML, copied beside the report): ``qpbench gallery --out DIR``.
 
 A section whose artefact is missing says which command writes it. The summary comes first:
 correct answers per solver and per chapter (colour-coded), then one line per experiment.
@@ -56,6 +57,7 @@ from .figures import (
     plot_time_distributions,
     render_formula,
 )
+from .gallery import GALLERY, MANIFEST, Gallery, copy_gallery, gallery_blocks, read_gallery
 from .scaling_figures import kkt_rate, plot_scaling
 from .schemas import check_frame
 from .standard_problems import standard_problems_section
@@ -80,6 +82,7 @@ class Artefacts:
     errata: pd.DataFrame | None = None
     bench: dict[str, pd.DataFrame] = field(default_factory=dict)
     sweeps: dict[str, tuple[Study, pd.DataFrame]] = field(default_factory=dict)
+    gallery: Gallery | None = None
     left_out: list[str] = field(default_factory=list)  # damaged artefacts, each with what is wrong
     runs: list[tuple[str, pd.DataFrame]] = field(default_factory=list)  # each directory's results, in order
 
@@ -118,6 +121,8 @@ def read_artefacts(directories: Sequence[str | Path]) -> Artefacts:
         for path in _listing(found, directory / SWEEPS, "*.parquet"):
             if (sweep := _checked(found, path, "sweep", read_sweep)) is not None:
                 found.sweeps[sweep[0].name] = sweep
+        if (directory / GALLERY / MANIFEST).is_file():
+            found.gallery = _checked(found, directory / GALLERY, "gallery", read_gallery) or found.gallery
         if _count(found) + len(frames) + len(found.left_out) == before:
             raise ResultsError(f"{directory}: no results file ({PARQUET} or {JOURNAL}) and no other qpbench artefact")
     if frames:
@@ -161,7 +166,7 @@ def _listing(found: Artefacts, directory: Path, pattern: str) -> list[Path]:
 
 
 def _count(found: Artefacts) -> int:
-    tables = (found.claims, found.verdicts, found.curves, found.errata)
+    tables = (found.claims, found.verdicts, found.curves, found.errata, found.gallery)
     return len(found.loops) + len(found.bench) + len(found.sweeps) + sum(x is not None for x in tables)
 
 
@@ -187,6 +192,7 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         (studies_section, found.sweeps),
         (bench_section, found.bench),
         (errata_section, found.errata),
+        (notebooks_section, found.gallery),
         (comparison_section, found.runs),
     ]
     drawn = [_drawn(build, artefact, found.left_out) for build, artefact in builders]
@@ -195,6 +201,8 @@ def build_report(directories: Sequence[str | Path], out_dir: str | Path) -> tupl
         left_out = pd.DataFrame({"left out of this report": found.left_out})
         sections.insert(1, Section("Left out", [Table(left_out, "damaged artefacts and what is wrong with each")]))
     index, markdown = write_report("qpbench report", sections, out_dir)
+    if found.gallery is not None:
+        copy_gallery(found.gallery, Path(out_dir))
     findings = Path(out_dir) / FINDINGS_FILE
     findings.write_text(render_findings(directories, sections), encoding="utf-8")
     return index, markdown, found.left_out
@@ -706,6 +714,13 @@ def errata_section(demos: pd.DataFrame | None) -> Section:
         blocks.append(_missing("qpbench errata --demo all --fast --out DIR"))
     blocks.append(Table(rows.fillna("")))
     return Section("Errata", blocks)
+
+
+def notebooks_section(gallery: Gallery | None) -> Section:
+    """The chapter notebooks as they ran: a link to each page of the gallery beside the report."""
+    if gallery is None:
+        return Section("Notebooks", [_missing("qpbench gallery --out DIR")])
+    return Section("Notebooks", gallery_blocks(gallery))
 
 
 def comparison_section(runs: list[tuple[str, pd.DataFrame]]) -> Section:

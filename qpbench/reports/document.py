@@ -3,8 +3,8 @@
 The HTML page is self-contained: figures and formulas are PNG data URIs (formulas drawn by
 matplotlib's mathtext, no MathJax), the style sheet is inline, nothing is fetched from the
 network. The Markdown file has the same sections, with the figures written beside it as PNG
-files and the formulas as ``$$ LaTeX $$``. In text, ```code``` and ``[words](#anchor)`` links
-are understood by both.
+files and the formulas as ``$$ LaTeX $$``. In text, ```code```, ``[words](#anchor)`` links and
+links to pages beside the report (``[words](gallery/ch4_obstacle.html)``) are understood by both.
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ class Section:
 
 def _inline_html(text: str) -> str:
     escaped = re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
-    return re.sub(r"\[([^]]+)\]\((#[a-z0-9-]+)\)", r'<a href="\2">\1</a>', escaped)
+    return re.sub(r"\[([^]]+)\]\((#[a-z0-9-]+|[A-Za-z0-9_./-]+\.html)\)", r'<a href="\2">\1</a>', escaped)
 
 
 def format_cell(value: object) -> str:

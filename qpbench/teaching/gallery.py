@@ -1,0 +1,155 @@
+"""The gallery: the chapter notebooks executed and rendered as HTML pages that work offline.
+
+``qpbench gallery --out DIR`` runs each notebook of ``examples/`` (the jupytext scripts
+``ch*_*.py``) in a fresh kernel and writes ``DIR/gallery/``: one page per notebook
+(:mod:`~qpbench.teaching.notebook_html`), the figures they saved (``figures/``), ``index.html``
+and ``gallery.json``, the list the report links (``qpbench report DIR`` copies the folder beside
+itself). A notebook that stops on an error still gets its page, up to the error and with it; the
+list says which cell's error stopped it.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import logging
+import os
+import subprocess
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from ..exceptions import QPBenchError
+from ..progress import progress_bar
+from ..reports.document import STYLE
+from ..reports.gallery import GALLERY, MANIFEST
+
+#: The notebooks of an examples folder.
+PATTERN = "ch*_*.py"
+#: The examples of this checkout (a package installed from a wheel has none: pass the folder).
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+_LOG = logging.getLogger(__name__)
+#: Longest a cell may run (s) before the notebook is stopped as failed.
+CELL_TIMEOUT = 600.0
+
+
+@dataclass(frozen=True)
+class Page:
+    """One notebook's page in the gallery."""
+
+    notebook: str  #: the notebook's file name in the examples folder
+    title: str  #: its first heading
+    html: str  #: the page's file name in the gallery folder
+    seconds: float  #: time to execute it (s)
+    error: str | None  #: what stopped it (``ename: evalue`` of the failing cell); None: every cell ran
+
+
+def find_notebooks(examples: Path, names: Sequence[str] = ()) -> list[Path]:
+    """The notebooks of ``examples`` (all, or those whose file stem starts with one of ``names``).
+
+    Raises
+    ------
+    QPBenchError
+        If the folder has no notebook, or a name matches none (the known names are listed).
+    """
+    found = sorted(examples.glob(PATTERN)) if examples.is_dir() else []
+    if not found:
+        raise QPBenchError(f"--examples {examples}: no notebooks ({PATTERN}, the examples/ folder of a checkout)")
+    chosen = [path for path in found if not names or any(path.stem.startswith(name) for name in names)]
+    unknown = [name for name in names if not any(path.stem.startswith(name) for path in found)]
+    if unknown:
+        known = ", ".join(path.stem for path in found)
+        raise QPBenchError(f"--notebook {unknown[0]}: no such notebook in {examples} (known: {known})")
+    return chosen
+
+
+def execute_notebook(path: Path, figures: Path, *, fast: bool, log: Path):
+    """Run the notebook ``path`` in a fresh kernel whose working directory is its folder.
+
+    Its figures are saved to ``figures``; ``fast`` shortens the closed loops as the tests do; the
+    kernel's own messages go to the file ``log``. Returns the executed notebook (its outputs up
+    to the error, if one stopped it) and the error's one line, or None.
+    """
+    import jupytext
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
+
+    notebook = jupytext.read(path)
+    env = {**os.environ, "QPBENCH_EXAMPLES_OUT": str(figures.resolve()), "QPBENCH_EXAMPLES_FAST": "1" if fast else "0"}
+    client = NotebookClient(
+        notebook,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(path.parent)}},
+        log=_LOG,
+    )
+    with log.open("a", encoding="utf-8") as stream:
+        stream.write(f"--- {path.name}\n")
+        stream.flush()
+        try:
+            client.execute(env=env, stderr=stream, stdout=subprocess.DEVNULL)
+        except CellExecutionError as error:
+            return notebook, f"{error.ename}: {error.evalue}"
+        except (CellTimeoutError, DeadKernelError) as error:
+            return notebook, f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
+    return notebook, None
+
+
+def notebook_title(notebook, fallback: str) -> str:
+    """The text of the notebook's first Markdown heading (``fallback`` if it has none)."""
+    for cell in notebook.cells:
+        if cell.cell_type == "markdown":
+            for line in cell.source.splitlines():
+                if line.startswith("#"):
+                    return line.lstrip("#").strip()
+    return fallback
+
+
+def write_gallery(examples: Path, out_dir: Path, names: Sequence[str] = (), *, fast: bool = False) -> list[Page]:
+    """Execute and render the notebooks of ``examples`` (all, or ``names``: see :func:`find_notebooks`)
+    into ``out_dir/gallery``; return their pages (a failed notebook is a page with its error).
+
+    Raises
+    ------
+    QPBenchError
+        If there is nothing to run (:func:`find_notebooks`).
+    """
+    from .notebook_html import notebook_html
+
+    notebooks = find_notebooks(examples, names)
+    folder = out_dir / GALLERY
+    figures = folder / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    log = folder / "kernels.log"
+    log.write_text("", encoding="utf-8")
+    pages = []
+    for path in progress_bar(notebooks, desc="gallery", unit="notebook"):
+        start = time.perf_counter()
+        notebook, error = execute_notebook(path, figures, fast=fast, log=log)
+        seconds = time.perf_counter() - start
+        title = notebook_title(notebook, path.stem)
+        page = Page(path.name, title, f"{path.stem}.html", round(seconds, 1), error)
+        (folder / page.html).write_text(notebook_html(notebook, title), encoding="utf-8")
+        pages.append(page)
+        _LOG.info("%s: %s in %.1f s", path.name, error or "ran", seconds)
+    (folder / "index.html").write_text(render_index(pages, fast=fast), encoding="utf-8")
+    manifest = {"fast": fast, "pages": [asdict(page) for page in pages]}
+    (folder / MANIFEST).write_text(json.dumps(manifest, indent=1), encoding="utf-8")
+    return pages
+
+
+def render_index(pages: Sequence[Page], *, fast: bool) -> str:
+    """The gallery's index page: a link per notebook, with its run time or the error that stopped it."""
+    rows = []
+    for page in pages:
+        state = f"stopped: {html.escape(page.error)}" if page.error else f"ran in {page.seconds:.1f} s"
+        rows.append(f'<li><a href="{html.escape(page.html)}">{html.escape(page.title)}</a> ({state})</li>')
+    runs = "short closed loops (<code>--fast</code>)" if fast else "the notebooks' full closed loops"
+    return (
+        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>qpbench notebooks</title>'
+        f"<style>{STYLE}</style></head><body><h1>The chapter notebooks, executed</h1>"
+        f"<p>Each page is a notebook of <code>examples/</code> as it ran, with {runs}; it needs no network. "
+        "Open the notebook itself (<code>jupyter lab examples/</code>, with jupytext) to change and rerun it.</p>"
+        f"<ul>{''.join(rows)}</ul></body></html>"
+    )
