@@ -96,10 +96,14 @@ def _step_exponent(steps: pd.DataFrame) -> tuple[float, str]:
 
 
 def _batch(table: pd.DataFrame) -> tuple[float, str]:
+    """The best batch's ratio to its single solves, and, where measured, the floor the cores set it."""
     if table.empty:
         return np.nan, ""
     best = table.loc[table["ratio"].idxmin()]
-    return float(best["ratio"]), str(best["network"])
+    source = str(best["network"])
+    if "floor" in best:
+        source += f" (floor {best['floor']:.2f}: {best['cores']:d} cores, no work shared between problems)"
+    return float(best["ratio"]), source
 
 
 def _loop(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:

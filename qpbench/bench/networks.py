@@ -43,7 +43,9 @@ BENCH_FILES = {
     "batch": (
         "Batch mode on chapter 4: the largest same-shape group cold-solved by the Anderson networks in one "
         "parallel compiled call against the same solves one by one, in the same run (per problem: the group's "
-        "time over its size, median of 5 rounds; slowest_share: the steps of the batch's slowest problem)",
+        "time over its size, median of 5 rounds; slowest_share: the steps of the batch's slowest problem; "
+        "floor: the least ratio the cores allow, max(1 / cores, slowest_share), as a batch shares no work "
+        "between its problems)",
         "bench-batch.csv",
     ),
     "loops": (
@@ -133,8 +135,12 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
     Per network: the group's size, the problems the batch certifies, and per problem the batch's
     time and the single cold solves' (each the median of ``rounds`` timings of the whole group),
     their ratio, and the share of the batch's work that its slowest problem holds (a batch ends
-    with its slowest problem, so that share bounds what the cores can gain).
+    with its slowest problem, so that share bounds what the cores can gain). ``floor`` is the
+    least ratio the batch could reach: each problem's work is a single solve's (nothing is shared
+    between problems), spread over numba's ``cores`` threads and ended by the slowest problem.
     """
+    import numba
+
     groups: dict[tuple, list[QP]] = {}
     for qp in problems:
         if compute_reference(qp).certified:
@@ -162,7 +168,9 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
                 "batch_us": 1e6 * statistics.median(batch) / len(group),
                 "single_us": 1e6 * statistics.median(singles) / len(group),
                 "ratio": statistics.median(batch) / statistics.median(singles),
-                "slowest_share": float(solved.steps.max() / max(solved.steps.sum(), 1)),
+                "slowest_share": (share := float(solved.steps.max() / max(solved.steps.sum(), 1))),
+                "cores": numba.get_num_threads(),
+                "floor": max(1.0 / numba.get_num_threads(), share),
             }
         )
     return pd.DataFrame(rows)
