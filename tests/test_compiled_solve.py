@@ -88,7 +88,9 @@ def test_which_solves_are_compiled(problems):
     assert RNNSolver("rnn-ch2-printed")._compiled(ch2, mid) is not None
     assert RNNSolver("rnn-ch4-printed")._compiled(ch2, mid) is None  # another chapter's blocks
     assert RNNSolver("rnn-ch4-printed")._compiled(ch4, mid) is not None
-    assert RNNSolver("rnn-generic-equilibrated")._compiled(ch4, mid) is None  # no array form
+    ch3 = next(qp for qp in problems if qp.metadata.chapter == 3)
+    assert RNNSolver("rnn-generic-equilibrated")._compiled(ch4, mid) is not None  # on the equilibrated copy
+    assert RNNSolver("rnn-ch3-printed")._compiled(ch3, mid) is None  # no array form
     assert RNNSolver("rnn-generic", backend="python")._compiled(ch4, mid) is None
     assert RNNSolver("rnn-generic", method="lsoda")._compiled(ch4, mid) is None
     assert RNNSolver("rnn-generic", history_every=10)._compiled(ch4, mid) is None

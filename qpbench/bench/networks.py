@@ -17,7 +17,7 @@ from qpbench.problems.loop.simulation import simulate
 from qpbench.progress import progress_bar
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
-from qpbench.rnn import ACCELERATED
+from qpbench.rnn import ACCELERATED, POLISHED
 from qpbench.rnn.batch import solve_batch_anderson
 from qpbench.rnn.integrators import integrate
 from qpbench.rnn.network import norm_step
@@ -103,7 +103,7 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     chapters = sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None})
     for chapter in progress_bar(chapters, desc="qpbench bench: cold solves", unit="chapter"):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
-        for name in (*REFERENCES, *VARIANTS, *ACCELERATED):
+        for name in (*REFERENCES, *VARIANTS, *ACCELERATED, *POLISHED):
             if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
                 continue  # a chapter's network on another chapter
             solver = get_solver(name)

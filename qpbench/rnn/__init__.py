@@ -6,7 +6,10 @@ a compiled explicit-Euler cold-start solver under the variant's name (``rnn-gene
 default ``qpbench run`` (name them with ``--solver``): ``rnn-generic-rk4``, ``rnn-generic-lsoda``
 (SciPy) and ``rnn-generic-euler-python`` (pure NumPy); and ``rnn-generic-anderson``,
 ``rnn-lvi-anderson``: the same networks and equilibria, reached by the Anderson-accelerated
-iteration of their Euler map (:func:`~qpbench.rnn.kernels.run_anderson`).
+iteration of their Euler map (:func:`~qpbench.rnn.kernels.run_anderson`); and
+``rnn-generic-equilibrated-polish``, ``rnn-generic-equilibrated-anderson-polish``: the equilibrated
+generic network, Euler or Anderson, its state polished (:mod:`~qpbench.rnn.polish`: the KKT
+point of the active set the state shows, certified on the QP as stated).
 """
 
 from functools import partial
@@ -27,4 +30,9 @@ ACCELERATED = ("rnn-generic-anderson", "rnn-lvi-anderson")
 for _name in ACCELERATED:
     register_solver(_name, partial(RNNSolver, _name.removesuffix("-anderson"), method="anderson"))
 
-__all__ = ["ACCELERATED", "Budget", "RNNSolver", "TrackingRNN", "VARIANTS"]
+#: The polishing solvers: the equilibrated generic network whose state is polished (by iteration method).
+POLISHED = {"rnn-generic-equilibrated-polish": "euler", "rnn-generic-equilibrated-anderson-polish": "anderson"}
+for _name, _method in POLISHED.items():
+    register_solver(_name, partial(RNNSolver, "rnn-generic-equilibrated", method=_method, polish=True))
+
+__all__ = ["ACCELERATED", "POLISHED", "Budget", "RNNSolver", "TrackingRNN", "VARIANTS"]

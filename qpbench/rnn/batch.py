@@ -85,12 +85,13 @@ def solve_batch_anderson(
     Raises
     ------
     ProblemError
-        If the variant has no array form, or the problems do not share their sizes and block layout.
+        If the variant has no array form of its own QP (or is equilibrated), or the problems do not
+        share their sizes and block layout.
     """
     budget = budget or Budget()
     form = VARIANTS[variant].array_form
-    if form is None:
-        raise ProblemError("variant", f"{variant} has no array form: its batch cannot be compiled")
+    if form is None or VARIANTS[variant].equilibrated:
+        raise ProblemError("variant", f"{variant} has no array form of its own QP: its batch cannot be compiled")
     arrays = [kernel_arrays(qp) for qp in problems]
     layouts = {(qp.n, qp.n_eq, qp.n_ineq, qp.lb is not None, *map(tuple, a[8:])) for qp, a in zip(problems, arrays)}
     if len(layouts) != 1:

@@ -33,8 +33,10 @@ from qpbench.tolerances import Profile
 
 from . import kernels
 from .array_forms import ArrayForm, fill_network
+from .compiled_equilibration import equilibrate_arrays
 from .integrators import ANDERSON_MEMORY, OUTCOMES, Integration
 from .network import MAX_STEP, stable_step_of_rate
+from .polish import polish_state
 from .saddle import saddle_bound, saddle_squares
 
 #: The compiled iterations (:func:`advance`'s ``method``).
@@ -97,12 +99,15 @@ def _clip(v, low, high):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def split(xi, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compiled
+def split(xi, y_sign, z_sign, T, t, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compiled
     """:meth:`~qpbench.rnn.network.AffineNetwork.split`: qpsolvers' ``(x, y, z, z_box)`` of the
-    state (``z_box`` empty without a box), with the same products."""
+    state (``z_box`` empty without a box), with the same products. ``y = y_sign * l + T x - t``
+    and ``z = z_sign * mu`` (``T`` without rows: no shift; an equilibrated network's map back)."""
     n, m = q.shape[0], A.shape[0]
     x = xi[:n].copy()
-    y, z = y_sign * xi[n : n + m], 1.0 * xi[n + m :]
+    y, z = y_sign * xi[n : n + m], z_sign * xi[n + m :]
+    if T.shape[0]:
+        y = y + (np.dot(T, x) - t)
     z_box = np.empty(0)
     if lb.shape[0]:
         gradient = np.dot(P, x) + q + np.dot(A.T, y) + np.dot(G.T, z)
@@ -114,10 +119,12 @@ def split(xi, y_sign, P, q, A, G, lb, ub, P_norm):  # pragma: no cover - compile
 
 
 @njit(cache=True)
-def certify(xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel):  # pragma: no cover
-    """``(passed, x, y, z, z_box)``: the answer of the state ``xi`` and whether it passes the
-    certificate (convexity apart)."""
-    x, y, z, z_box = split(xi, y_sign, P, q, A, G, lb, ub, P_norm)
+def certify(
+    xi, y_sign, z_sign, T, t, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
+):  # pragma: no cover - compiled
+    """``(passed, x, y, z, z_box)``: the answer of the state ``xi`` (:func:`split`) and whether it
+    passes the certificate (convexity apart)."""
+    x, y, z, z_box = split(xi, y_sign, z_sign, T, t, P, q, A, G, lb, ub, P_norm)
     has_box = lb.shape[0] > 0
     terms = kkt.compute_kkt_terms(
         P, q, A, b, G, h, lb, ub, x, y, z, z_box, has_box, True, True, True, eq_stops, ineq_stops
@@ -126,31 +133,59 @@ def certify(xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, 
 
 
 @njit(cache=True)
-def advance(
-    form, has_W, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel,
-    xi, tau, max_steps, tol, method,
-):  # fmt: skip  # pragma: no cover - compiled
-    """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does, on the network
-    ``form`` built anew (a microsecond: no array crosses into Python); where it converges,
-    :func:`certify` the state. Returns ``(outcome, steps, residual, rejected, passed, x, y, z, z_box)``
-    (``rejected``: the mixed steps the Anderson safeguard undid)."""
-    _, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
-    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
-    rejected = 0
+def _iterate(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method):  # pragma: no cover
+    """``(outcome, steps, residual, rejected)`` of the kernel of ``method`` on ``xi``, in place."""
     if method == ANDERSON:
-        outcome, steps, residual, rejected = kernels.run_anderson(
+        return kernels.run_anderson(
             Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, ANDERSON_MEMORY
         )
-    else:
-        outcome, steps, residual = kernels.run_loop(
-            Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == RK4
-        )
-    if outcome != kernels.CONVERGED:
-        return outcome, steps, residual, rejected, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
-    passed, x, y, z, z_box = certify(
-        xi, y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel
+    outcome, steps, residual = kernels.run_loop(
+        Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps, tol, method == RK4
     )
-    return outcome, steps, residual, rejected, passed, x, y, z, z_box
+    return outcome, steps, residual, 0
+
+
+@njit(cache=True)
+def advance(
+    form, has_W, form_sign, network, y_sign, z_sign, T, t, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops,
+    P_norm, limits, eps_rel, xi, tau, max_steps, tol, method, polish_from,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does, on the network
+    ``form`` built anew on the arrays ``network`` (``(P, q, A, b, G, h)``: the QP's own, or its
+    equilibrated copy's; a microsecond: no array crosses into Python); where it converges,
+    :func:`certify` the state on the QP (:func:`split`'s ``y_sign, z_sign, T, t``; ``form_sign``:
+    the form's own ``y = form_sign * l`` on ``network``).
+
+    With ``polish_from > 0`` the iteration stops after ``polish_from`` steps, then after twice as
+    many more, and so on, to polish the state (:func:`~qpbench.rnn.polish.polish_state`); a
+    polished state that passes the certificate ends the solve (``xi`` is set to it).
+
+    Returns ``(outcome, steps, residual, rejected, passed, polished, x, y, z, z_box)``
+    (``rejected``: the mixed steps the Anderson safeguard undid).
+    """
+    Pn, qn, An, bn, Gn, hn = network
+    _, K, W, c, lower, upper = _network(form, has_W, Pn, qn, An, bn, Gn, hn, lb, ub)
+    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
+    arrays = (P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel)
+    chunk = polish_from if polish_from > 0 else max_steps
+    steps, rejected = 0, 0
+    while True:
+        outcome, done, residual, undone = _iterate(
+            Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, min(chunk, max_steps - steps), tol, method
+        )
+        steps, rejected = steps + done, rejected + undone
+        if outcome != kernels.BUDGET or steps >= max_steps:
+            break
+        polished = polish_state(xi, form_sign, Pn, qn, An, bn, Gn, hn, lb, ub)
+        passed, x, y, z, z_box = certify(polished, y_sign, z_sign, T, t, *arrays)
+        if passed:
+            xi[:] = polished
+            return kernels.CONVERGED, steps, residual, rejected, True, True, x, y, z, z_box
+        chunk *= 2
+    if outcome != kernels.CONVERGED:
+        return outcome, steps, residual, rejected, False, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
+    passed, x, y, z, z_box = certify(xi, y_sign, z_sign, T, t, *arrays)
+    return outcome, steps, residual, rejected, passed, False, x, y, z, z_box
 
 
 #: What :func:`tracking_tick` returns (and :func:`solve_batch` writes) where it does not run the tick
@@ -169,6 +204,7 @@ def solve_batch(
     to each natural-residual target of ``targets`` in turn from the state it left, until the
     certificate passes (:func:`certify`). Writes each problem's final state into ``xi`` and its
     outcome (a kernel code, or :data:`NOT_APPLICABLE`), steps, safeguard rejections and verdict."""
+    no_shift = np.zeros((0, 0))  # the map back of a network on the QP's own arrays (:func:`split`)
     for e in prange(xi.shape[0]):
         applies, K, W, c, lower, upper = _network(form, has_W, P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e])
         if not applies:
@@ -185,8 +221,8 @@ def solve_batch(
             if o != kernels.CONVERGED:
                 break
             ok, _, _, _, _ = certify(
-                xi[e], y_sign, P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e], eq_stops, ineq_stops, P_norm[e],
-                limits, eps_rel,
+                xi[e], y_sign, 1.0, no_shift, no_shift[0], P[e], q[e], A[e], b[e], G[e], h[e], lb[e], ub[e],
+                eq_stops, ineq_stops, P_norm[e], limits, eps_rel,
             )  # fmt: skip
             passed[e] = ok
             if ok:
@@ -241,6 +277,10 @@ def limits_of(profile: Profile) -> np.ndarray:
     return np.array([limits[name] for name in kkt.CHECKED])
 
 
+#: The map back of a network on the QP's own arrays (:func:`split`): ``T`` without rows, ``t`` empty.
+NO_SHIFT = (np.zeros((0, 0)), np.zeros(0))
+
+
 class CompiledNetwork:
     """A variant's network on one QP, built, iterated and certified in compiled code.
 
@@ -248,26 +288,49 @@ class CompiledNetwork:
     network of the Python builders (:class:`~qpbench.rnn.static.IntegratedNetwork`).
     """
 
-    def __init__(self, qp: QP, form: ArrayForm, method: str, profile: Profile, prepared: tuple) -> None:
+    def __init__(
+        self, qp: QP, form: ArrayForm, method: str, profile: Profile, prepared: tuple, network: tuple, mapping: tuple
+    ) -> None:
+        P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
         _, self._rate, self._norm_step, self.step_work = prepared
         self.qp, self.profile, self._method = qp, profile, METHODS[method]
         self.size = self._rate.shape[0]
-        P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
-        self._problem = (form.form, form.has_W, form.y_sign, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
+        arrays = (P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
+        self._problem = (form.form, form.has_W, form.y_sign, network, *mapping, *arrays)
         self._judge = (limits_of(profile), profile.eps_rel)
         self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
+        self.polish_from = 0  # no polishing (see :meth:`for_qp`)
 
     @classmethod
-    def for_qp(cls, qp: QP, form: ArrayForm | None, method: str, profile: Profile) -> CompiledNetwork | None:
-        """The network of ``form`` on ``qp``, or None where it does not apply (the Python builder
-        then says why) or ``method`` is not compiled."""
+    def for_qp(
+        cls,
+        qp: QP,
+        form: ArrayForm | None,
+        method: str,
+        profile: Profile,
+        equilibrated: bool = False,
+        polish_from: int = 0,
+    ) -> CompiledNetwork | None:
+        """The network of ``form`` on ``qp`` (``equilibrated``: on its equilibrated copy,
+        :mod:`~qpbench.rnn.compiled_equilibration`; ``polish_from > 0``: its state polished from
+        that many steps on, see :func:`advance`), or None where it does not apply (the Python
+        builder then says why) or ``method`` is not compiled."""
         if form is None or method not in METHODS:
             return None
         if form.blocks is not None and tuple(block.name for block in qp.blocks) != form.blocks:
             return None
         P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
-        prepared = prepare(form.form, form.has_W, P, q, A, b, G, h, lb, ub, MAX_STEP)
-        return cls(qp, form, method, profile, prepared) if prepared[0] else None
+        if equilibrated:
+            network, y_scale, z_scale, T, t = equilibrate_arrays(P, q, A, b, G, h)
+            mapping: tuple = (form.y_sign * y_scale, z_scale, T, t)
+        else:
+            network, mapping = (P, q, A, b, G, h), (form.y_sign, 1.0, *NO_SHIFT)
+        prepared = prepare(form.form, form.has_W, *network, lb, ub, MAX_STEP)
+        if not prepared[0]:
+            return None
+        compiled = cls(qp, form, method, profile, prepared, network, mapping)
+        compiled.polish_from = polish_from
+        return compiled
 
     def initial_state(self) -> np.ndarray:
         """The zero state."""
@@ -284,18 +347,20 @@ class CompiledNetwork:
     def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
         """:func:`~qpbench.rnn.integrators.integrate` of this network, in place."""
         problem, (limits, eps_rel) = self._problem, self._judge
-        outcome, steps, residual, rejected, passed, *answer = advance(
-            *problem, limits, eps_rel, xi, tau, max_steps, tol, self._method
+        outcome, steps, residual, rejected, passed, polished, *answer = advance(
+            *problem, limits, eps_rel, xi, tau, max_steps, tol, self._method, self.polish_from
         )
         self._verdict = (self._answer(answer), passed) if outcome == kernels.CONVERGED else None
-        return Integration(OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual), int(rejected))
+        return Integration(
+            OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual), int(rejected), bool(polished)
+        )
 
     def certify(self, xi: np.ndarray) -> tuple[Answer, list[tuple[str, float, float]]]:
         """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""
         if self._verdict is not None:  # advance() certified this state
             answer, passed = self._verdict
         else:
-            passed, *parts = certify(xi, *self._problem[2:], *self._judge)
+            passed, *parts = certify(xi, *self._problem[4:], *self._judge)
             answer = self._answer(parts)
         if passed and self.qp.is_convex:
             return answer, []

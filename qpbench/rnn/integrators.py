@@ -26,13 +26,15 @@ BACKENDS = ("numba", "python")
 @dataclass(frozen=True)
 class Integration:
     """End of an integration: outcome (``converged``, ``budget``, ``diverged``), steps (evaluations of
-    the map), RNN time (eps), natural residual, and the mixed steps the Anderson safeguard undid."""
+    the map), RNN time (eps), natural residual, the mixed steps the Anderson safeguard undid, and
+    whether the state was polished (:mod:`~qpbench.rnn.polish`: then ``converged`` means certified)."""
 
     outcome: str
     steps: int
     time_eps: float
     residual: float
     rejected: int = 0
+    polished: bool = False
 
 
 OUTCOMES = {kernels.CONVERGED: "converged", kernels.BUDGET: "budget", kernels.DIVERGED: "diverged"}

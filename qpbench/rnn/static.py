@@ -34,6 +34,8 @@ from .variants import VARIANTS
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
 #: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
 TIGHTENING = (1e-1, 1e-2, 1e-3)
+#: Steps before a polishing network first polishes its state (then after twice as many more, and so on).
+POLISH_FROM = 16
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
 CHUNK_WORK = 5e7
@@ -81,6 +83,10 @@ class RNNSolver(Solver):
         Steps and RNN-time budget.
     tau :
         Step in units of eps; ``None`` for :func:`~qpbench.rnn.network.stable_step`.
+    polish :
+        Polish the state from :data:`POLISH_FROM` steps on (:mod:`~qpbench.rnn.polish`: the KKT point
+        of the active set the state shows, certified on the QP), in the compiled path only: a
+        network without one reports ``unsupported``.
     history_every :
         If set, record ``(time in eps, natural residual, primal residual)`` every that many
         steps in ``result.extras["history"]`` and the primal state then in
@@ -95,14 +101,15 @@ class RNNSolver(Solver):
         budget: Budget = Budget(),
         tau: float | None = None,
         history_every: int | None = None,
+        polish: bool = False,
     ) -> None:
         self.variant = VARIANTS[variant]
         self.method, self.backend, self.budget, self.tau = method, backend, budget, tau
-        self.history_every = history_every
+        self.history_every, self.polish = history_every, polish
         suffix = (
             "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
         )
-        self.name = variant + suffix
+        self.name = variant + suffix + ("-polish" if polish else "")
         self.version = metadata.version("qpbench")
         self.checked_against_reference = True
 
@@ -115,9 +122,10 @@ class RNNSolver(Solver):
     def _compiled(self, qp: QP, profile: Profile) -> CompiledNetwork | None:
         """The network compiled end to end, where the variant has an array form and this solver
         integrates it in compiled code without recording a history (else None)."""
-        if self.backend != "numba" or self.variant.equilibrated or self.history_every is not None:
+        if self.backend != "numba" or self.history_every is not None:
             return None
-        return CompiledNetwork.for_qp(qp, self.variant.array_form, self.method, profile)
+        form, equilibrated = self.variant.array_form, self.variant.equilibrated
+        return CompiledNetwork.for_qp(qp, form, self.method, profile, equilibrated, POLISH_FROM if self.polish else 0)
 
     def prepare(self) -> None:
         """Compile the kernels of the numba backend (:func:`compile_kernels`; some 30 s on a cold cache)."""
@@ -131,6 +139,11 @@ class RNNSolver(Solver):
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
         network: ColdNetwork | None = self._compiled(qp, profile)
+        if network is None and self.polish:
+            result.status = SolveStatus.UNSUPPORTED
+            result.reason = f"{self.name}: polishing runs in the compiled path, which this network has not here"
+            result.wall_time = time.perf_counter() - start
+            return result
         if network is None:
             built, why = self.variant.try_build(qp)
             if built is not None and self.method == "anderson" and built.nonlinear is not None:
@@ -188,6 +201,8 @@ class RNNSolver(Solver):
         result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
         if self.method == "anderson":
             result.extras["anderson_rejected"] = rejected  # mixed steps the safeguard undid
+        if self.polish:
+            result.extras["polished"] = integration.polished  # the answer is the polished state's
         if self.history_every is not None:
             result.extras["history"] = np.array(history)
             result.extras["history_x"] = np.array(states)
@@ -267,9 +282,10 @@ def compile_kernels() -> None:
         ub=np.ones(2),
     )
     profile = PROFILES["mid"]
-    for variant in ("rnn-generic", "rnn-lvi"):
+    for variant in ("rnn-generic", "rnn-lvi", "rnn-generic-equilibrated", "rnn-lvi-equilibrated"):
         for method in ("euler", "rk4", "anderson"):
-            network = CompiledNetwork.for_qp(qp, VARIANTS[variant].array_form, method, profile)
+            form, equilibrated = VARIANTS[variant].array_form, VARIANTS[variant].equilibrated
+            network = CompiledNetwork.for_qp(qp, form, method, profile, equilibrated)
             assert network is not None  # the generic and LVI networks apply to every QP
             network.advance(network.initial_state(), 0.1, 2, 0.0)  # tol 0: not converged, so
             network.certify(network.initial_state())  # this certifies in a kernel of its own

@@ -282,6 +282,7 @@ VARIANTS: dict[str, Variant] = {
             build_generic,
             "projection network, unit-norm rows and ||P|| <= 2",
             equilibrated=True,
+            array_form=GENERIC,
         ),
         Variant(
             "rnn-lvi-equilibrated",
@@ -289,6 +290,7 @@ VARIANTS: dict[str, Variant] = {
             build_lvi,
             "LVI primal-dual network, unit-norm rows and ||P|| <= 2",
             equilibrated=True,
+            array_form=LVI,
         ),
         Variant(
             "rnn-ch2-printed", "(2.12a-b)", build_ch2_printed, "chapter 2 network as printed", array_form=CH2_PRINTED

@@ -1,0 +1,68 @@
+""":func:`~qpbench.rnn.equilibration.equilibrate` on a QP's kernel arrays, in compiled code.
+
+The equilibrated networks' compiled path (:class:`~qpbench.rnn.compiled.CompiledNetwork`) builds
+the network on these arrays and maps its state back to the original problem's answer with the
+factors returned here, as the Python builders do with
+:meth:`~qpbench.rnn.equilibration.Equilibration.dual_scales` and
+:meth:`~qpbench.rnn.equilibration.Equilibration.dual_shift`. The operations are the module's
+(same formulas, same order), so the arrays agree with NumPy's to rounding, not bit for bit:
+numba's LAPACK calls (pseudo-inverse, 2-norm) are not NumPy's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qpbench.kernel_cache import njit
+
+from .equilibration import AUGMENTATION, IN_SPAN
+
+
+@njit(cache=True)
+def _row_norms(M):  # pragma: no cover - compiled
+    """Euclidean norm of each row, 1 for an all-zero row (it stays as it is)."""
+    norms = np.empty(M.shape[0])
+    for i in range(M.shape[0]):
+        norm = np.sqrt(np.dot(M[i], M[i]))
+        norms[i] = norm if norm > 0 else 1.0
+    return norms
+
+
+@njit(cache=True)
+def _augmented_weight(P, A):  # pragma: no cover - compiled
+    """``(True, S)`` with ``P = A^T S A`` to :data:`~qpbench.rnn.equilibration.IN_SPAN`, else ``(False, S)``."""
+    gram = np.linalg.pinv(np.dot(A, A.T))
+    S = np.dot(np.dot(np.dot(np.dot(gram, A), P), A.T), gram)
+    rest = P - np.dot(np.dot(A.T, S), A)
+    return np.sqrt(np.sum(rest * rest)) <= IN_SPAN * np.sqrt(np.sum(P * P)), S
+
+
+@njit(cache=True)
+def equilibrate_arrays(P, q, A, b, G, h):  # pragma: no cover - compiled
+    """The equilibrated ``(P, q, A, b, G, h)`` and the map back: ``(scaled, y_scale, z_scale, T, t)``.
+
+    The original's duals are ``y = y_scale * y' + T x - t`` and ``z = z_scale * z'`` (``T``, ``t``
+    empty where the objective was scaled only; see :mod:`~qpbench.rnn.equilibration`).
+    """
+    n, m = q.shape[0], A.shape[0]
+    r_A, r_G = _row_norms(A), _row_norms(G)
+    As = A / r_A.reshape(-1, 1)
+    bs = b / r_A
+    Gs = G / r_G.reshape(-1, 1)
+    hs = h / r_G
+    augmented, S = False, np.zeros((m, m))
+    if m > 0 and np.any(As != 0):
+        augmented, S = _augmented_weight(P, As)
+    T, t = np.zeros((0, n)), np.zeros(0)
+    if not augmented:
+        s = max(1.0, np.linalg.norm(P, 2))
+        Ps, qs = P / s, q / s
+    else:
+        cost = q + np.dot(As.T, np.dot(S, bs))  # the objective on the feasible set, up to a constant
+        s = np.max(np.abs(cost))
+        s = s if s != 0 else 1.0
+        rho = AUGMENTATION / np.linalg.norm(As, 2) ** 2
+        Ps, qs = rho * np.dot(As.T, As), cost / s - rho * np.dot(As.T, bs)
+        weight = (rho * s * np.eye(m) - S) / r_A.reshape(-1, 1)
+        T, t = np.dot(weight, As), np.dot(weight, bs)
+    return (Ps, qs, As, bs, Gs, hs), s / r_A, s / r_G, T, t

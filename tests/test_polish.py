@@ -1,0 +1,143 @@
+"""The equilibrated networks' compiled path and the polished solvers (:mod:`qpbench.rnn.polish`):
+the same equilibration and trajectory as the Python builders, to rounding; every answer judged by
+the certificate on the QP as stated, never by the polish."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from qpbench.certificate import compute_certificate, kernel_arrays
+from qpbench.rnn.compiled import CompiledNetwork, certify
+from qpbench.rnn.compiled_equilibration import equilibrate_arrays
+from qpbench.rnn.equilibration import equilibrate
+from qpbench.rnn.polish import kkt_point
+from qpbench.rnn.static import POLISH_FROM, IntegratedNetwork, RNNSolver
+from qpbench.rnn.variants import VARIANTS
+from qpbench.solvers import get_solver
+from qpbench.tolerances import PROFILES
+
+MID = PROFILES["mid"]
+
+
+@pytest.fixture(scope="module")
+def chapter6(default_suite):
+    """Chapter 6's feasible default-suite problems and DAQP's optimum of each."""
+    daqp = get_solver("daqp")
+    solved = [(qp, daqp.solve(qp, MID)) for qp in default_suite if qp.metadata.chapter == 6]
+    return [(qp, optimum) for qp, optimum in solved if optimum.found]
+
+
+def cost_is_rounding(qp) -> bool:
+    """Whether the cost an augmented-term objective leaves on the feasible set is rounding (its size
+    ``s`` below 1e-8 of ``q``: every feasible point is optimal, and each path scales its own rounding)."""
+    return equilibrate(qp)[1].objective < 1e-8 * np.abs(qp.q).max()
+
+
+def test_the_compiled_equilibration_is_the_python_one_to_rounding(default_suite):
+    """Arrays, dual scales and the dual shift of an objective that is an augmented term (ch. 6), and
+    of one scaled only (the other chapters); where the cost is rounding (:func:`cost_is_rounding`:
+    ch6-random-03 and -07), only the form of the map."""
+    shifted = 0
+    problems = [qp for qp in default_suite if qp.metadata.chapter in (2, 4)][::4]
+    for qp in problems + [qp for qp in default_suite if qp.metadata.chapter == 6]:
+        P, q, A, b, G, h, *_ = kernel_arrays(qp)
+        network, y_scale, z_scale, T, t = equilibrate_arrays(P, q, A, b, G, h)
+        scaled, scales = equilibrate(qp)
+        if cost_is_rounding(qp):
+            assert T.shape[0] > 0 and scales.augmented is not None, qp.problem_id
+            continue
+        expected = kernel_arrays(scaled)[:6]
+        for mine, theirs in zip(network, expected):
+            np.testing.assert_allclose(mine, theirs, rtol=1e-11, atol=1e-13 * max(1.0, np.abs(theirs).max(initial=0)))
+        y_expected, z_expected = scales.dual_scales()
+        np.testing.assert_allclose(y_scale, y_expected, rtol=1e-12)
+        np.testing.assert_allclose(z_scale, z_expected, rtol=1e-12)
+        shift = scales.dual_shift(scaled)
+        assert (T.shape[0] > 0) == (shift is not None), qp.problem_id
+        if shift is not None:
+            shifted += 1
+            scale = np.abs(shift[0]).max()
+            np.testing.assert_allclose(T, shift[0], atol=1e-10 * scale)
+            np.testing.assert_allclose(t, shift[1], atol=1e-10 * max(1.0, np.abs(shift[1]).max()))
+    assert shifted >= 2  # chapter 6's objectives are augmented terms
+
+
+def test_the_compiled_equilibrated_network_follows_the_python_one(chapter6):
+    """200 Euler steps from zero on each path: the same state and answer to the rounding of the
+    equilibration (chapter 6's cost on the feasible set is a difference of numbers near 1e10: some
+    1e-6 of it is rounding, which each path rounds its own way)."""
+    variant = VARIANTS["rnn-generic-equilibrated"]
+    for qp in [qp for qp, _ in chapter6 if not cost_is_rounding(qp)][:4]:
+        compiled = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
+        python = IntegratedNetwork(variant.build(qp), "euler", "numba", MID)
+        assert compiled is not None
+        assert compiled.stable_step() == pytest.approx(python.stable_step(), rel=1e-9)
+        tau = python.stable_step()
+        mine, theirs = compiled.initial_state(), python.initial_state()
+        compiled.advance(mine, tau, 200, 0.0)
+        python.advance(theirs, tau, 200, 0.0)
+        np.testing.assert_allclose(mine, theirs, rtol=1e-5, atol=1e-7 * np.abs(theirs).max())
+        for a, b in zip(compiled.certify(mine)[0], python.certify(theirs)[0]):
+            np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5 * max(1.0, np.abs(b).max()))
+
+
+@pytest.mark.parametrize("name", ["rnn-generic-equilibrated", "rnn-generic-equilibrated-polish"])
+def test_every_feasible_ch6_problem_is_certified_at_its_optimum(chapter6, name):
+    """Each answer passes the certificate computed anew on the QP as stated, at DAQP's objective
+    (the optimum need not be unique: chapter 6's QPs are LPs on their feasible sets)."""
+    solver = get_solver(name)
+    polished = 0
+    for qp, optimum in chapter6:
+        result = solver.solve(qp, MID)
+        assert result.status.value == "solved", (qp.problem_id, result.reason)
+        assert compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(MID), qp.problem_id
+        assert qp.objective(result.x) == pytest.approx(qp.objective(optimum.x), rel=MID.gap, abs=MID.gap)
+        polished += bool(result.extras.get("polished"))
+    assert polished >= (len(chapter6) // 2 if name.endswith("polish") else 0)
+
+
+def test_polishing_ends_a_solve_early(chapter6):
+    """The polished solver stops at its first certified polish: on most chapter-6 problems after
+    :data:`POLISH_FROM` steps, where the network alone needs hundreds or thousands."""
+    plain, polishing = get_solver("rnn-generic-equilibrated"), get_solver("rnn-generic-equilibrated-polish")
+    early = 0
+    for qp, _ in chapter6:
+        mine, theirs = polishing.solve(qp, MID), plain.solve(qp, MID)
+        if mine.extras["polished"]:
+            assert mine.iterations < theirs.iterations, qp.problem_id
+            early += mine.iterations == POLISH_FROM
+    assert early >= len(chapter6) // 2
+
+
+def test_a_wrong_active_set_is_not_certified(chapter6):
+    """Polishing proposes; the certificate decides. The KKT point of the optimum's active set plus a
+    row inactive at the optimum fails the certificate on the QP."""
+    qp, optimum = chapter6[0]
+    variant = VARIANTS["rnn-generic-equilibrated"]
+    network = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
+    assert network is not None
+    scaled = network._problem[3]
+    slack = qp.h - qp.G @ optimum.x
+    rows = slack < 1e-9 * np.abs(qp.h).max()
+    lb, ub = kernel_arrays(qp)[6:8]
+    bounds = (np.abs(optimum.x - lb) < 1e-9) | (np.abs(optimum.x - ub) < 1e-9)
+    at_bound = np.where(np.abs(optimum.x - lb) < 1e-9, lb, ub)
+    n, m = qp.n, qp.n_eq
+    for extra in [None, int(np.argmax(slack))]:
+        wrong = rows.copy()
+        if extra is not None:
+            wrong[extra] = True  # the row with most slack at the optimum, forced active
+        x, multipliers = kkt_point(*scaled, wrong, bounds, at_bound)
+        state = np.concatenate([x, multipliers[:m] / -1.0, multipliers[m : m + qp.n_ineq]])
+        passed, *answer = certify(state, *network._problem[4:], *network._judge)
+        independent = compute_certificate(qp, *answer).passes(MID)
+        assert passed == independent
+        assert passed is (extra is None), extra
+    assert n == x.shape[0]
+
+
+def test_polishing_without_the_compiled_path_is_unsupported(chapter6):
+    qp, _ = chapter6[0]
+    result = RNNSolver("rnn-generic-equilibrated", backend="python", polish=True).solve(qp, MID)
+    assert result.status.value == "unsupported" and "polishing runs in the compiled path" in result.reason
