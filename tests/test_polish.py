@@ -82,7 +82,9 @@ def test_the_compiled_equilibrated_network_follows_the_python_one(chapter6):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5 * max(1.0, np.abs(b).max()))
 
 
-@pytest.mark.parametrize("name", ["rnn-generic-equilibrated", "rnn-generic-equilibrated-polish"])
+@pytest.mark.parametrize(
+    "name", ["rnn-generic-equilibrated", "rnn-generic-equilibrated-polish", "rnn-generic-equilibrated-anderson-polish"]
+)
 def test_every_feasible_ch6_problem_is_certified_at_its_optimum(chapter6, name):
     """Each answer passes the certificate computed anew on the QP as stated, at DAQP's objective
     (the optimum need not be unique: chapter 6's QPs are LPs on their feasible sets)."""

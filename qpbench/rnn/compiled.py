@@ -39,6 +39,8 @@ from .network import MAX_STEP, stable_step_of_rate
 from .polish import polish_state
 from .saddle import saddle_bound, saddle_squares
 
+#: How much longer each stretch of Anderson steps between two polishes is than the last (:func:`advance`).
+ANDERSON_POLISH_GROWTH = 8
 #: The compiled iterations (:func:`advance`'s ``method``).
 EULER, RK4, ANDERSON = range(3)
 METHODS = {"euler": EULER, "rk4": RK4, "anderson": ANDERSON}
@@ -157,8 +159,10 @@ def advance(
     the form's own ``y = form_sign * l`` on ``network``).
 
     With ``polish_from > 0`` the iteration stops after ``polish_from`` steps, then after twice as
-    many more, and so on, to polish the state (:func:`~qpbench.rnn.polish.polish_state`); a
-    polished state that passes the certificate ends the solve (``xi`` is set to it).
+    many more (Anderson: eight times, as each stop restarts its memory: on ch6-fixed-point-t06.660
+    stops at 16, 48, 112, ... steps kept it from the equilibrium it reaches in 308 steps without),
+    and so on, to polish the state (:func:`~qpbench.rnn.polish.polish_state`); a polished state
+    that passes the certificate ends the solve (``xi`` is set to it).
 
     Returns ``(outcome, steps, residual, rejected, passed, polished, x, y, z, z_box)``
     (``rejected``: the mixed steps the Anderson safeguard undid).
@@ -181,7 +185,7 @@ def advance(
         if passed:
             xi[:] = polished
             return kernels.CONVERGED, steps, residual, rejected, True, True, x, y, z, z_box
-        chunk *= 2
+        chunk *= ANDERSON_POLISH_GROWTH if method == ANDERSON else 2
     if outcome != kernels.CONVERGED:
         return outcome, steps, residual, rejected, False, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
     passed, x, y, z, z_box = certify(xi, y_sign, z_sign, T, t, *arrays)

@@ -34,7 +34,8 @@ from .variants import VARIANTS
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
 #: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
 TIGHTENING = (1e-1, 1e-2, 1e-3)
-#: Steps before a polishing network first polishes its state (then after twice as many more, and so on).
+#: Steps before a polishing network first polishes its state (then again after longer and longer
+#: stretches: :func:`~qpbench.rnn.compiled.advance`).
 POLISH_FROM = 16
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
