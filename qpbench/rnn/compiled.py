@@ -6,7 +6,11 @@ chapter 2's and chapter 4's networks as printed), :class:`CompiledNetwork` does 
 :meth:`~qpbench.rnn.network.AffineNetwork.split` and the certificate do, with the same
 floating-point operations on the same arrays: the same state, answer and verdict, bit for bit
 (tests check it). On the book's QPs the Python path spends some 60 us of a 70 us Anderson solve
-in about a hundred NumPy calls of a microsecond each; here a solve is two compiled calls.
+in about a hundred NumPy calls of a microsecond each; here a solve is two compiled calls. The
+equilibrated networks run the same way on the equilibrated arrays
+(:mod:`~qpbench.rnn.compiled_equilibration`), their state mapped back to the QP's answer: the
+same to rounding, not bit for bit (numba's LAPACK is not NumPy's). A polishing solver stops the
+iteration now and then to polish the state (:mod:`~qpbench.rnn.polish`, :func:`advance`).
 
 The certificate is the one of :mod:`qpbench.certificate`: its compiled sums
 (:func:`~qpbench.kkt.compute_kkt_terms`) judged by :func:`~qpbench.kkt.passes`. Where it fails,
@@ -293,7 +297,15 @@ class CompiledNetwork:
     """
 
     def __init__(
-        self, qp: QP, form: ArrayForm, method: str, profile: Profile, prepared: tuple, network: tuple, mapping: tuple
+        self,
+        qp: QP,
+        form: ArrayForm,
+        method: str,
+        profile: Profile,
+        prepared: tuple,
+        network: tuple,
+        mapping: tuple,
+        polish_from: int = 0,
     ) -> None:
         P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
         _, self._rate, self._norm_step, self.step_work = prepared
@@ -303,7 +315,7 @@ class CompiledNetwork:
         self._problem = (form.form, form.has_W, form.y_sign, network, *mapping, *arrays)
         self._judge = (limits_of(profile), profile.eps_rel)
         self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
-        self.polish_from = 0  # no polishing (see :meth:`for_qp`)
+        self.polish_from = polish_from  # 0: no polishing (see :meth:`for_qp`)
 
     @classmethod
     def for_qp(
@@ -332,9 +344,7 @@ class CompiledNetwork:
         prepared = prepare(form.form, form.has_W, *network, lb, ub, MAX_STEP)
         if not prepared[0]:
             return None
-        compiled = cls(qp, form, method, profile, prepared, network, mapping)
-        compiled.polish_from = polish_from
-        return compiled
+        return cls(qp, form, method, profile, prepared, network, mapping, polish_from)
 
     def initial_state(self) -> np.ndarray:
         """The zero state."""

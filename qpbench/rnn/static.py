@@ -115,7 +115,8 @@ class RNNSolver(Solver):
         self.checked_against_reference = True
 
     def for_closed_loop(self, eps: float) -> Solver:
-        """The same network in tracking mode with time constant ``eps`` (s); LSODA becomes Euler."""
+        """The same network in tracking mode with time constant ``eps`` (s); LSODA becomes Euler, and
+        polishing (a cold solve's) is left out."""
         from .tracking import TrackingRNN
 
         return TrackingRNN(self.variant.name, eps=eps, method=self.method if self.method != "lsoda" else "euler")
