@@ -36,7 +36,7 @@ from .variants import VARIANTS
 TIGHTENING = (1e-1, 1e-2, 1e-3)
 #: Steps before a polishing network first polishes its state (then again after longer and longer
 #: stretches: :func:`~qpbench.rnn.compiled.advance`).
-POLISH_FROM = 16
+POLISH_FROM = 8
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
 CHUNK_WORK = 5e7
