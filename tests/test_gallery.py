@@ -163,6 +163,32 @@ def test_bad_gallery_command_lines_are_one_error_and_exit_2(tmp_path, capsys, ar
     assert text in err and len(err.strip().splitlines()) == 1
 
 
+def test_an_unreadable_notebook_is_refused_before_any_runs(tmp_path, capsys):
+    examples = tmp_path / "examples"
+    examples.mkdir()
+    (examples / "ch1_fine.py").write_text(BROKEN)
+    (examples / "ch2_bad.py").write_bytes(b"\xff\xfe not utf-8 \x00")
+    assert main(["gallery", "--examples", str(examples), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "ch2_bad.py: not a readable notebook" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out" / "gallery").exists()  # nothing ran, nothing half-written
+
+
+def test_a_kernel_that_does_not_start_is_that_page_s_failure(tmp_path, monkeypatch):
+    import nbclient
+
+    def no_kernel(self, **kwargs):
+        raise RuntimeError("Kernel didn't respond in 60 seconds")
+
+    monkeypatch.setattr(nbclient.NotebookClient, "execute", no_kernel)
+    examples = tmp_path / "examples"
+    examples.mkdir()
+    (examples / "ch1_demo.py").write_text(BROKEN)
+    assert main(["gallery", "--examples", str(examples), "--out", str(tmp_path / "out"), "-q"]) == 1
+    manifest = json.loads((tmp_path / "out" / "gallery" / "gallery.json").read_text())
+    assert manifest["pages"][0]["error"] == "RuntimeError: Kernel didn't respond in 60 seconds"
+
+
 def test_the_gallery_without_the_teaching_extra_says_what_to_install(tmp_path, capsys, monkeypatch):
     import importlib.util
 

@@ -96,7 +96,10 @@ def test_every_feasible_ch6_problem_is_certified_at_its_optimum(chapter6, name):
         assert compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(MID), qp.problem_id
         assert qp.objective(result.x) == pytest.approx(qp.objective(optimum.x), rel=MID.gap, abs=MID.gap)
         polished += bool(result.extras.get("polished"))
-    assert polished >= (len(chapter6) // 2 if name.endswith("polish") else 0)
+    if name.endswith("polish"):
+        assert polished >= len(chapter6) // 2
+    else:
+        assert polished == 0  # a network that does not polish says nothing of it
 
 
 def test_polishing_ends_a_solve_early(chapter6):
@@ -125,7 +128,7 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
     lb, ub = kernel_arrays(qp)[6:8]
     bounds = (np.abs(optimum.x - lb) < 1e-9) | (np.abs(optimum.x - ub) < 1e-9)
     at_bound = np.where(np.abs(optimum.x - lb) < 1e-9, lb, ub)
-    n, m = qp.n, qp.n_eq
+    m = qp.n_eq
     for extra in [None, int(np.argmax(slack))]:
         wrong = rows.copy()
         if extra is not None:
@@ -136,7 +139,6 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
         independent = compute_certificate(qp, *answer).passes(MID)
         assert passed == independent
         assert passed is (extra is None), extra
-    assert n == x.shape[0]
 
 
 def test_polishing_without_the_compiled_path_is_unsupported(chapter6):

@@ -71,11 +71,10 @@ def execute_notebook(path: Path, figures: Path, *, fast: bool, log: Path):
     kernel's own messages go to the file ``log``. Returns the executed notebook (its outputs up
     to the error, if one stopped it) and the error's one line, or None.
     """
-    import jupytext
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
-    notebook = jupytext.read(path)
+    notebook = read_notebook(path)
     env = {**os.environ, "QPBENCH_EXAMPLES_OUT": str(figures.resolve()), "QPBENCH_EXAMPLES_FAST": "1" if fast else "0"}
     client = NotebookClient(
         notebook,
@@ -92,8 +91,31 @@ def execute_notebook(path: Path, figures: Path, *, fast: bool, log: Path):
         except CellExecutionError as error:
             return notebook, f"{error.ename}: {error.evalue}"
         except (CellTimeoutError, DeadKernelError) as error:
-            return notebook, f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
+            return notebook, _one_line(error)
+        except Exception as error:  # noqa: BLE001 - a kernel that does not start is this page's failure
+            return notebook, _one_line(error)
     return notebook, None
+
+
+def _one_line(error: Exception) -> str:
+    text = str(error).strip()
+    return f"{type(error).__name__}: {text.splitlines()[0]}" if text else type(error).__name__
+
+
+def read_notebook(path: Path):
+    """The notebook of the jupytext script ``path``.
+
+    Raises
+    ------
+    QPBenchError
+        If it cannot be read as one (named, with why).
+    """
+    import jupytext
+
+    try:
+        return jupytext.read(path)
+    except Exception as error:  # noqa: BLE001 - jupytext and the file system raise their own kinds
+        raise QPBenchError(f"{path}: not a readable notebook ({_one_line(error)})") from None
 
 
 def notebook_title(notebook, fallback: str) -> str:
@@ -118,6 +140,8 @@ def write_gallery(examples: Path, out_dir: Path, names: Sequence[str] = (), *, f
     from .notebook_html import notebook_html
 
     notebooks = find_notebooks(examples, names)
+    for path in notebooks:  # each one readable before any runs: a bad file costs no work
+        read_notebook(path)
     folder = out_dir / GALLERY
     figures = folder / "figures"
     figures.mkdir(parents=True, exist_ok=True)
