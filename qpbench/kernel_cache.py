@@ -1,7 +1,7 @@
 """Numba's disk cache of qpbench's compiled kernels, dropped whole when one kernel's source changes.
 
 Numba keys each cached function on its own file alone. A kernel that calls or inlines a kernel
-of another file (:func:`~qpbench.rnn.compiled.advance` inlines :mod:`~qpbench.rnn.kernels`'s
+of another file (:func:`~qpbench.rnn.compiled.advance_built` inlines :mod:`~qpbench.rnn.kernels`'s
 loops and :mod:`~qpbench.kkt`'s sums) would go on running the callee's old code after that file
 changed: after a ``git pull`` into an editable install, or an edit. :func:`refresh_kernel_cache`
 compares a hash of every kernel file with the one it recorded and, where they differ, deletes

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -10,8 +11,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qpbench.certificate import kernel_arrays
-from qpbench.rnn.compiled import CompiledNetwork
-from qpbench.rnn.static import Budget, RNNSolver
+from qpbench.rnn.compiled_cold import CompiledNetwork
+from qpbench.rnn.static import CHUNK_WORK, FRACTIONS, Budget, RNNSolver
 from qpbench.rnn.variants import VARIANTS
 from qpbench.suites import load_suite
 from qpbench.tolerances import PROFILES
@@ -102,7 +103,8 @@ def test_a_network_on_another_objective_is_not_compiled(problems):
     """The chapter networks' premise is ``P = I``, ``q = 0``: the array form declines otherwise."""
     ch4 = next(qp for qp in problems if qp.metadata.chapter == 4)
     other = ch4.with_values(2.0 * ch4.P, ch4.q, ch4.G, ch4.h, ch4.A, ch4.b, ch4.lb, ch4.ub, ch4.metadata)
-    assert CompiledNetwork.for_qp(other, VARIANTS["rnn-ch4-printed"].array_form, "euler", PROFILES["mid"]) is None
+    network = CompiledNetwork.for_qp(other, VARIANTS["rnn-ch4-printed"].array_form, "euler", PROFILES["mid"])
+    assert network is not None and network.solve(None, 10, 1e5, FRACTIONS, CHUNK_WORK, time.perf_counter()) is None
     assert RNNSolver("rnn-ch4-printed").solve(other, PROFILES["mid"]).status.value == "unsupported"
 
 

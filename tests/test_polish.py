@@ -4,15 +4,17 @@ the certificate on the QP as stated, never by the polish."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 from qpbench.certificate import compute_certificate, kernel_arrays
-from qpbench.rnn.compiled import CompiledNetwork, certify
+from qpbench.rnn.compiled_cold import CompiledNetwork
 from qpbench.rnn.compiled_equilibration import equilibrate_arrays
 from qpbench.rnn.equilibration import equilibrate
 from qpbench.rnn.polish import kkt_point
-from qpbench.rnn.static import POLISH_FROM, IntegratedNetwork, RNNSolver
+from qpbench.rnn.static import CHUNK_WORK, POLISH_FROM, IntegratedNetwork, RNNSolver
 from qpbench.rnn.variants import VARIANTS
 from qpbench.solvers import get_solver
 from qpbench.tolerances import PROFILES
@@ -28,28 +30,35 @@ def chapter6(default_suite):
     return [(qp, optimum) for qp, optimum in solved if optimum.found]
 
 
-def cost_is_rounding(qp) -> bool:
-    """Whether the cost an augmented-term objective leaves on the feasible set is rounding (its size
-    ``s`` below 1e-8 of ``q``: every feasible point is optimal, and each path scales its own rounding)."""
-    return equilibrate(qp)[1].objective < 1e-8 * np.abs(qp.q).max()
+def test_a_cost_that_is_rounding_is_dropped(default_suite):
+    """Where the cost an augmented term leaves on the feasible set is rounding of ``q`` (ch6-random-02,
+    -03, -06, -07: 2e-16 to 3e-15 of it), the copy keeps the augmented term alone, unscaled; where it
+    is a cost (the other chapter-6 problems: 3e-9 of ``q`` and more), it is scaled to unit size."""
+    dropped = []
+    for qp in [qp for qp in default_suite if qp.metadata.chapter == 6]:
+        scaled, scales = equilibrate(qp)
+        assert scales.augmented is not None, qp.problem_id
+        cost = scaled.q + scales.rho * scaled.A.T @ scaled.b  # the copy's cost on the feasible set
+        if scales.objective == 1.0 and not cost.any():
+            dropped.append(qp.problem_id)
+        else:
+            assert np.abs(cost).max() == pytest.approx(1.0), qp.problem_id
+    assert sorted(dropped) == ["ch6-random-02", "ch6-random-03", "ch6-random-06", "ch6-random-07"]
 
 
 def test_the_compiled_equilibration_is_the_python_one_to_rounding(default_suite):
     """Arrays, dual scales and the dual shift of an objective that is an augmented term (ch. 6), and
-    of one scaled only (the other chapters); where the cost is rounding (:func:`cost_is_rounding`:
-    ch6-random-03 and -07), only the form of the map."""
+    of one scaled only (the other chapters)."""
     shifted = 0
     problems = [qp for qp in default_suite if qp.metadata.chapter in (2, 4)][::4]
     for qp in problems + [qp for qp in default_suite if qp.metadata.chapter == 6]:
         P, q, A, b, G, h, *_ = kernel_arrays(qp)
         network, y_scale, z_scale, T, t = equilibrate_arrays(P, q, A, b, G, h)
         scaled, scales = equilibrate(qp)
-        if cost_is_rounding(qp):
-            assert T.shape[0] > 0 and scales.augmented is not None, qp.problem_id
-            continue
         expected = kernel_arrays(scaled)[:6]
-        for mine, theirs in zip(network, expected):
-            np.testing.assert_allclose(mine, theirs, rtol=1e-11, atol=1e-13 * max(1.0, np.abs(theirs).max(initial=0)))
+        for name, mine, theirs in zip("PqAbGh", network, expected):
+            atol = 1e-13 * max(1.0, np.abs(theirs).max(initial=0))
+            np.testing.assert_allclose(mine, theirs, rtol=1e-11, atol=atol, err_msg=f"{qp.problem_id}: {name}")
         y_expected, z_expected = scales.dual_scales()
         np.testing.assert_allclose(y_scale, y_expected, rtol=1e-12)
         np.testing.assert_allclose(z_scale, z_expected, rtol=1e-12)
@@ -68,17 +77,18 @@ def test_the_compiled_equilibrated_network_follows_the_python_one(chapter6):
     equilibration (chapter 6's cost on the feasible set is a difference of numbers near 1e10: some
     1e-6 of it is rounding, which each path rounds its own way)."""
     variant = VARIANTS["rnn-generic-equilibrated"]
-    for qp in [qp for qp, _ in chapter6 if not cost_is_rounding(qp)][:4]:
+    for qp in [qp for qp, _ in chapter6][:4]:
         compiled = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
         python = IntegratedNetwork(variant.build(qp), "euler", "numba", MID)
         assert compiled is not None
         assert compiled.stable_step() == pytest.approx(python.stable_step(), rel=1e-9)
         tau = python.stable_step()
-        mine, theirs = compiled.initial_state(), python.initial_state()
-        compiled.advance(mine, tau, 200, 0.0)
+        mine, theirs = np.zeros(python.size), python.initial_state()
+        run = compiled.solve(tau, 200, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter(), xi=mine)
         python.advance(theirs, tau, 200, 0.0)
+        assert run is not None and (run.outcome, run.steps) == ("budget", 200)
         np.testing.assert_allclose(mine, theirs, rtol=1e-5, atol=1e-7 * np.abs(theirs).max())
-        for a, b in zip(compiled.certify(mine)[0], python.certify(theirs)[0]):
+        for a, b in zip(compiled.certify(mine)[1], python.certify(theirs)[0]):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5 * max(1.0, np.abs(b).max()))
 
 
@@ -89,15 +99,17 @@ def test_every_feasible_ch6_problem_is_certified_at_its_optimum(chapter6, name):
     """Each answer passes the certificate computed anew on the QP as stated, at DAQP's objective
     (the optimum need not be unique: chapter 6's QPs are LPs on their feasible sets)."""
     solver = get_solver(name)
-    polished = 0
+    polished, early = 0, 0
     for qp, optimum in chapter6:
         result = solver.solve(qp, MID)
         assert result.status.value == "solved", (qp.problem_id, result.reason)
         assert compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(MID), qp.problem_id
         assert qp.objective(result.x) == pytest.approx(qp.objective(optimum.x), rel=MID.gap, abs=MID.gap)
         polished += bool(result.extras.get("polished"))
+        early += result.iterations <= POLISH_FROM
     if name.endswith("polish"):
-        assert polished >= len(chapter6) // 2
+        # polished or converged by the first polish (Anderson: in 5-6 steps where the cost is rounding)
+        assert polished >= 2 and early >= len(chapter6) // 2
     else:
         assert polished == 0  # a network that does not polish says nothing of it
 
@@ -122,7 +134,7 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
     variant = VARIANTS["rnn-generic-equilibrated"]
     network = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
     assert network is not None
-    scaled = network._problem[3]
+    scaled, _ = network.network_arrays()
     slack = qp.h - qp.G @ optimum.x
     rows = slack < 1e-9 * np.abs(qp.h).max()
     lb, ub = kernel_arrays(qp)[6:8]
@@ -135,7 +147,7 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
             wrong[extra] = True  # the row with most slack at the optimum, forced active
         x, multipliers = kkt_point(*scaled, wrong, bounds, at_bound)
         state = np.concatenate([x, multipliers[:m] / -1.0, multipliers[m : m + qp.n_ineq]])
-        passed, *answer = certify(state, *network._problem[4:], *network._judge)
+        passed, answer = network.certify(state)
         independent = compute_certificate(qp, *answer).passes(MID)
         assert passed == independent
         assert passed is (extra is None), extra

@@ -1,23 +1,25 @@
-"""Networks compiled end to end: a cold solve built, iterated, split and certified, and a tracking tick.
+"""Networks compiled end to end: built, iterated, split and certified, and a tracking tick.
 
 For a variant with an :class:`~qpbench.rnn.array_forms.ArrayForm` (the generic and LVI networks,
-chapter 2's and chapter 4's networks as printed), :class:`CompiledNetwork` does what the variant's builder,
+chapter 2's and chapter 4's networks as printed), these kernels do what the variant's builder,
 :func:`~qpbench.rnn.network.norm_step`, :func:`~qpbench.rnn.integrators.integrate`,
 :meth:`~qpbench.rnn.network.AffineNetwork.split` and the certificate do, with the same
 floating-point operations on the same arrays: the same state, answer and verdict, bit for bit
-(tests check it). On the book's QPs the Python path spends some 60 us of a 70 us Anderson solve
-in about a hundred NumPy calls of a microsecond each; here a solve is two compiled calls. The
-equilibrated networks run the same way on the equilibrated arrays
-(:mod:`~qpbench.rnn.compiled_equilibration`), their state mapped back to the QP's answer: the
-same to rounding, not bit for bit (numba's LAPACK is not NumPy's). A polishing solver stops the
-iteration now and then to polish the state (:mod:`~qpbench.rnn.polish`, :func:`advance`).
+(tests check it). :mod:`~qpbench.rnn.compiled_cold` runs a whole cold solve on them in one call
+(on the book's QPs the Python path spends some 60 us of a 70 us Anderson solve in about a hundred
+NumPy calls of a microsecond each). The equilibrated networks run the same way on the
+equilibrated arrays (:mod:`~qpbench.rnn.compiled_equilibration`), their state mapped back to the
+QP's answer: the same to rounding, not bit for bit (numba's LAPACK is not NumPy's). A polishing
+solver stops the iteration now and then to polish the state (:mod:`~qpbench.rnn.polish`,
+:func:`advance_built`).
 
 The certificate is the one of :mod:`qpbench.certificate`: its compiled sums
 (:func:`~qpbench.kkt.compute_kkt_terms`) judged by :func:`~qpbench.kkt.passes`. Where it fails,
 :func:`~qpbench.certificate.compute_certificate` names the failing fields from the same answer.
 
-:func:`tracking_tick` is one control period of a tracking network (a closed loop's fast path) in
-one compiled call, where the rate is a saddle: the same step count and trajectory as
+:func:`solve_batch` cold-solves a batch of same-shape QPs over the cores. :func:`tracking_tick` is
+one control period of a tracking network (a closed loop's fast path) in one compiled call, where
+the rate is a saddle: the same step count and trajectory as
 :meth:`~qpbench.rnn.tracking.TrackingRNN.solve`, bit for bit (the fast-loop tests compare them).
 """
 
@@ -30,22 +32,18 @@ import numpy as np
 from numba import prange
 
 from qpbench import kkt
-from qpbench.certificate import compute_certificate, kernel_arrays
 from qpbench.kernel_cache import njit
-from qpbench.qp import QP
 from qpbench.tolerances import Profile
 
 from . import kernels
-from .array_forms import ArrayForm, fill_network
-from .compiled_equilibration import equilibrate_arrays
-from .integrators import ANDERSON_MEMORY, OUTCOMES, Integration
-from .network import MAX_STEP, stable_step_of_rate
+from .array_forms import fill_network
+from .integrators import ANDERSON_MEMORY
 from .polish import polish_state
 from .saddle import saddle_bound, saddle_squares
 
-#: How much longer each stretch of Anderson steps between two polishes is than the last (:func:`advance`).
+#: How much longer each stretch of Anderson steps between two polishes is than the last (:func:`advance_built`).
 ANDERSON_POLISH_GROWTH = 8
-#: The compiled iterations (:func:`advance`'s ``method``).
+#: The compiled iterations (:func:`advance_built`'s ``method``).
 EULER, RK4, ANDERSON = range(3)
 METHODS = {"euler": EULER, "rk4": RK4, "anderson": ANDERSON}
 
@@ -152,15 +150,15 @@ def _iterate(Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, tau, max_steps,
 
 
 @njit(cache=True)
-def advance(
-    form, has_W, form_sign, network, y_sign, z_sign, T, t, P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops,
-    P_norm, limits, eps_rel, xi, tau, max_steps, tol, method, polish_from,
-):  # fmt: skip  # pragma: no cover - compiled
+def advance_built(
+    built, has_W, form_sign, network, y_sign, z_sign, T, t, arrays, xi, tau, max_steps, tol, method, polish_from
+):  # pragma: no cover - compiled
     """Advance ``xi`` in place as :func:`~qpbench.rnn.integrators.integrate` does, on the network
-    ``form`` built anew on the arrays ``network`` (``(P, q, A, b, G, h)``: the QP's own, or its
-    equilibrated copy's; a microsecond: no array crosses into Python); where it converges,
-    :func:`certify` the state on the QP (:func:`split`'s ``y_sign, z_sign, T, t``; ``form_sign``:
-    the form's own ``y = form_sign * l`` on ``network``).
+    ``built`` (``((Kp, Ki, Kx), (Wp, Wi, Wx), c, lower, upper)`` of :func:`_network` on the arrays
+    ``network``, the QP's ``(P, q, A, b, G, h)`` or their equilibrated copy); where it converges,
+    :func:`certify` the state on the QP (``arrays``: :func:`certify`'s from ``P`` to ``eps_rel``;
+    :func:`split`'s ``y_sign, z_sign, T, t``; ``form_sign``: the form's own ``y = form_sign * l``
+    on ``network``).
 
     With ``polish_from > 0`` the iteration stops after ``polish_from`` steps, then after twice as
     many more (Anderson: eight times, as each stop restarts its memory: on ch6-fixed-point-t06.660
@@ -171,10 +169,9 @@ def advance(
     Returns ``(outcome, steps, residual, rejected, passed, polished, x, y, z, z_box)``
     (``rejected``: the mixed steps the Anderson safeguard undid).
     """
+    (Kp, Ki, Kx), (Wp, Wi, Wx), c, lower, upper = built
     Pn, qn, An, bn, Gn, hn = network
-    _, K, W, c, lower, upper = _network(form, has_W, Pn, qn, An, bn, Gn, hn, lb, ub)
-    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
-    arrays = (P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, P_norm, limits, eps_rel)
+    lb, ub = arrays[6], arrays[7]
     chunk = polish_from if polish_from > 0 else max_steps
     steps, rejected = 0, 0
     while True:
@@ -283,103 +280,3 @@ def limits_of(profile: Profile) -> np.ndarray:
     """The absolute tolerances of :data:`~qpbench.kkt.CHECKED` at ``profile``."""
     limits = profile.limits()
     return np.array([limits[name] for name in kkt.CHECKED])
-
-
-#: The map back of a network on the QP's own arrays (:func:`split`): ``T`` without rows, ``t`` empty.
-NO_SHIFT = (np.zeros((0, 0)), np.zeros(0))
-
-
-class CompiledNetwork:
-    """A variant's network on one QP, built, iterated and certified in compiled code.
-
-    Build it with :meth:`for_qp`; :class:`~qpbench.rnn.static.RNNSolver` drives it as it drives a
-    network of the Python builders (:class:`~qpbench.rnn.static.IntegratedNetwork`).
-    """
-
-    def __init__(
-        self,
-        qp: QP,
-        form: ArrayForm,
-        method: str,
-        profile: Profile,
-        prepared: tuple,
-        network: tuple,
-        mapping: tuple,
-        polish_from: int = 0,
-    ) -> None:
-        P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops = kernel_arrays(qp)
-        _, self._rate, self._norm_step, self.step_work = prepared
-        self.qp, self.profile, self._method = qp, profile, METHODS[method]
-        self.size = self._rate.shape[0]
-        arrays = (P, q, A, b, G, h, lb, ub, eq_stops, ineq_stops, qp.P_norm)
-        self._problem = (form.form, form.has_W, form.y_sign, network, *mapping, *arrays)
-        self._judge = (limits_of(profile), profile.eps_rel)
-        self._verdict: tuple[Answer, bool] | None = None  # of the state the last advance() left, if it converged
-        self.polish_from = polish_from  # 0: no polishing (see :meth:`for_qp`)
-
-    @classmethod
-    def for_qp(
-        cls,
-        qp: QP,
-        form: ArrayForm | None,
-        method: str,
-        profile: Profile,
-        equilibrated: bool = False,
-        polish_from: int = 0,
-    ) -> CompiledNetwork | None:
-        """The network of ``form`` on ``qp`` (``equilibrated``: on its equilibrated copy,
-        :mod:`~qpbench.rnn.compiled_equilibration`; ``polish_from > 0``: its state polished from
-        that many steps on, see :func:`advance`), or None where it does not apply (the Python
-        builder then says why) or ``method`` is not compiled."""
-        if form is None or method not in METHODS:
-            return None
-        if form.blocks is not None and tuple(block.name for block in qp.blocks) != form.blocks:
-            return None
-        P, q, A, b, G, h, lb, ub, _, _ = kernel_arrays(qp)
-        if equilibrated:
-            network, y_scale, z_scale, T, t = equilibrate_arrays(P, q, A, b, G, h)
-            mapping: tuple = (form.y_sign * y_scale, z_scale, T, t)
-        else:
-            network, mapping = (P, q, A, b, G, h), (form.y_sign, 1.0, *NO_SHIFT)
-        prepared = prepare(form.form, form.has_W, *network, lb, ub, MAX_STEP)
-        if not prepared[0]:
-            return None
-        return cls(qp, form, method, profile, prepared, network, mapping, polish_from)
-
-    def initial_state(self) -> np.ndarray:
-        """The zero state."""
-        return np.zeros(self.size)
-
-    def stable_step(self) -> float:
-        """:func:`~qpbench.rnn.network.stable_step` of this network."""
-        return stable_step_of_rate(self._rate, n=self.qp.n)
-
-    def norm_step(self) -> float:
-        """:func:`~qpbench.rnn.network.norm_step` of this network."""
-        return float(self._norm_step)
-
-    def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration:
-        """:func:`~qpbench.rnn.integrators.integrate` of this network, in place."""
-        problem, (limits, eps_rel) = self._problem, self._judge
-        outcome, steps, residual, rejected, passed, polished, *answer = advance(
-            *problem, limits, eps_rel, xi, tau, max_steps, tol, self._method, self.polish_from
-        )
-        self._verdict = (self._answer(answer), passed) if outcome == kernels.CONVERGED else None
-        return Integration(
-            OUTCOMES[int(outcome)], int(steps), steps * tau, float(residual), int(rejected), bool(polished)
-        )
-
-    def certify(self, xi: np.ndarray) -> tuple[Answer, list[tuple[str, float, float]]]:
-        """The answer of the state ``xi`` and the certificate's violations at the profile (none if it passes)."""
-        if self._verdict is not None:  # advance() certified this state
-            answer, passed = self._verdict
-        else:
-            passed, *parts = certify(xi, *self._problem[4:], *self._judge)
-            answer = self._answer(parts)
-        if passed and self.qp.is_convex:
-            return answer, []
-        return answer, compute_certificate(self.qp, *answer).violations(self.profile)
-
-    def _answer(self, parts) -> Answer:
-        x, y, z, z_box = parts
-        return x, y, z, z_box if self.qp.lb is not None else None

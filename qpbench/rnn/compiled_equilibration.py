@@ -1,12 +1,14 @@
 """:func:`~qpbench.rnn.equilibration.equilibrate` on a QP's kernel arrays, in compiled code.
 
-The equilibrated networks' compiled path (:class:`~qpbench.rnn.compiled.CompiledNetwork`) builds
+The equilibrated networks' compiled path (:class:`~qpbench.rnn.compiled_cold.CompiledNetwork`) builds
 the network on these arrays and maps its state back to the original problem's answer with the
 factors returned here, as the Python builders do with
 :meth:`~qpbench.rnn.equilibration.Equilibration.dual_scales` and
-:meth:`~qpbench.rnn.equilibration.Equilibration.dual_shift`. The operations are the module's
-(same formulas, same order), so the arrays agree with NumPy's to rounding, not bit for bit:
-numba's LAPACK calls (pseudo-inverse, 2-norm) are not NumPy's.
+:meth:`~qpbench.rnn.equilibration.Equilibration.dual_shift`. The formulas are the module's (the
+Gram matrix's pseudo-inverse from its eigendecomposition, as NumPy's ``pinv(..., hermitian=True)``
+computes it), so the arrays agree with NumPy's to rounding, not bit for bit: numba's LAPACK is not
+NumPy's, and the 2-norms come from symmetric eigenvalues (``syevd``, some 1.5 us at the book's
+sizes) where NumPy takes singular values (``gesdd``: 3-5 us, a tenth of a chapter-6 solve).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from qpbench.kernel_cache import njit
 
-from .equilibration import AUGMENTATION, IN_SPAN
+from .equilibration import AUGMENTATION, COST_ROUNDING, IN_SPAN
 
 
 @njit(cache=True)
@@ -29,9 +31,34 @@ def _row_norms(M):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _symmetric_pinv(M):  # pragma: no cover - compiled
+    """``np.linalg.pinv(M, hermitian=True)`` of a symmetric ``M``, as NumPy computes it: the
+    eigendecomposition, eigenvalues by decreasing magnitude, those below ``1e-15`` of the largest
+    counted as zero."""
+    eigenvalues, V = np.linalg.eigh(M)
+    magnitudes = np.abs(eigenvalues)
+    order = np.argsort(magnitudes)[::-1]
+    s = magnitudes[order]
+    U = V[:, order]
+    Vt = (U * np.sign(eigenvalues[order])).T
+    cut = 1e-15 * s[0] if s.shape[0] else 0.0
+    inverse = np.zeros_like(s)
+    for i in range(s.shape[0]):
+        if s[i] > cut:
+            inverse[i] = 1.0 / s[i]
+    return np.dot(Vt.T, inverse.reshape(-1, 1) * U.T)
+
+
+@njit(cache=True)
+def _largest_eigenvalue(M):  # pragma: no cover - compiled
+    """The largest eigenvalue of the symmetric positive semidefinite ``M`` (its 2-norm)."""
+    return np.linalg.eigvalsh(M)[-1] if M.shape[0] else 0.0
+
+
+@njit(cache=True)
 def _augmented_weight(P, A):  # pragma: no cover - compiled
     """``(True, S)`` with ``P = A^T S A`` to :data:`~qpbench.rnn.equilibration.IN_SPAN`, else ``(False, S)``."""
-    gram = np.linalg.pinv(np.dot(A, A.T))
+    gram = _symmetric_pinv(np.dot(A, A.T))
     S = np.dot(np.dot(np.dot(np.dot(gram, A), P), A.T), gram)
     rest = P - np.dot(np.dot(A.T, S), A)
     return np.sqrt(np.sum(rest * rest)) <= IN_SPAN * np.sqrt(np.sum(P * P)), S
@@ -55,13 +82,16 @@ def equilibrate_arrays(P, q, A, b, G, h):  # pragma: no cover - compiled
         augmented, S = _augmented_weight(P, As)
     T, t = np.zeros((0, n)), np.zeros(0)
     if not augmented:
-        s = max(1.0, np.linalg.norm(P, 2))
+        s = max(1.0, np.max(np.abs(np.linalg.eigvalsh(P))))  # ||P||_2 of the symmetric P
         Ps, qs = P / s, q / s
     else:
-        cost = q + np.dot(As.T, np.dot(S, bs))  # the objective on the feasible set, up to a constant
+        shift = np.dot(As.T, np.dot(S, bs))
+        cost = q + shift  # the objective on the feasible set, up to a constant
         s = np.max(np.abs(cost))
+        if s <= COST_ROUNDING * max(np.max(np.abs(q)), np.max(np.abs(shift))):
+            cost, s = np.zeros_like(cost), 0.0  # rounding: every feasible point is optimal
         s = s if s != 0 else 1.0
-        rho = AUGMENTATION / np.linalg.norm(As, 2) ** 2
+        rho = AUGMENTATION / _largest_eigenvalue(np.dot(As, As.T))  # 2 / ||As||_2^2
         Ps, qs = rho * np.dot(As.T, As), cost / s - rho * np.dot(As.T, bs)
         weight = (rho * s * np.eye(m) - S) / r_A.reshape(-1, 1)
         T, t = np.dot(weight, As), np.dot(weight, bs)

@@ -29,6 +29,11 @@ part beyond ``s y' / r_A`` vanishes at feasibility:
 
 .. math::
     y = \\left(s\\, y' + (\\rho s - S)(A' x - b')\\right) / r_A.
+
+Where the cost ``q + A'^T S b'`` is rounding of the terms it is the difference of (at most
+:data:`COST_ROUNDING` of them), every feasible point is optimal: the copy keeps the augmented term
+alone (``q' = -rho A'^T b'``, ``s = 1``), where scaling that rounding up to a unit cost would set the
+network after an arbitrary vertex (chapter 6's ch6-random-02, -03, -06, -07).
 """
 
 from __future__ import annotations
@@ -44,6 +49,10 @@ AUGMENTATION = 2.0
 #: ``P`` counts as lying in the span of the equality rows when ``||P - Pi P Pi||_F`` is at most this
 #: fraction of ``||P||_F`` (``Pi`` the projector onto their span): rounding of ``2 (AJ)^T AJ``.
 IN_SPAN = 1e-9
+#: The cost an augmented term leaves on the feasible set is rounding, and dropped, where it is at most
+#: this fraction of the larger of ``q`` and ``A'^T S b'`` (chapter 6: 2e-16 to 3e-15 where it is
+#: rounding, 3e-9 and more where it is not).
+COST_ROUNDING = 1e-12
 
 
 @dataclass(frozen=True)
@@ -81,7 +90,7 @@ def _row_norms(M: np.ndarray | None) -> np.ndarray:
 def compute_augmented_weight(P: np.ndarray, A: np.ndarray) -> np.ndarray | None:
     """``S`` with ``P = A^T S A`` (to :data:`IN_SPAN`; zero for ``P = 0``), or None where ``P``
     leaves the span of the rows of ``A``."""
-    gram = np.linalg.pinv(A @ A.T)
+    gram = np.linalg.pinv(A @ A.T, hermitian=True)  # from eigh, as the compiled path takes it
     S = gram @ A @ P @ A.T @ gram
     return S if np.linalg.norm(P - A.T @ S @ A) <= IN_SPAN * np.linalg.norm(P) else None
 
@@ -97,8 +106,12 @@ def equilibrate(qp: QP) -> tuple[QP, Equilibration]:
         s = max(1.0, float(np.linalg.norm(qp.P, 2)))
         P, q = qp.P / s, qp.q / s
     else:
-        cost = qp.q + A.T @ (S @ b)  # the objective on the feasible set, up to a constant
-        s = float(np.max(np.abs(cost))) or 1.0
+        shift = A.T @ (S @ b)
+        cost = qp.q + shift  # the objective on the feasible set, up to a constant
+        s = float(np.max(np.abs(cost)))
+        if s <= COST_ROUNDING * max(np.max(np.abs(qp.q)), np.max(np.abs(shift))):
+            cost, s = np.zeros_like(cost), 0.0  # rounding: every feasible point is optimal
+        s = s or 1.0
         rho = AUGMENTATION / float(np.linalg.norm(A, 2)) ** 2
         P, q = rho * A.T @ A, cost / s - rho * A.T @ b
     scaled = QP(

@@ -37,6 +37,28 @@ class Integration:
     polished: bool = False
 
 
+@dataclass(frozen=True)
+class ColdRun:
+    """End of a cold solve (:meth:`~qpbench.rnn.static.RNNSolver.solve`): the last integration's
+    outcome and natural residual, the totals of all of them (steps, RNN time in eps, mixed steps the
+    Anderson safeguard undid), the step ``tau`` (eps), whether the answer is a polished state's and
+    whether the time limit was passed; the answer ``(x, y, z, z_box)`` where the last integration
+    converged, with the certificate's violations at the profile (none: certified), and the extras
+    the solve recorded (a convergence history)."""
+
+    outcome: str
+    steps: int
+    time_eps: float
+    tau: float
+    residual: float
+    rejected: int = 0
+    polished: bool = False
+    timed_out: bool = False
+    answer: tuple | None = None
+    violations: list[tuple[str, float, float]] | None = None
+    extras: dict | None = None
+
+
 OUTCOMES = {kernels.CONVERGED: "converged", kernels.BUDGET: "budget", kernels.DIVERGED: "diverged"}
 
 

@@ -4,10 +4,10 @@ A network's answer is ``solved`` only when it passes the profile's certificate; 
 reached after the last tightening round that still fails it is ``inaccurate``, with the
 failing fields in the reason.
 
-The solve drives a :class:`ColdNetwork`: the network compiled end to end
-(:class:`~qpbench.rnn.compiled.CompiledNetwork`) where the variant has an array form and the
-integration is compiled, else a network of the Python builders (:class:`IntegratedNetwork`).
-Both give the same answer, bit for bit.
+Where the variant has an array form and the integration is compiled, the whole solve is one
+compiled call (:class:`~qpbench.rnn.compiled_cold.CompiledNetwork`), else the rounds run here on
+a network of the Python builders (:class:`IntegratedNetwork`). Both give the same answer, bit for
+bit.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import functools
 import time
 from dataclasses import dataclass
 from importlib import metadata
-from typing import Protocol
 
 import numpy as np
 
@@ -26,34 +25,22 @@ from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
 from qpbench.tolerances import PROFILES, Profile
 
-from .compiled import CompiledNetwork
-from .integrators import Integration, integrate
+from .compiled_cold import CompiledNetwork
+from .integrators import ColdRun, Integration, integrate
 from .network import AffineNetwork, identity, norm_step, stable_step
 from .variants import VARIANTS
 
 #: Natural-residual targets tried, as fractions of the profile's primal tolerance (starting at 0.1:
 #: at 1.0 the certificate fails about 40 % of the time on ch. 4 and a second round costs more).
 TIGHTENING = (1e-1, 1e-2, 1e-3)
+#: :data:`TIGHTENING` as the compiled solve takes it (:mod:`~qpbench.rnn.compiled_cold`).
+FRACTIONS = np.array(TIGHTENING)
 #: Steps before a polishing network first polishes its state (then again after longer and longer
-#: stretches: :func:`~qpbench.rnn.compiled.advance`).
+#: stretches: :func:`~qpbench.rnn.compiled.advance_built`).
 POLISH_FROM = 8
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
 CHUNK_WORK = 5e7
-
-
-class ColdNetwork(Protocol):
-    """What a cold solve drives: :class:`IntegratedNetwork` or the compiled
-    :class:`~qpbench.rnn.compiled.CompiledNetwork`."""
-
-    size: int
-    step_work: int
-
-    def initial_state(self) -> np.ndarray: ...
-    def stable_step(self) -> float: ...
-    def norm_step(self) -> float: ...
-    def advance(self, xi: np.ndarray, tau: float, max_steps: int, tol: float) -> Integration: ...
-    def certify(self, xi: np.ndarray) -> tuple[tuple, list[tuple[str, float, float]]]: ...
 
 
 @dataclass(frozen=True)
@@ -140,13 +127,15 @@ class RNNSolver(Solver):
             compile_kernels()  # before the clock: compiling is not solving
         start = time.perf_counter()
         result = SolveResult(qp, self.name, self.version, profile.name, SolveStatus.NOT_SOLVED)
-        network: ColdNetwork | None = self._compiled(qp, profile)
-        if network is None and self.polish:
+        compiled = self._compiled(qp, profile)
+        run = None
+        if compiled is not None:
+            budget = (self.budget.max_steps, self.budget.max_time_eps)
+            run = compiled.solve(self.tau, *budget, FRACTIONS, CHUNK_WORK, start)
+        if run is None and self.polish:
             result.status = SolveStatus.UNSUPPORTED
             result.reason = f"{self.name}: polishing runs in the compiled path, which this network has not here"
-            result.wall_time = time.perf_counter() - start
-            return result
-        if network is None:
+        elif run is None:
             built, why = self.variant.try_build(qp)
             if built is not None and self.method == "anderson" and built.nonlinear is not None:
                 built, why = (
@@ -155,9 +144,17 @@ class RNNSolver(Solver):
                 )
             if built is None:
                 result.status, result.reason = SolveStatus.UNSUPPORTED, why
-                result.wall_time = time.perf_counter() - start
-                return result
-            network = IntegratedNetwork(built, self.method, self.backend, profile)
+            else:
+                run = self._integrate(IntegratedNetwork(built, self.method, self.backend, profile), profile, start)
+        result.wall_time = time.perf_counter() - start
+        if run is not None:
+            self._conclude(result, run, profile)
+        return result
+
+    def _integrate(self, network: IntegratedNetwork, profile: Profile, start: float) -> ColdRun:
+        """The cold solve of a network of the Python builders: the tightening rounds, in chunks
+        between which the time limit (counted from ``start``) is looked at.
+        :func:`~qpbench.rnn.compiled_cold.cold_solve` runs the same rounds in compiled code."""
         if self.method == "lsoda":  # adaptive: its budget is RNN time alone, counted in units of eps
             tau, max_steps = 1.0, int(self.budget.max_time_eps)
         else:
@@ -177,6 +174,7 @@ class RNNSolver(Solver):
         # the kernel tests convergence every step, so chunks change no step.
         per_chunk = max(100, int(CHUNK_WORK / network.step_work))
         timed_out = False
+        qp = network.network.qp
         for fraction in TIGHTENING:
             while True:
                 left = max_steps - round(time_eps / tau)  # budget left, in steps of tau
@@ -198,46 +196,51 @@ class RNNSolver(Solver):
             if not violations:
                 break
         assert integration is not None  # TIGHTENING is not empty: the loop ran
-        result.wall_time = time.perf_counter() - start
+        if integration.outcome == "converged" and answer is None:  # not certified at this state yet
+            answer, violations = network.certify(xi)
+        recorded = self.history_every is not None
+        extras = {"history": np.array(history), "history_x": np.array(states)} if recorded else None
+        return ColdRun(
+            integration.outcome, steps, time_eps, tau, integration.residual, rejected, integration.polished,
+            timed_out, answer, violations, extras,
+        )  # fmt: skip
+
+    def _conclude(self, result: SolveResult, run: ColdRun, profile: Profile) -> None:
+        """``result``'s status, reason, answer and extras from how the solve ended."""
+        steps, time_eps = run.steps, run.time_eps
         result.iterations = steps
-        result.extras = {"tau": tau, "time_eps": time_eps, "natural_residual": integration.residual}
+        result.extras = {"tau": run.tau, "time_eps": time_eps, "natural_residual": run.residual}
         if self.method == "anderson":
-            result.extras["anderson_rejected"] = rejected  # mixed steps the safeguard undid
+            result.extras["anderson_rejected"] = run.rejected  # mixed steps the safeguard undid
         if self.polish:
-            result.extras["polished"] = integration.polished  # the answer is the polished state's
-        if self.history_every is not None:
-            result.extras["history"] = np.array(history)
-            result.extras["history_x"] = np.array(states)
-        if integration.outcome == "diverged":
+            result.extras["polished"] = run.polished  # the answer is the polished state's
+        result.extras.update(run.extras or {})
+        if run.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"
-        elif timed_out and integration.outcome != "converged":
+        elif run.timed_out and run.outcome != "converged":
             result.status = SolveStatus.TIMEOUT
             result.reason = (
                 f"stopped at the time limit of {profile.time_limit} s after {steps} steps ({time_eps:.3g} eps)"
             )
-        elif integration.outcome == "budget":
+        elif run.outcome == "budget":
             result.status = SolveStatus.MAX_ITER
-            result.reason = (
-                f"budget spent: {steps} steps, {time_eps:.3g} eps, natural residual {integration.residual:.3g}"
-            )
+            result.reason = f"budget spent: {steps} steps, {time_eps:.3g} eps, natural residual {run.residual:.3g}"
         elif result.wall_time > profile.time_limit:
             result.status = SolveStatus.TIMEOUT
             result.reason = f"wall time {result.wall_time:.3g} s > limit {profile.time_limit} s"
         else:
-            if answer is None:  # not certified at this state yet
-                answer, violations = network.certify(xi)
-            result.x, result.y, result.z, result.z_box = answer
-            result.status = SolveStatus.INACCURATE if violations else SolveStatus.SOLVED
-            result.reason = describe_violations(violations or [], profile)
-        return result
+            assert run.answer is not None  # a converged run carries its answer
+            result.x, result.y, result.z, result.z_box = run.answer
+            result.status = SolveStatus.INACCURATE if run.violations else SolveStatus.SOLVED
+            result.reason = describe_violations(run.violations or [], profile)
 
 
 class IntegratedNetwork:
     """A network of the Python builders, driven through :func:`~qpbench.rnn.integrators.integrate`
     (every method, either backend) and certified by :func:`~qpbench.certificate.compute_certificate`.
 
-    :class:`~qpbench.rnn.compiled.CompiledNetwork` is the same interface, compiled end to end.
+    :class:`~qpbench.rnn.compiled_cold.CompiledNetwork` runs the whole solve compiled instead.
     """
 
     def __init__(self, network: AffineNetwork, method: str, backend: str, profile: Profile) -> None:
@@ -287,8 +290,7 @@ def compile_kernels() -> None:
     for variant in ("rnn-generic", "rnn-lvi", "rnn-generic-equilibrated", "rnn-lvi-equilibrated"):
         for method in ("euler", "rk4", "anderson"):
             form, equilibrated = VARIANTS[variant].array_form, VARIANTS[variant].equilibrated
-            network = CompiledNetwork.for_qp(qp, form, method, profile, equilibrated)
+            network = CompiledNetwork.for_qp(qp, form, method, profile, equilibrated, polish_from=1)
             assert network is not None  # the generic and LVI networks apply to every QP
-            network.advance(network.initial_state(), 0.1, 2, 0.0)  # tol 0: not converged, so
-            network.certify(network.initial_state())  # this certifies in a kernel of its own
-            integrate(VARIANTS[variant].build(qp), np.zeros(network.size), 0.1, 2, 0.0, method)
+            network.solve(None, 2, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter())  # tol 0: not converged
+            integrate(VARIANTS[variant].build(qp), np.zeros(qp.n + 2), 0.1, 2, 0.0, method)  # [x; l; mu]
