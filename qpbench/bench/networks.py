@@ -5,6 +5,8 @@ Every number comes from one run on this machine; ratios are to DAQP in the same 
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import statistics
 import time
 
@@ -17,6 +19,7 @@ from qpbench.problems.loop.simulation import simulate
 from qpbench.progress import progress_bar
 from qpbench.qp import QP
 from qpbench.reference import compute_reference
+from qpbench.result import SolveResult
 from qpbench.rnn import ACCELERATED, POLISHED
 from qpbench.rnn.batch import solve_batch_anderson
 from qpbench.rnn.integrators import integrate
@@ -37,7 +40,9 @@ BENCH_FILES = {
         "bench-gate.csv",
     ),
     "cold": (
-        "Cold solve to the mid profile (median over certified problems; ratio to DAQP in this run)",
+        "Cold solve to the mid profile: each solver's solves alternate with DAQP's on each problem, in blocks of "
+        "5 (at least --repeats each, as many as fit in 10 ms); the median over certified problems of each one's "
+        "median, DAQP's of the same blocks, their ratio",
         "bench-cold.csv",
     ),
     "batch": (
@@ -81,47 +86,92 @@ BENCH_FILES = {
 }
 
 
-def _median_time(solver, qp: QP, repeats: int) -> tuple[float, bool]:
+#: Each solver's solves of a problem alternate with DAQP's in blocks of :data:`BLOCK` timed solves,
+#: each after one untimed solve, until both have ``repeats`` and as many more as fit in
+#: :data:`TIMING_WINDOW` seconds (at most :data:`MAX_SAMPLES`). This machine's speed drifts by up
+#: to 2x within a minute: five solves of a 50 us problem timed apart from DAQP's put chapter 3's
+#: best network at 0.81x and at 1.62x DAQP in two runs of the same code. Alternating single
+#: solves instead slows both solvers (each evicts the other's code and data from the caches:
+#: DAQP 36 us alone, 75 us in turn with a network).
+BLOCK, TIMING_WINDOW, MAX_SAMPLES = 5, 10e-3, 200
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """The garbage collector paused while solves are timed (as :mod:`timeit` does)."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _timed_block(solver: Solver, qp: QP, times: list[float]) -> SolveResult:
+    """One untimed solve of ``qp`` at mid (the caches hold the other solver's code and data), then
+    :data:`BLOCK` timed ones, their wall times appended to ``times``; the last result."""
     profile = PROFILES["mid"]
-    result = solver.solve(qp, profile)  # the warm-up
-    times = []
-    for _ in range(repeats):
+    result = solver.solve(qp, profile)
+    for _ in range(BLOCK):
         result = solver.solve(qp, profile)
         times.append(result.wall_time)
+    return result
+
+
+def _paired_times(solver: Solver, anchor: Solver, qp: QP, repeats: int) -> tuple[float, float, bool]:
+    """``(solver's median, anchor's median, certified)``: wall times (s) of cold solves of ``qp`` at
+    mid in alternating blocks (:data:`BLOCK`), and whether the solver's answer passes the certificate."""
+    mine: list[float] = []
+    theirs: list[float] = []
+    with _collector_paused():
+        while True:
+            result = _timed_block(solver, qp, mine)
+            _timed_block(anchor, qp, theirs)
+            enough = len(mine) >= repeats and (sum(mine) + sum(theirs) >= TIMING_WINDOW or len(mine) >= MAX_SAMPLES)
+            if enough:
+                break
     certified = result.x is not None and result.found
-    certified = certified and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(profile)
-    return statistics.median(times), certified
+    certified = certified and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(
+        PROFILES["mid"]
+    )
+    return statistics.median(mine), statistics.median(theirs), certified
 
 
 def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
     """Median cold-solve wall time to the mid profile per chapter suite and solver, with ratios to DAQP.
 
-    Only feasible problems count; a solver's median is over the problems it certified.
+    Only feasible problems count. Each solver is timed in turn with DAQP on each problem
+    (:func:`_paired_times`); its row has the median over the problems it certified of its medians
+    (``median_us``), the same of DAQP's medians from the same pairs (``daqp_us``), and their ratio.
+    DAQP's own row is DAQP paired with itself.
     """
     feasible = [qp for qp in problems if compute_reference(qp).certified]
     rows = []
     chapters = sorted({qp.metadata.chapter for qp in feasible if qp.metadata.chapter is not None})
+    anchor = get_solver("daqp")
     for chapter in progress_bar(chapters, desc="qpbench bench: cold solves", unit="chapter"):
         suite = [qp for qp in feasible if qp.metadata.chapter == chapter]
         for name in (*REFERENCES, *VARIANTS, *ACCELERATED, *POLISHED):
             if name in VARIANTS and VARIANTS[name].try_build(suite[0])[0] is None:
                 continue  # a chapter's network on another chapter
             solver = get_solver(name)
-            timings = [_median_time(solver, qp, repeats) for qp in suite]
-            ok = [t for t, certified in timings if certified]
+            timings = [_paired_times(solver, anchor, qp, repeats) for qp in suite]
+            ok = [(mine, theirs) for mine, theirs, certified in timings if certified]
+            median_us = 1e6 * statistics.median(mine for mine, _ in ok) if ok else float("nan")
+            daqp_us = 1e6 * statistics.median(theirs for _, theirs in ok) if ok else float("nan")
             rows.append(
                 {
                     "chapter": chapter,
                     "solver": name,
                     "problems": len(suite),
                     "certified": len(ok),
-                    "median_us": 1e6 * statistics.median(ok) if ok else float("nan"),
+                    "median_us": median_us,
+                    "daqp_us": daqp_us,
+                    "ratio_to_daqp": median_us / daqp_us,
                 }
             )
-    frame = pd.DataFrame(rows)
-    daqp = frame[frame["solver"] == "daqp"].set_index("chapter")["median_us"]
-    frame["ratio_to_daqp"] = frame["median_us"] / frame["chapter"].map(daqp)
-    return frame
+    return pd.DataFrame(rows)
 
 
 #: Networks whose batch mode ``bench_batch`` times, and the rounds of each timing (their median is kept).
