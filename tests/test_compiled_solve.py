@@ -149,3 +149,22 @@ def test_on_random_qps_the_compiled_solve_is_the_python_one(qp, solver):
     for field in ("x", "y", "z", "z_box"):
         a, b = getattr(mine, field), getattr(theirs, field)
         assert (a is None) == (b is None) and (a is None or a.tobytes() == b.tobytes()), field
+
+
+def test_a_compiled_solve_in_chunks_is_the_same_solve(problems, monkeypatch):
+    """The compiled solve returns to Python after each chunk of ``CHUNK_WORK`` multiply-adds, to look at
+    the clock, and goes on where it stopped: Euler steps do not see the chunks (same steps, same answer
+    bytes), and a time limit passed stops the solve between two chunks."""
+    from qpbench.rnn import static
+
+    qp = next(qp for qp in problems if qp.metadata.chapter == 4)
+    solver = RNNSolver("rnn-lvi", method="euler")
+    whole = solver.solve(qp, PROFILES["mid"])
+    monkeypatch.setattr(static, "CHUNK_WORK", 1.0)  # chunks of the least, 100 steps
+    chunked = solver.solve(qp, PROFILES["mid"])
+    assert whole.iterations > 300  # several chunks
+    assert (chunked.status, chunked.iterations, chunked.extras) == (whole.status, whole.iterations, whole.extras)
+    assert chunked.x.tobytes() == whole.x.tobytes() and chunked.y.tobytes() == whole.y.tobytes()
+    stopped = solver.solve(qp, replace(PROFILES["mid"], time_limit=1e-9))
+    assert stopped.status.value == "timeout" and stopped.iterations == 100, stopped.reason
+    assert "stopped at the time limit" in stopped.reason
