@@ -121,7 +121,7 @@ def test_chapter_twos_array_form_is_its_builders_network_bit_for_bit(problems):
 
 
 def test_compiling_the_kernels_is_not_timed(problems, monkeypatch):
-    """A first solve in a fresh environment compiles for some 15 s: that happens before the clock
+    """A first solve in a fresh environment compiles for about two minutes: that happens before the clock
     starts, so it is no timeout. Here a compilation that takes 0.5 s, and a time limit of 0.3 s."""
     import time
 

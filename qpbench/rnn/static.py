@@ -117,7 +117,7 @@ class RNNSolver(Solver):
         return CompiledNetwork.for_qp(qp, form, self.method, profile, equilibrated, POLISH_FROM if self.polish else 0)
 
     def prepare(self) -> None:
-        """Compile the kernels of the numba backend (:func:`compile_kernels`; some 30 s on a cold cache)."""
+        """Compile the kernels of the numba backend (:func:`compile_kernels`; about two minutes on a cold cache)."""
         if self.backend == "numba":
             compile_kernels()
 
@@ -274,7 +274,7 @@ def compile_kernels() -> None:
     """Compile the cold solves' kernels, or load them from numba's disk cache: once per process.
 
     :meth:`RNNSolver.solve` calls it before its clock starts. Numba compiles a kernel at its first
-    call, and in a fresh environment (no disk cache yet) that takes some 30 s: a first solve timed
+    call, and in a fresh environment (no disk cache yet) that takes 100-130 s here: a first solve timed
     with it would report a timeout. The kernels are compiled for the array types every QP gives
     them, on a QP of two variables, with every compiled method, with and without ``W``.
     """
