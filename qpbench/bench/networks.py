@@ -131,10 +131,8 @@ def _paired_times(solver: Solver, anchor: Solver, qp: QP, repeats: int) -> tuple
             enough = len(mine) >= repeats and (sum(mine) + sum(theirs) >= TIMING_WINDOW or len(mine) >= MAX_SAMPLES)
             if enough:
                 break
-    certified = result.x is not None and result.found
-    certified = certified and compute_certificate(qp, result.x, result.y, result.z, result.z_box).passes(
-        PROFILES["mid"]
-    )
+    x, y, z, z_box = result.x, result.y, result.z, result.z_box
+    certified = x is not None and result.found and compute_certificate(qp, x, y, z, z_box).passes(PROFILES["mid"])
     return statistics.median(mine), statistics.median(theirs), certified
 
 
