@@ -127,8 +127,9 @@ def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default
     )
     cold = pd.read_csv(out / "bench-cold.csv")
     assert {"daqp", "rnn-generic"} <= set(cold["solver"])
-    batch = pd.read_csv(out / "bench-batch.csv")  # the floor the cores set: 1 / cores, or the slowest problem
-    assert (batch["floor"] >= 1 / batch["cores"]).all() and (batch["floor"] >= batch["slowest_share"]).all()
+    batch = pd.read_csv(out / "bench-batch.csv")  # what the cores alone give: 1 / cores, or the slowest problem
+    assert (batch["cores_bound"] >= 1 / batch["cores"]).all()
+    assert (batch["cores_bound"] >= batch["slowest_share"]).all()
     loops = pd.read_csv(out / "bench-loops.csv")
     assert len(loops) > 20  # every scenario, with DAQP and with its chapter's network
     assert (loops[["rtf_daqp", "rtf_net", "outside_us_daqp", "outside_us_net"]] > 0).all().all()
@@ -168,8 +169,9 @@ def test_a_speed_goal_is_met_not_met_or_not_measured():
     judged = judge_goals({"batch": batch}).set_index("goal")
     assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "verdict"] == "met"  # the best: 0.45
     assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "of"] == "rnn-lvi-anderson"
-    batch = batch.assign(cores=[2, 2], floor=[0.5, 0.5])  # what bench_batch measures: the cores' floor
+    batch = batch.assign(cores=[2, 2], cores_bound=[0.5, 0.5])  # what bench_batch measures: the cores' share
     judged = judge_goals({"batch": batch}).set_index("goal")
-    assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "of"] == (
-        "rnn-lvi-anderson (floor 0.50: 2 cores, no work shared between problems)"
+    assert (
+        judged.loc["batch / the same solves one by one, ch. 4 (x)", "of"]
+        == "rnn-lvi-anderson (the 2 cores alone: 0.50)"
     )

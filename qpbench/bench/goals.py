@@ -96,13 +96,13 @@ def _step_exponent(steps: pd.DataFrame) -> tuple[float, str]:
 
 
 def _batch(table: pd.DataFrame) -> tuple[float, str]:
-    """The best batch's ratio to its single solves, and, where measured, the floor the cores set it."""
+    """The best batch's ratio to its single solves, and, where measured, what the cores alone would give it."""
     if table.empty:
         return np.nan, ""
     best = table.loc[table["ratio"].idxmin()]
     source = str(best["network"])
-    if "floor" in best:
-        source += f" (floor {best['floor']:.2f}: {best['cores']:d} cores, no work shared between problems)"
+    if "cores_bound" in best:
+        source += f" (the {best['cores']:d} cores alone: {best['cores_bound']:.2f})"
     return float(best["ratio"]), source
 
 

@@ -49,8 +49,8 @@ BENCH_FILES = {
         "Batch mode on chapter 4: the largest same-shape group cold-solved by the Anderson networks in one "
         "parallel compiled call against the same solves one by one, in the same run (per problem: the group's "
         "time over its size, median of 5 rounds; slowest_share: the steps of the batch's slowest problem; "
-        "floor: the least ratio the cores allow, max(1 / cores, slowest_share), as a batch shares no work "
-        "between its problems)",
+        "cores_bound: the ratio the cores alone would give the same work, max(1 / cores, slowest_share); a "
+        "batch also saves what each single solve spends in Python: its result, its dispatch)",
         "bench-batch.csv",
     ),
     "loops": (
@@ -183,9 +183,12 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
     Per network: the group's size, the problems the batch certifies, and per problem the batch's
     time and the single cold solves' (each the median of ``rounds`` timings of the whole group),
     their ratio, and the share of the batch's work that its slowest problem holds (a batch ends
-    with its slowest problem, so that share bounds what the cores can gain). ``floor`` is the
-    least ratio the batch could reach: each problem's work is a single solve's (nothing is shared
-    between problems), spread over numba's ``cores`` threads and ended by the slowest problem.
+    with its slowest problem, so that share bounds what the cores can gain). ``cores_bound`` is the
+    ratio the cores alone would give: each problem's compiled work is a single solve's (nothing is
+    shared between problems), spread over numba's ``cores`` threads and ended by the slowest
+    problem. A batch goes below it by what it does not do per problem: a single solve's Python
+    around its compiled call (its result object, numba's dispatch), about two thirds of a chapter-4
+    solve of some 30 us here.
     """
     import numba
 
@@ -218,7 +221,7 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
                 "ratio": statistics.median(batch) / statistics.median(singles),
                 "slowest_share": (share := float(solved.steps.max() / max(solved.steps.sum(), 1))),
                 "cores": numba.get_num_threads(),
-                "floor": max(1.0 / numba.get_num_threads(), share),
+                "cores_bound": max(1.0 / numba.get_num_threads(), share),
             }
         )
     return pd.DataFrame(rows)

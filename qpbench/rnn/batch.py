@@ -93,13 +93,17 @@ def solve_batch_anderson(
     if form is None or VARIANTS[variant].equilibrated:
         raise ProblemError("variant", f"{variant} has no array form of its own QP: its batch cannot be compiled")
     arrays = [kernel_arrays(qp) for qp in problems]
-    layouts = {(qp.n, qp.n_eq, qp.n_ineq, qp.lb is not None, *map(tuple, a[8:])) for qp, a in zip(problems, arrays)}
+    # The block stops as bytes and the stacks by np.array: this preparation is part of the batch's time
+    # (with np.stack and tuples of the stops it was some 7 us a problem, as much as the kernel's work).
+    layouts = {
+        (qp.n, qp.n_eq, qp.n_ineq, qp.lb is not None, a[8].tobytes(), a[9].tobytes()) for qp, a in zip(problems, arrays)
+    }
     if len(layouts) != 1:
         raise ProblemError("problems", f"a batch needs one size and block layout, got {len(layouts)}")
     B, N = len(problems), problems[0].n + problems[0].n_eq + problems[0].n_ineq
     outcome, steps, rejected = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64)
     passed = np.zeros(B, dtype=np.bool_)
-    stacked = [np.stack([a[k] for a in arrays]) for k in range(8)]
+    stacked = [np.array([a[k] for a in arrays]) for k in range(8)]
     compiled.solve_batch(
         form.form, form.has_W, form.y_sign, *stacked, arrays[0][8], arrays[0][9],
         np.array([qp.P_norm for qp in problems]), compiled.limits_of(profile), profile.eps_rel,
