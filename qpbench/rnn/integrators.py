@@ -37,7 +37,7 @@ class Integration:
     polished: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: one is made per solve, and a frozen one costs 1.5 us to make
 class ColdRun:
     """End of a cold solve (:meth:`~qpbench.rnn.static.RNNSolver.solve`): the last integration's
     outcome and natural residual, the totals of all of them (steps, RNN time in eps, mixed steps the

@@ -209,12 +209,13 @@ class RNNSolver(Solver):
         """``result``'s status, reason, answer and extras from how the solve ended."""
         steps, time_eps = run.steps, run.time_eps
         result.iterations = steps
-        result.extras = {"tau": run.tau, "time_eps": time_eps, "natural_residual": run.residual}
+        extras = result.extras = {"tau": run.tau, "time_eps": time_eps, "natural_residual": run.residual}
         if self.method == "anderson":
-            result.extras["anderson_rejected"] = run.rejected  # mixed steps the safeguard undid
+            extras["anderson_rejected"] = run.rejected  # mixed steps the safeguard undid
         if self.polish:
-            result.extras["polished"] = run.polished  # the answer is the polished state's
-        result.extras.update(run.extras or {})
+            extras["polished"] = run.polished  # the answer is the polished state's
+        if run.extras:
+            extras.update(run.extras)
         if run.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = f"state not finite or beyond 1e12 after {steps} steps ({time_eps:.3g} eps)"
@@ -232,8 +233,10 @@ class RNNSolver(Solver):
         else:
             assert run.answer is not None  # a converged run carries its answer
             result.x, result.y, result.z, result.z_box = run.answer
-            result.status = SolveStatus.INACCURATE if run.violations else SolveStatus.SOLVED
-            result.reason = describe_violations(run.violations or [], profile)
+            if run.violations:
+                result.status, result.reason = SolveStatus.INACCURATE, describe_violations(run.violations, profile)
+            else:
+                result.status = SolveStatus.SOLVED
 
 
 class IntegratedNetwork:
