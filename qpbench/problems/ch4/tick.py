@@ -28,6 +28,7 @@ from qpbench.kernel_cache import njit
 from qpbench.problems.blocks.class_k import ClassK
 from qpbench.problems.blocks.limits import JointLimits
 from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
+from qpbench.problems.loop.checks import all_within
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.problems.robots import Robot
 from qpbench.validation import MAX_MAGNITUDE
@@ -221,7 +222,7 @@ class Ch4TickEngine(TickEngine):
     def is_plain(self) -> bool:
         """:meth:`TickEngine.is_plain` from the kernel's answer and ``h``'s largest magnitude
         (``P = I`` and ``q = 0`` are)."""
-        return self._plain and bool(np.abs(self._h).max() <= MAX_MAGNITUDE)
+        return self._plain and all_within(self._h, MAX_MAGNITUDE)
 
     def measures(self) -> dict[str, np.ndarray]:
         """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m), as the scenario's

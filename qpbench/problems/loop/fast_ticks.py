@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from qpbench.problems.loop.checks import all_finite
 from qpbench.problems.loop.scenario import Scenario
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.qp import QP
@@ -80,4 +81,4 @@ def as_command(x, n: int) -> np.ndarray | None:
     if not isinstance(x, np.ndarray) or x.shape != (n,) or x.dtype.kind not in "fiu":
         return None
     x = x.astype(float, copy=False)
-    return x if np.isfinite(x).all() else None
+    return x if all_finite(x) else None

@@ -13,6 +13,7 @@ from qpbench.capture import captured_output
 from qpbench.certificate import compute_certificate
 from qpbench.exceptions import ModelError, ProblemError, ScenarioError
 from qpbench.execution import solve_safely
+from qpbench.problems.loop.checks import all_finite
 from qpbench.problems.loop.fast_ticks import FastTicks, as_command
 from qpbench.problems.loop.scenario import Scenario, State
 from qpbench.problems.loop.trajectory import Divergence, Trajectory
@@ -174,7 +175,7 @@ def _command(qp: QP, solver: Solver, profile: Profile) -> tuple[np.ndarray, Solv
 def _check_state(state: State) -> None:
     """Raise :class:`ScenarioError` if the loop's next joint angles are not finite (the loop diverged)."""
     theta = np.asarray(state["theta"], dtype=float)
-    if not np.isfinite(theta).all():
+    if not all_finite(theta):
         raise ScenarioError(f"joint angles not finite after the command: {theta}")
 
 
