@@ -175,8 +175,10 @@ def test_a_network_too_slow_for_its_size_stops_at_the_time_limit():
     """Plain Euler spends its 100,000-step budget here in about 1 s (chunks of some 50 ms): at a
     limit of 0.2 s it stops at the chunk past the limit."""
     qp = next(qp for qp in load_suite("scaling") if qp.problem_id == "scaling-n04-r1000")
+    solver = get_solver("rnn-generic")
+    solver.prepare()  # compiling the kernels (some 2 min on an empty numba cache) is not the solve timed here
     start = time.perf_counter()
-    result = get_solver("rnn-generic").solve(qp, PROFILES["mid"].with_time_limit(0.2))
+    result = solver.solve(qp, PROFILES["mid"].with_time_limit(0.2))
     assert result.status.value == "timeout" and "stopped at the time limit" in result.reason
     assert result.iterations < 100_000
     assert time.perf_counter() - start < 6.0  # building the network, then a chunk past the limit

@@ -90,8 +90,9 @@ class Ch4BatchTick:
         into :attr:`problem`, its measures into row ``tick``, and :attr:`plain`."""
         for e in np.flatnonzero(active):
             engine = self.engines[e]
-            compute_frame_kinematics(engine.model, engine.data, engine.frames, theta[e], self._positions[e],
-                                     self._jacobians[e])  # fmt: skip
+            self._positions[e], self._jacobians[e] = compute_frame_kinematics(
+                engine.model, engine.data, engine.frames, theta[e]
+            )
         for path, episodes in self._paths:
             self._x_d[episodes], self._xd_dot[episodes] = path(t)
         self._target[:, tick] = self._x_d
