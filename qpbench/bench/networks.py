@@ -273,12 +273,19 @@ def bench_steps(problems: list[QP]) -> pd.DataFrame:
     return frame
 
 
+#: Ticks of the untimed run before each timed closed loop.
+WARMUP_TICKS = 20
+
+
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
     """Real-time factor (``rtf``: simulated s per wall s) of every scenario with DAQP and with its
     chapter's network (``net``) in the loop, the cost of a tick outside the solver (us), the
     failed ticks, and the time a loop diverged (s; NaN when it ran to its end: its real-time
     factor is then over the ticks it ran).
 
+    Each timed loop follows an untimed one of :data:`WARMUP_TICKS` ticks with the same solver, so
+    that loading compiled kernels is not counted as ticks: without it the first chapter-4 loop with
+    the network in it ran at 7.5x real time and the same loop again at 13.5x.
     ``duration`` (s) shortens every run; baseline scenarios with a fixed controller (JMPI) are skipped.
     """
     rows = []
@@ -290,6 +297,7 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
         row: dict[str, object] = {"scenario": name}
         outcomes = {}
         for label, solver in (("daqp", get_solver("daqp")), ("net", TrackingRNN(chapter.loop_network, scenario.eps))):
+            simulate(make(duration=min(scenario.duration, WARMUP_TICKS * scenario.dt)), solver, PROFILES["mid"])
             watch = _Stopwatch(solver)
             start = time.perf_counter()
             trajectory = simulate(scenario, watch, PROFILES["mid"])
