@@ -48,9 +48,10 @@ BENCH_FILES = {
     "batch": (
         "Batch mode on chapter 4: the largest same-shape group cold-solved by the Anderson networks in one "
         "parallel compiled call against the same solves one by one, in the same run (per problem: the group's "
-        "time over its size, median of 5 rounds; slowest_share: the steps of the batch's slowest problem; "
-        "cores_bound: the ratio the cores alone would give the same work, max(1 / cores, slowest_share); a "
-        "batch also saves what each single solve spends in Python: its result, its dispatch)",
+        "time over its size, median of 25 rounds after 0.2 s of untimed ones; slowest_share: the steps of "
+        "the batch's slowest problem; cores_bound: the ratio the cores alone would give the same work, "
+        "max(1 / cores, slowest_share); a batch also saves what each single solve spends in Python: its "
+        "result, its dispatch)",
         "bench-batch.csv",
     ),
     "loops": (
@@ -173,7 +174,12 @@ def bench_cold(problems: list[QP], repeats: int = 5) -> pd.DataFrame:
 
 
 #: Networks whose batch mode ``bench_batch`` times, and the rounds of each timing (their median is kept).
-BATCH_NETWORKS, BATCH_ROUNDS = ("rnn-generic", "rnn-lvi"), 5
+BATCH_NETWORKS, BATCH_ROUNDS = ("rnn-generic", "rnn-lvi"), 25
+#: Seconds of untimed batches before the timed rounds. A process's first parallel calls can run at
+#: about one core's speed: in one process of four here the first 60 batches of chapter 4 took 14.5-14.9
+#: us a problem and the next 10.6 (the others 10.5-11.6 from the start); timed in that phase, the
+#: batch's ratio read 0.52-0.55 instead of 0.38-0.42.
+BATCH_WARMUP = 0.2
 
 
 def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
@@ -201,7 +207,10 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
     profile, rows = PROFILES["mid"], []
     for variant in BATCH_NETWORKS:
         solver = get_solver(f"{variant}-anderson")
-        solve_batch_anderson(group[:2], variant, profile), solver.solve(group[0], profile)  # compile, warm
+        solve_batch_anderson(group, variant, profile), solver.solve(group[0], profile)  # compile or load
+        warm_until = time.perf_counter() + BATCH_WARMUP  # then let the cores settle
+        while time.perf_counter() < warm_until:
+            solve_batch_anderson(group, variant, profile), [solver.solve(qp, profile) for qp in group]
         batch, singles = [], []
         for _ in range(rounds):
             start = time.perf_counter()
