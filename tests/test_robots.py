@@ -96,6 +96,25 @@ def test_estimated_jacobian_equals_model_built_with_those_lengths():
     assert np.allclose(robot.compute_estimated_jacobian(theta, NOMINAL_PARAMETERS), estimate.compute_jacobian(theta))
 
 
+def test_a_tick_of_estimates_and_time_variations_gives_what_fresh_robots_give():
+    """The estimated Jacobian is kept for its (theta, a_hat), read only, and a time variation (on a data
+    of its own) leaves the placements and Jacobians where they were: each answer is a fresh robot's."""
+    robot = jaco2()
+    theta, v = RNG.normal(size=6), RNG.normal(size=6)
+    a_hat = np.array(NOMINAL_PARAMETERS)
+    J_hat = robot.compute_estimated_jacobian(theta, a_hat)
+    assert robot.compute_estimated_jacobian(theta, a_hat) is J_hat and not J_hat.flags.writeable
+    dJ = robot.compute_jacobian_time_variation(theta, v, a_hat)
+    Y = robot.compute_regressor(theta, v)
+    other = robot.compute_estimated_jacobian(theta, 1.1 * a_hat)
+    fresh = jaco2()
+    assert np.array_equal(J_hat, fresh.compute_estimated_jacobian(theta, a_hat))
+    assert np.array_equal(dJ, jaco2().compute_jacobian_time_variation(theta, v, a_hat))
+    assert np.array_equal(Y, jaco2().compute_regressor(theta, v))
+    assert np.array_equal(other, jaco2().compute_estimated_jacobian(theta, 1.1 * a_hat))
+    assert np.array_equal(robot.compute_jacobian(theta), jaco2().compute_jacobian(theta))
+
+
 def _jaco2_book_regressor(theta, v):
     """Entries Y11-Y14, Y21-Y23, Y31-Y34 of the chapter 2 appendix (a test oracle)."""
     c, s = np.cos(theta), np.sin(theta)

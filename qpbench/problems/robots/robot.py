@@ -73,6 +73,9 @@ class Robot:
         assert model is not None  # one of the two, checked above
         self.model = model
         self.data = self.model.createData()
+        # Time variations have a data of their own: computing one leaves self.data's placements and
+        # Jacobians (and the record of where they were computed) as they were.
+        self._data_dot = self.model.createData()
         self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
         self._key_names = tuple(p.name for p in key_points)
@@ -84,6 +87,9 @@ class Robot:
         self._placed_at: bytes | None = None
         self._jacobians_at: bytes | None = None
         self._key_points: tuple[np.ndarray, np.ndarray] | None = None
+        # The last estimated Jacobian and the bytes of its (theta, a_hat): a chapter-1 tick asks for
+        # it three to four times at one state.
+        self._estimated: tuple[bytes, np.ndarray] | None = None
 
     @property
     def n(self) -> int:
@@ -131,10 +137,6 @@ class Robot:
         if self._jacobians_at is None:
             pin.computeJointJacobians(self.model, self.data, theta)
             self._jacobians_at = self._placed_at
-
-    def _forget(self) -> None:
-        """``self.data`` was changed by a computation at another state: recompute next time."""
-        self._placed_at = self._jacobians_at = self._key_points = None
 
     def _frame_id(self, frame: str) -> int:
         if frame not in self._frame_ids:
@@ -221,15 +223,14 @@ class Robot:
         """
         theta = self._check_theta(theta)
         frame_id = self._frame_id(frame)
-        self._forget()
         derivatives = np.empty((self.n, self.m, self.n))
         for i in range(self.n):
             velocity = np.zeros(self.n)
             velocity[i] = 1.0
-            pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, velocity)
-            pin.updateFramePlacements(self.model, self.data)
+            pin.computeJointJacobiansTimeVariation(self.model, self._data_dot, theta, velocity)
+            pin.updateFramePlacements(self.model, self._data_dot)
             dJ = pin.getFrameJacobianTimeVariation(
-                self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+                self.model, self._data_dot, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             )
             derivatives[i] = dJ[self._axes, :]
         return derivatives
@@ -257,13 +258,21 @@ class Robot:
         """``J(theta, a_hat)`` of the end effector with estimated lengths ``a_hat`` (m), book (2.7).
 
         Uses linearity in the lengths: ``J(theta, a) = J(theta, 0) + sum_i a_i (J(theta, e_i) - J(theta, 0))``.
+        The answer is read only: the last one is kept and given again at the same ``theta`` and ``a_hat``.
         """
         a_hat = np.asarray(a_hat, dtype=float)
         if a_hat.shape != (len(self.parameters),):
             raise ModelError(f"{self.name}: a_hat must have shape ({len(self.parameters)},), got {a_hat.shape}")
+        theta = self._check_theta(theta)
+        key = theta.tobytes() + a_hat.tobytes()
+        if self._estimated is not None and self._estimated[0] == key:
+            return self._estimated[1]
         zero, units = self._parameter_basis
         J0 = zero.compute_jacobian(theta)
-        return J0 + sum(a_i * (unit.compute_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
+        J = J0 + sum(a_i * (unit.compute_jacobian(theta) - J0) for a_i, unit in zip(a_hat, units))
+        J.flags.writeable = False
+        self._estimated = key, J
+        return J
 
     def compute_jacobian_time_variation(
         self, theta: np.ndarray, v: np.ndarray, a_hat: np.ndarray | None = None
@@ -279,11 +288,10 @@ class Robot:
             return dJ0 + sum(
                 a_i * (unit.compute_jacobian_time_variation(theta, v) - dJ0) for a_i, unit in zip(a_hat, units)
             )
-        self._forget()
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, theta, v)
-        pin.updateFramePlacements(self.model, self.data)
+        pin.computeJointJacobiansTimeVariation(self.model, self._data_dot, theta, v)
+        pin.updateFramePlacements(self.model, self._data_dot)
         dJ = pin.getFrameJacobianTimeVariation(
-            self.model, self.data, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            self.model, self._data_dot, self._frame_id("ee"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
         return dJ[self._axes, :]
 
