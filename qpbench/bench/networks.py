@@ -56,7 +56,9 @@ BENCH_FILES = {
     ),
     "loops": (
         "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
-        "wall s, at each scenario's control period) and the cost of a tick outside the solver (us)",
+        "wall s, at each scenario's control period) and the cost of a tick outside the solver (us); failed: "
+        "ticks the solver answered without a solution, which took the loop's fallback command (DAQP's, on "
+        "these scenarios: QPs infeasible at that state, as qpbench's LP check finds)",
         "bench-loops.csv",
     ),
     "arms": (
