@@ -16,7 +16,9 @@ qpbench's has the task rows and one row per (key point, obstacle point) pair as 
 
 from __future__ import annotations
 
+import statistics
 import time
+from functools import partial
 from importlib import metadata
 
 import numpy as np
@@ -36,6 +38,10 @@ from qpbench.tolerances import PROFILES
 ARM_SCENARIOS = tuple(f"ch4-{arm}-circle" for arm in STARTS)
 #: Weight of Pink's posture task (its examples' usual 1e-3) and the QP solver both loops use.
 POSTURE_COST, PINK_SOLVER = 1e-3, "daqp"
+#: Timed runs of each of an arm's three loops (qpbench's with DAQP, with the network, Pink's), in turn,
+#: each after its untimed run; a loop's median run is kept. Timed once each, the Panda loop with the
+#: network read 163, 208 and 220 us a tick in three runs of the same code, and Pink's 181-221.
+ARM_ROUNDS = 3
 
 
 def pink_version() -> str | None:
@@ -95,8 +101,9 @@ def time_qpbench_loop(scenario: Ch4SingleObstacle, solver) -> tuple[float, float
 
 def bench_pink(duration: float | None = None) -> pd.DataFrame:
     """One row per arm scenario (``duration`` s each, default the scenario's): the ratios of qpbench's
-    tick with DAQP and with the network to Pink's, the obstacle rows, us per tick of each loop, and each
-    loop's largest tracking error after :func:`settled` (m)."""
+    tick with DAQP and with the network to Pink's, the obstacle rows, us per tick of each loop (the
+    median of :data:`ARM_ROUNDS` runs taken in turn), and each loop's largest tracking error after
+    :func:`settled` (m)."""
     version, rows = pink_version(), []
     network = get_chapter(4).loop_network
     for name in progress_bar(ARM_SCENARIOS, desc="qpbench bench: the arms against Pink", unit="arm"):
@@ -104,9 +111,20 @@ def bench_pink(duration: float | None = None) -> pd.DataFrame:
         assert isinstance(scenario, Ch4SingleObstacle)  # the arm scenarios are chapter 4's
         row: dict[str, object] = {"scenario": name, "joints": scenario.robot.n}
         row["obstacle_rows"] = len(scenario.robot.key_points) * len(scenario.obstacles)
-        for label, solver in (("daqp", get_solver("daqp")), ("net", TrackingRNN(network, scenario.eps))):
-            row[f"us_{label}"], row[f"error_{label}"] = time_qpbench_loop(scenario, solver)
-        row["us_pink"], row["error_pink"] = time_pink_loop(scenario) if version else (np.nan, np.nan)
+        loops = {
+            "daqp": partial(time_qpbench_loop, scenario, get_solver("daqp")),
+            "net": partial(time_qpbench_loop, scenario, TrackingRNN(network, scenario.eps)),
+        }
+        if version:
+            loops["pink"] = partial(time_pink_loop, scenario)
+        runs: dict[str, list[tuple[float, float]]] = {label: [] for label in loops}
+        for _ in range(ARM_ROUNDS):
+            for label, loop in loops.items():
+                runs[label].append(loop())
+        for label in ("daqp", "net", "pink"):  # a loop's error is the same in each run: the first run's
+            timed = runs.get(label)
+            row[f"us_{label}"] = statistics.median(us for us, _ in timed) if timed else np.nan
+            row[f"error_{label}"] = timed[0][1] if timed else np.nan
         row.update(network=network, pink=version or "not installed (pip install qpbench[bench])")
         rows.append(row)
     frame = pd.DataFrame(rows)
