@@ -7,7 +7,7 @@ network in the loop, and of a tick of `Pink <https://github.com/stephane-caron/p
 for the same duration: a ``FrameTask`` on the ``ee`` frame (position only), a ``PostureTask``
 (cost 1e-3) towards the start, Pink's default limits (the URDF's configuration and velocity
 limits), DAQP through qpsolvers, ``Configuration.integrate_inplace`` as the plant. Each loop runs
-once untimed, then once timed.
+untimed, then timed, in turn with the others, :data:`ARM_ROUNDS` times (the median run is kept).
 
 Pink has no point-obstacle task: its QP has the arm's ``n`` variables and limits only, where
 qpbench's has the task rows and one row per (key point, obstacle point) pair as well
