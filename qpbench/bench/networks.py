@@ -209,10 +209,13 @@ def bench_batch(problems: list[QP], rounds: int = BATCH_ROUNDS) -> pd.DataFrame:
     profile, rows = PROFILES["mid"], []
     for variant in BATCH_NETWORKS:
         solver = get_solver(f"{variant}-anderson")
-        solve_batch_anderson(group, variant, profile), solver.solve(group[0], profile)  # compile or load
+        solve_batch_anderson(group, variant, profile)  # compile or load
+        solver.solve(group[0], profile)
         warm_until = time.perf_counter() + BATCH_WARMUP  # then let the cores settle
         while time.perf_counter() < warm_until:
-            solve_batch_anderson(group, variant, profile), [solver.solve(qp, profile) for qp in group]
+            solve_batch_anderson(group, variant, profile)
+            for qp in group:
+                solver.solve(qp, profile)
         batch, singles = [], []
         for _ in range(rounds):
             start = time.perf_counter()

@@ -276,7 +276,6 @@ def tracking_ticks(
 
 
 @functools.lru_cache(maxsize=32)
-@functools.lru_cache(maxsize=64)
 def limits_of(profile: Profile) -> np.ndarray:
     """The absolute tolerances of :data:`~qpbench.kkt.CHECKED` at ``profile`` (one array per profile:
     the kernels only read it)."""
