@@ -11,7 +11,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qpbench.certificate import kernel_arrays
+from qpbench.rnn.array_forms import CH2_FORM, CH4_424_FORM, CH4_FORM, GENERIC_FORM
+from qpbench.rnn.compiled import _linear_rate, _network
 from qpbench.rnn.compiled_cold import CompiledNetwork
+from qpbench.rnn.csr_forms import csr_network
+from qpbench.rnn.kernels import to_csr
+from qpbench.rnn.saddle import saddle_squares
 from qpbench.rnn.static import CHUNK_WORK, FRACTIONS, Budget, RNNSolver
 from qpbench.rnn.variants import VARIANTS
 from qpbench.suites import load_suite
@@ -168,3 +173,54 @@ def test_a_compiled_solve_in_chunks_is_the_same_solve(problems, monkeypatch):
     stopped = solver.solve(qp, replace(PROFILES["mid"], time_limit=1e-9))
     assert stopped.status.value == "timeout" and stopped.iterations == 100, stopped.reason
     assert "stopped at the time limit" in stopped.reason
+
+
+def _dense_network_read_back(form: int, arrays: tuple) -> tuple:
+    """What a tracking tick computed before :func:`~qpbench.rnn.csr_forms.csr_network`: the dense ``K``
+    read back into sparse rows, ``c``, the box and the saddle test on ``K - I``."""
+    applies, K, W, c, lower, upper = _network(form, False, *arrays)
+    return applies, to_csr(K), c, lower, upper, saddle_squares(_linear_rate(K, W, False), arrays[1].shape[0])
+
+
+def _assert_same_network(form: int, arrays: tuple) -> bool:
+    """``csr_network`` against the dense path, byte for byte where the tick reads it; returns whether it applies."""
+    mine, dense = csr_network(form, *arrays), _dense_network_read_back(form, arrays)
+    assert mine[0] == dense[0]
+    if mine[0]:
+        for a, b in zip(mine[1], dense[1]):  # the sparse rows: positions and entries
+            assert a.tobytes() == b.tobytes()
+        assert mine[5].tobytes() == dense[5].tobytes()  # the saddle test and B B^T's eigenvalues
+        if mine[5].shape[0]:  # c and the box, where the tick iterates
+            assert all(a.tobytes() == b.tobytes() for a, b in zip(mine[2:5], dense[2:5]))
+    return bool(mine[0])
+
+
+FORMS_WITHOUT_W = (GENERIC_FORM, CH2_FORM, CH4_FORM, CH4_424_FORM)
+
+
+def test_the_sparse_network_is_the_dense_one_read_back(problems):
+    """On the suite's QPs, and on rows with zeros of both signs, chapter 2's network with inequality
+    rows (zero rows: no saddle) and an objective the chapters' networks do not take."""
+    applied = 0
+    for qp in problems:
+        arrays = kernel_arrays(qp)[:8]
+        applied += sum(_assert_same_network(form, arrays) for form in FORMS_WITHOUT_W)
+    assert applied > len(problems)
+    A, G = np.array([[0.5, -0.0, 0.0]]), np.array([[-0.0, 2.0, 0.0], [1.0, 0.0, -3.0]])
+    mvn = (np.eye(3), np.zeros(3), A, np.ones(1), G, np.ones(2), np.empty(0), np.empty(0))
+    for form in FORMS_WITHOUT_W:
+        assert _assert_same_network(form, mvn)
+    assert csr_network(CH2_FORM, *mvn)[5].shape == (0,)  # G's multipliers are zero rows of K
+    assert csr_network(CH4_FORM, *mvn)[5].shape == (3,)
+    other = (2.0 * np.eye(3), *mvn[1:])
+    assert not _assert_same_network(CH4_FORM, other) and _assert_same_network(GENERIC_FORM, other)
+
+
+@SETTINGS
+@given(valid_qps(), st.sampled_from(FORMS_WITHOUT_W), st.booleans())
+def test_on_random_qps_the_sparse_network_is_the_dense_one(qp, form, mvn):
+    """Random QPs (empty blocks, n = 1) with their own objective or ``P = I, q = 0``."""
+    arrays = kernel_arrays(qp)[:8]
+    if mvn:
+        arrays = (np.eye(qp.n), np.zeros(qp.n), *arrays[2:])
+    _assert_same_network(form, arrays)

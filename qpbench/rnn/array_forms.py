@@ -32,6 +32,26 @@ def _fill_box(lb, ub, m, k, lower, upper):  # pragma: no cover - compiled
         lower[i], upper[i] = 0.0, np.inf
 
 
+#: The network each array form builds (:func:`fill_network`'s ``form``).
+GENERIC_FORM, LVI_FORM, CH4_FORM, CH4_424_FORM, CH2_FORM = range(5)
+
+
+@njit(cache=True)
+def fill_offsets(form, q, b, h, lb, ub, m, k, c, lower, upper):  # pragma: no cover - compiled
+    """The offset ``c`` of the network numbered ``form`` and its projection box over the ``m`` equality
+    and ``k`` inequality multipliers: ``c = [-q; b; -h]`` (the generic and LVI networks, ``-p``),
+    ``[0; b; -h]`` (4.15a-c), ``[0; b; h]`` (4.24) and ``[0; -b]`` (2.12a-b)."""
+    n = q.shape[0]
+    chapter = form == CH2_FORM or form == CH4_FORM or form == CH4_424_FORM
+    for j in range(n):
+        c[j] = 0.0 if chapter else -q[j]
+    for i in range(m):
+        c[n + i] = -b[i] if form == CH2_FORM else b[i]  # the generic network's -p = -(-b)
+    for i in range(k):
+        c[n + m + i] = h[i] if form == CH4_424_FORM else -h[i]
+    _fill_box(lb, ub, m, k, lower, upper)
+
+
 @njit(cache=True)
 def _is_mvn(P, q):  # pragma: no cover - compiled
     """Whether the objective is the minimum velocity norm's, ``P = I``, ``q = 0``."""
@@ -69,20 +89,15 @@ def fill_monotone_network(P, q, A, b, G, h, lb, ub, lvi, K, c, lower, upper, W):
             K[i, j] = eye - M[i, j]
             if lvi:
                 W[i, j] = eye + M[j, i]
-    for j in range(n):
-        c[j] = -q[j]
-    for i in range(m):
-        c[n + i] = b[i]  # -p = -(-b)
-    for i in range(k):
-        c[n + m + i] = -h[i]
-    _fill_box(lb, ub, m, k, lower, upper)
+    fill_offsets(GENERIC_FORM, q, b, h, lb, ub, m, k, c, lower, upper)
     return True
 
 
 @njit(cache=True)
-def fill_ch4_network(P, q, A, b, G, h, lb, ub, B_sign, K, c, lower, upper):  # pragma: no cover - compiled
-    """(4.15a-c) / (4.24) on ``P = I``, ``q = 0``, the task rows ``A, b`` and obstacle rows ``G, h``:
-    ``K = [[0, A^T, -G^T], [-A, I, 0], [G, 0, I]]``, ``c = [0; b; B_sign h]``, the box
+def fill_ch4_network(form, P, q, A, b, G, h, lb, ub, K, c, lower, upper):  # pragma: no cover - compiled
+    """(4.15a-c) (``form``: :data:`CH4_FORM`) or (4.24) (:data:`CH4_424_FORM`) on ``P = I``, ``q = 0``,
+    the task rows ``A, b`` and obstacle rows ``G, h``: ``K = [[0, A^T, -G^T], [-A, I, 0], [G, 0, I]]``,
+    ``c = [0; b; -h]`` or ``[0; b; h]``, the box
     ``[lb, ub] x R^m x [0, inf)^k`` (written into ``K, c, lower, upper``, of ``N = n + m + k``).
 
     Returns False, writing nothing, when the objective is not ``P = I``, ``q = 0`` (the network's
@@ -97,25 +112,21 @@ def fill_ch4_network(P, q, A, b, G, h, lb, ub, B_sign, K, c, lower, upper):  # p
             K[j, n + i] = A[i, j]  # J^T lambda_1
             K[n + i, j] = -A[i, j]
         K[n + i, n + i] = 1.0
-        c[n + i] = b[i]
     for i in range(k):
         for j in range(n):
             K[j, n + m + i] = -G[i, j]  # -J_o^T lambda_2
             K[n + m + i, j] = G[i, j]
         K[n + m + i, n + m + i] = 1.0
-        c[n + m + i] = B_sign * h[i]
-    for j in range(n):
-        c[j] = 0.0
-    _fill_box(lb, ub, m, k, lower, upper)
+    fill_offsets(form, q, b, h, lb, ub, m, k, c, lower, upper)
     return True
 
 
 @njit(cache=True)
-def fill_ch2_network(P, q, A, b, lb, ub, K, c, lower, upper):  # pragma: no cover - compiled
+def fill_ch2_network(P, q, A, b, h, lb, ub, K, c, lower, upper):  # pragma: no cover - compiled
     """(2.12a-b) as printed on ``P = I``, ``q = 0`` and the task rows ``A, b``:
     ``K = [[0, -A^T], [A, I]]``, ``c = [0; -b]``, the box ``[lb, ub] x R^m``.
 
-    Returns False, writing nothing, when the objective is not ``P = I``, ``q = 0``.
+    Returns False, writing nothing, when the objective is not ``P = I``, ``q = 0`` (``h`` is not read).
     """
     n, m = q.shape[0], A.shape[0]
     if not _is_mvn(P, q):
@@ -126,15 +137,8 @@ def fill_ch2_network(P, q, A, b, lb, ub, K, c, lower, upper):  # pragma: no cove
             K[j, n + i] = -A[i, j]  # -J^T lambda
             K[n + i, j] = A[i, j]
         K[n + i, n + i] = 1.0
-        c[n + i] = -b[i]
-    for j in range(n):
-        c[j] = 0.0
-    _fill_box(lb, ub, m, 0, lower, upper)
+    fill_offsets(CH2_FORM, q, b, h, lb, ub, m, 0, c, lower, upper)
     return True
-
-
-#: The network each array form builds (:func:`fill_network`'s ``form``).
-GENERIC_FORM, LVI_FORM, CH4_FORM, CH4_424_FORM, CH2_FORM = range(5)
 
 
 @njit(cache=True)
@@ -144,8 +148,8 @@ def fill_network(form, P, q, A, b, G, h, lb, ub, K, c, lower, upper, W):  # prag
     if form == GENERIC_FORM or form == LVI_FORM:
         return fill_monotone_network(P, q, A, b, G, h, lb, ub, form == LVI_FORM, K, c, lower, upper, W)
     if form == CH2_FORM:
-        return fill_ch2_network(P, q, A, b, lb, ub, K, c, lower, upper)
-    return fill_ch4_network(P, q, A, b, G, h, lb, ub, -1.0 if form == CH4_FORM else 1.0, K, c, lower, upper)
+        return fill_ch2_network(P, q, A, b, h, lb, ub, K, c, lower, upper)
+    return fill_ch4_network(form, P, q, A, b, G, h, lb, ub, K, c, lower, upper)
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from qpbench.tolerances import Profile
 
 from . import kernels
 from .array_forms import fill_network
+from .csr_forms import csr_network
 from .integrators import ANDERSON_MEMORY
 from .polish import polish_state
 from .saddle import saddle_bound, saddle_squares
@@ -239,21 +240,26 @@ def tracking_tick(
     form, has_W, P, q, A, b, G, h, lb, ub, xi, period_eps, max_steps, rk4, safety, cap
 ):  # pragma: no cover
     """One control period of a tracking network in one compiled call: the network ``form`` on these
-    arrays, the fewest equal steps of at most the stable step (capped at ``max_steps``), and the
-    Euler/RK4 loop on ``xi`` in place, as :meth:`~qpbench.rnn.tracking.TrackingRNN.solve` does.
+    arrays (without ``W``, built straight into sparse rows: :func:`~qpbench.rnn.csr_forms.csr_network`),
+    the fewest equal steps of at most the stable step (capped at ``max_steps``), and the Euler/RK4
+    loop on ``xi`` in place, as :meth:`~qpbench.rnn.tracking.TrackingRNN.solve` does.
 
     Returns the loop's outcome, :data:`NOT_APPLICABLE` where the network does not apply, or
     :data:`NOT_A_SADDLE` (``xi`` untouched) where the step rule needs the eigendecomposition of a
     rate that is not a saddle (:mod:`~qpbench.rnn.saddle`).
     """
-    applies, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
+    if has_W:
+        applies, K, W, c, lower, upper = _network(form, has_W, P, q, A, b, G, h, lb, ub)
+        squares = saddle_squares(_linear_rate(K, W, has_W), q.shape[0]) if applies else np.empty(0)
+        (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
+    else:  # the same network and saddle test without N^2 entries (on UR5's loop, 88 of a 102 us tick)
+        applies, (Kp, Ki, Kx), c, lower, upper, squares = csr_network(form, P, q, A, b, G, h, lb, ub)
+        Wp, Wi, Wx = np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0)
     if not applies:
         return NOT_APPLICABLE
-    squares = saddle_squares(_linear_rate(K, W, has_W), q.shape[0])
     if squares.shape[0] == 0:
         return NOT_A_SADDLE
     steps = min(max(1, math.ceil(period_eps / min(cap, safety * saddle_bound(squares)))), max_steps)
-    (Kp, Ki, Kx), (Wp, Wi, Wx) = kernels.to_csr(K), kernels.to_csr(W)
     outcome, _, _ = kernels.run_loop(
         Kp, Ki, Kx, c, lower, upper, Wp, Wi, Wx, has_W, xi, period_eps / steps, steps, 0.0, rk4
     )

@@ -44,7 +44,13 @@ def saddle_squares(rate, n):  # pragma: no cover - compiled
                 continue
             if v != expected:
                 return np.empty(0)
-    B = np.ascontiguousarray(rate[:n, n:])
+    return squares_of(np.ascontiguousarray(rate[:n, n:]), n, N)
+
+
+@njit(cache=True)
+def squares_of(B, n, N):  # pragma: no cover - compiled
+    """The eigenvalues ``s^2`` of ``B B^T`` (ascending) for the ``(n, N - n)`` block ``B`` of a saddle
+    rate of size ``N`` (``N = n``: ``n`` zeros)."""
     return np.linalg.eigvalsh(np.dot(B, B.T)) if N > n else np.zeros(n)
 
 
