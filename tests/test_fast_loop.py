@@ -5,11 +5,13 @@ checked in full."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from faulty_solvers import ReturnsNaN, WrongShape
 
-from qpbench.exceptions import ProblemError
+from qpbench.exceptions import ProblemError, ScenarioError
 from qpbench.problems.blocks.class_k import ClassK
 from qpbench.problems.blocks.limits import JointLimits
 from qpbench.problems.blocks.obstacles import HalfPlaneObstacle, PointObstacle
@@ -166,6 +168,35 @@ def test_the_fast_path_gives_the_plain_loop_itself(name, duration, solver):
         assert 0 < plain.failures < len(plain.t)
 
 
+class PathThatEnds:
+    """Chapter 4's circle until ``end`` (s); past it, a path that raises :class:`ScenarioError`."""
+
+    def __init__(self, path, end: float) -> None:
+        self.path, self.end = path, end
+
+    def __call__(self, t: float):
+        if t > self.end:
+            raise ScenarioError(f"no path past {self.end} s")
+        return self.path(t)
+
+
+def test_a_path_that_raises_ends_the_fast_loop_where_it_ends_the_plain_one():
+    """The engine samples the path before the episode; a path that raises at 0.1 s still ends the
+    episode at that tick, as a divergence, on either path."""
+    scenario = get_scenario("ch4-single-obstacle", duration=0.2)
+    scenario = replace(scenario, path=PathThatEnds(scenario.path, 0.1))
+    fast, plain = (simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=f) for f in (True, False))
+    assert fast.divergence is not None and plain.divergence is not None
+    assert fast.divergence.tick == plain.divergence.tick and fast.divergence.t > 0.1 >= fast.t[-1]
+    assert "no path past 0.1 s" in fast.divergence.reason
+    assert np.array_equal(fast.theta, plain.theta) and fast.status == plain.status
+    engine = scenario.tick_engine(3)
+    engine.fill(0, scenario.theta0, 0.0)
+    engine.fill(1, scenario.theta0, 0.05)  # a time off the sampled ticks: the path is asked there
+    expected = scenario.measure(scenario.initial_state(), 0.05)["tracking_error"]
+    assert engine.measures()["tracking_error"][1] == pytest.approx(expected, rel=1e-12)
+
+
 def test_only_scenarios_the_engine_reproduces_get_one():
     assert get_scenario("ch4-single-obstacle").tick_engine(10) is not None
     assert get_scenario("ch4-single-obstacle", rows=1).tick_engine(10) is None  # nearest pairs only
@@ -216,11 +247,11 @@ def test_a_diverging_network_leaves_its_tick_to_solve():
     engine.fill(0, scenario.theta0, 0.0)
     qp = scenario.build_qp(scenario.initial_state(), 0.0, "x")
     network.solve(qp, PROFILES["mid"])  # the first tick: the state's blocks are this QP's
-    network._state["x"] = np.full(4, 1e11)
+    network.state["x"][:] = 1e11
     solve_arrays = network.array_solver(PROFILES["mid"])
     assert solve_arrays(engine.problem) is None
-    assert network._state["x"][0] == 1e11
-    assert network.solve(qp, PROFILES["mid"]).status.value == "diverged" and network._state == {}
+    assert network.state["x"][0] == 1e11
+    assert network.solve(qp, PROFILES["mid"]).status.value == "diverged" and network.state == {}
 
 
 @pytest.mark.parametrize("name", ["rnn-ch4-printed", "rnn-lvi"])  # a saddle rate, and one that is not
@@ -238,12 +269,12 @@ def test_the_array_path_answers_as_solve_and_declines_another_objective(name):
     by_arrays = networks[0].array_solver(PROFILES["mid"])(engine.problem)
     by_solve = networks[1].solve(scenario.build_qp({**state, "theta": theta}, scenario.dt, "x"), PROFILES["mid"]).x
     assert by_arrays is not None and by_arrays.tobytes() == by_solve.tobytes()
-    carried = {key: value.copy() for key, value in networks[0]._state.items()}
+    carried = {key: value.copy() for key, value in networks[0].state.items()}
     engine.problem.P[0, 1] = 1e-9
     answer = networks[0].array_solver(PROFILES["mid"])(engine.problem)
     if name == "rnn-ch4-printed":  # P = I is (4.15)'s premise
         assert answer is None
-        assert all(np.array_equal(carried[key], value) for key, value in networks[0]._state.items())
+        assert all(np.array_equal(carried[key], value) for key, value in networks[0].state.items())
     else:  # the LVI network takes any convex objective
         assert answer is not None
 

@@ -60,34 +60,50 @@ class TrackingRNN(Solver):
         self.version = metadata.version("qpbench")
         self.checked_against_reference = True
         self.dt: float | None = None
-        self._state: dict[str | tuple[str, str], np.ndarray] = {}
+        self._carried: np.ndarray | None = None  # the last tick's state, laid out as _layout says
+        self._layout: tuple[int, Blocks] = (0, ())
         self._blocks: Blocks = ()  # of the last QP solve() solved: the array path carries the state under them
 
     def start_episode(self, dt: float) -> None:
         """Reset the network state (zero) for a run with control period ``dt`` (s)."""
         self.dt = dt
-        self._state, self._blocks = {}, ()
+        self._carried, self._layout, self._blocks = None, (0, ()), ()
+
+    @property
+    def state(self) -> dict[str | tuple[str, str], np.ndarray]:
+        """The state the next tick starts from, by block: ``x`` and each block's multipliers under
+        ``(kind, name)``, as views of it (empty before the first tick and after a divergence)."""
+        if self._carried is None:
+            return {}
+        n, blocks = self._layout
+        state: dict[str | tuple[str, str], np.ndarray] = {"x": self._carried[:n]}
+        offset = n
+        for key, rows in blocks:
+            state[key] = self._carried[offset : offset + rows]
+            offset += rows
+        return state
 
     def _initial_state(self, n: int, blocks: Blocks, size: int) -> np.ndarray:
         """The last tick's state, carried block by block (a block that changed size starts at zero)."""
+        carried = self._carried
+        if carried is not None and carried.shape == (size,) and self._layout == (n, blocks):
+            return carried.copy()  # every block carried: a closed loop's fast path, tick after tick
         xi = np.zeros(size)
-        if "x" in self._state and self._state["x"].shape == (n,):
-            xi[:n] = self._state["x"]
+        state = self.state
+        if "x" in state and state["x"].shape == (n,):
+            xi[:n] = state["x"]
         offset = n
         for key, rows in blocks:
-            carried = self._state.get(key)
-            if carried is not None and carried.shape == (rows,):
-                xi[offset : offset + rows] = carried
+            block = state.get(key)
+            if block is not None and block.shape == (rows,):
+                xi[offset : offset + rows] = block
             offset += rows
         return xi
 
     def _store(self, n: int, blocks: Blocks, xi: np.ndarray) -> None:
-        xi = xi.copy()  # one copy; the blocks below are views of it
-        self._state = {"x": xi[:n]}
-        offset = n
-        for key, rows in blocks:
-            self._state[key] = xi[offset : offset + rows]
-            offset += rows
+        """Carry ``xi`` to the next tick under ``x`` (``n`` entries) and ``blocks``; kept, not copied
+        (neither caller changes it after)."""
+        self._carried, self._layout = xi, (n, blocks)
 
     def _steps(self, rate: np.ndarray, n: int) -> tuple[float, int]:
         """``(tau, steps)`` of one control period: the fewest equal steps of at most the stable step
@@ -117,7 +133,7 @@ class TrackingRNN(Solver):
         if integration.outcome == "diverged":
             result.status = SolveStatus.DIVERGED
             result.reason = "network state not finite or beyond 1e12"
-            self._state = {}
+            self._carried = None
             return result
         self._store(qp.n, blocks, xi)
         self._blocks = blocks

@@ -36,5 +36,11 @@ class ClassK:
         return self.gain * SHAPES[self.kind](np.abs(D))
 
     def signed(self, D: np.ndarray) -> np.ndarray:
-        """``sgn(D) g(|D|)``, the right-hand side term of (4.8)."""
+        """``sgn(D) g(|D|)``, the right-hand side term of (4.8).
+
+        For ``linear`` that is ``K D``, computed so: the same numbers in one product instead of four
+        (a closed loop asks every tick), but that a zero keeps its sign (``-0`` is no distance less ``d``).
+        """
+        if self.kind == "linear":
+            return self.gain * D
         return np.sign(D) * self(D)

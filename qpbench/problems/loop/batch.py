@@ -31,6 +31,7 @@ import numpy as np
 
 from qpbench.exceptions import QPBenchError, ScenarioError
 from qpbench.problems.loop.batch_solvers import batch_solvers
+from qpbench.problems.loop.fast_ticks import tick_id
 from qpbench.problems.loop.scenario import Scenario
 from qpbench.problems.loop.simulation import quiet_solvers, tick_count
 from qpbench.problems.loop.tick_engine import BatchTicks
@@ -111,7 +112,7 @@ def _first_qp(ticks: BatchTicks, e: int, scenario: Scenario) -> QP | None:
     """Episode ``e``'s first QP as ``build_qp`` builds and validates it, if it is the batch's arrays bit
     for bit (else None: the episode runs alone, and its loop reports what went wrong)."""
     try:
-        qp = scenario.build_qp({"theta": scenario.initial_state()["theta"]}, 0.0, f"{scenario.name}-t{0.0:06.3f}")
+        qp = scenario.build_qp({"theta": scenario.initial_state()["theta"]}, 0.0, tick_id(scenario.name, 0.0))
     except QPBenchError:
         return None
     return qp if ticks.matches(e, qp) else None

@@ -33,8 +33,8 @@ class FastTicks:
         engine's QPs; None before.
     """
 
-    def __init__(self, engine: TickEngine, solve_arrays: ArraySolver | None) -> None:
-        self.engine, self.solve_arrays = engine, solve_arrays
+    def __init__(self, engine: TickEngine, solve_arrays: ArraySolver | None, name: str) -> None:
+        self.engine, self.solve_arrays, self.name = engine, solve_arrays, name
         self.first: QP | None = None
 
     @classmethod
@@ -42,15 +42,13 @@ class FastTicks:
         """The fast path of ``solver`` in ``scenario``'s loop of ``ticks`` ticks, or None where the
         scenario has no tick engine."""
         engine = scenario.tick_engine(ticks)
-        return cls(engine, solver.array_solver(profile)) if engine is not None else None
+        return cls(engine, solver.array_solver(profile), scenario.name) if engine is not None else None
 
-    def command(
-        self, tick: int, theta: np.ndarray, t: float, harvest: bool, problem_id: str
-    ) -> tuple[np.ndarray | None, QP | None]:
+    def command(self, tick: int, theta: np.ndarray, t: float, harvest: bool) -> tuple[np.ndarray | None, QP | None]:
         """Fill tick ``tick`` at joint angles ``theta`` (rad) and time ``t`` (s); return the array
-        path's command, else (None, the tick as a QP), else (None, None) where the tick needs
-        ``build_qp``: the first tick, and values that need the QP's checks. A harvested tick is
-        not solved on the arrays (its QP is kept)."""
+        path's command, else (None, the tick as a QP, named by :func:`tick_id`), else (None, None)
+        where the tick needs ``build_qp``: the first tick, and values that need the QP's checks. A
+        harvested tick is not solved on the arrays (its QP is kept)."""
         self.engine.fill(tick, theta, t)
         if self.first is None or not self.engine.is_plain():
             return None, None
@@ -58,13 +56,18 @@ class FastTicks:
             u = command_from_arrays(self.solve_arrays, self.engine.problem, theta.shape[0])
             if u is not None:
                 return u, None
-        return None, self.engine.qp(self.first, problem_id, theta, t)
+        return None, self.engine.qp(self.first, tick_id(self.name, t), theta, t)
 
     def adopt(self, qp: QP) -> bool:
         """Take the first tick's QP (built by ``build_qp``) as the layout, if the engine wrote the
         same arrays bit for bit; False where it did not (the loop then goes the plain way)."""
         self.first = qp if self.engine.matches(qp) else None
         return self.first is not None
+
+
+def tick_id(scenario: str, t: float) -> str:
+    """The problem id of ``scenario``'s QP at ``t`` (s) in a closed loop, e.g. ``ch4-single-obstacle-t01.250``."""
+    return f"{scenario}-t{t:06.3f}"
 
 
 def command_from_arrays(solve_arrays: ArraySolver, problem, n: int) -> np.ndarray | None:

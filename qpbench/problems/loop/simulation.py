@@ -14,7 +14,7 @@ from qpbench.certificate import compute_certificate
 from qpbench.exceptions import ModelError, ProblemError, ScenarioError
 from qpbench.execution import solve_safely
 from qpbench.problems.loop.checks import all_finite
-from qpbench.problems.loop.fast_ticks import FastTicks, as_command
+from qpbench.problems.loop.fast_ticks import FastTicks, as_command, tick_id
 from qpbench.problems.loop.scenario import Scenario, State
 from qpbench.problems.loop.trajectory import Divergence, Trajectory
 from qpbench.progress import progress_bar
@@ -103,13 +103,13 @@ def simulate(
         solver.start_episode(scenario.dt)
         ticks = times.tolist()  # Python floats: a tick's scalar arithmetic is quicker on them
         for tick, t in enumerate(progress_bar(ticks, desc=scenario.name, unit="tick", enabled=progress)):
-            harvest, problem_id = bool(harvest_every and tick % harvest_every == 0), f"{scenario.name}-t{t:06.3f}"
+            harvest = bool(harvest_every and tick % harvest_every == 0)
             try:
-                u, qp = ticks_fast.command(tick, state["theta"], t, harvest, problem_id) if ticks_fast else (None, None)
+                u, qp = ticks_fast.command(tick, state["theta"], t, harvest) if ticks_fast else (None, None)
                 status = SolveStatus.SOLVED
                 if u is None:  # the plain tick: the solver's result, the fallback
                     if qp is None:
-                        qp = build(state, t, problem_id)
+                        qp = build(state, t, tick_id(scenario.name, t))
                         if tick == 0 and ticks_fast is not None and not ticks_fast.adopt(qp):
                             log.warning("%s: the tick engine's QP differs from build_qp's; plain loop", scenario.name)
                             ticks_fast = None
@@ -127,8 +127,9 @@ def simulate(
                 break
             thetas[tick], commands[tick] = state["theta"], u
             statuses.append(status)
-            for key, value in tick_measures.items():
-                measures.setdefault(key, []).append(value)
+            if tick_measures:
+                for key, value in tick_measures.items():
+                    measures.setdefault(key, []).append(value)
             state, done = following, tick + 1
     series = ticks_fast.engine.measures() if ticks_fast else {k: np.array(v) for k, v in measures.items()}
     if divergence is None:
