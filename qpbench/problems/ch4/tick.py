@@ -82,14 +82,18 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         lb[j] = min(max(alpha * (limits[0, j] - theta[j]), limits[2, j]), limits[3, j])
         ub[j] = max(min(alpha * (limits[1, j] - theta[j]), limits[3, j]), limits[2, j])
         plain &= ub[j] - lb[j] >= 0.0  # False for a NaN and for lb = +inf, ub = -inf
-    u = np.empty(m)
+    u, point, J = np.empty(m), np.empty(m), np.empty((m, n))  # J: the key point's task rows
     for p in range(a):
+        for i in range(m):
+            point[i] = positions[p, axes[i]]
+            for j in range(n):
+                J[i, j] = jacobians[p, axes[i], j]
         closest = np.inf
         for o in range(count):
             row = p * count + o
             squares = 0.0
             for i in range(m):
-                u[i] = positions[p, axes[i]] - obstacles[o, i]
+                u[i] = point[i] - obstacles[o, i]
                 squares += u[i] * u[i]
             distance = np.sqrt(squares)
             closest = min(closest, distance)
@@ -100,9 +104,9 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
             for j in range(n):
                 rate = 0.0
                 for i in range(m):
-                    rate += u[i] * jacobians[p, axes[i], j]
+                    rate += u[i] * J[i, j]
                 G[row, j] = -rate
-                plain &= abs(G[row, j]) <= MAX_MAGNITUDE
+                plain &= abs(rate) <= MAX_MAGNITUDE
         nearest[tick, p] = closest
     return plain
 
