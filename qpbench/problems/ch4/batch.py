@@ -29,14 +29,15 @@ from qpbench.validation import MAX_MAGNITUDE
 
 @njit(cache=True)
 def fill_ch4_batch(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
-                   A, b, lb, ub, G, D, U, x, nearest, tick, active, plain):  # fmt: skip  # pragma: no cover
+                   A, b, lb, ub, G, h, D, U, x, nearest, tick, active, plain):  # fmt: skip  # pragma: no cover
     """:func:`~qpbench.problems.ch4.tick.fill_ch4_arrays` of each ``active`` episode (every argument but
-    ``axes`` and ``tick`` with a leading episode axis), its answer into ``plain``."""
+    ``axes`` and ``tick`` with a leading episode axis), its answer into ``plain``; the bounds ``h``
+    are left to the caller (its class-K functions, once per group)."""
     for e in range(theta.shape[0]):
         if active[e]:
             plain[e] = fill_ch4_arrays(theta[e], x_d[e], xd_dot[e], gains[e], limits[e], positions[e], jacobians[e],
-                                       axes, obstacles[e], A[e], b[e], lb[e], ub[e], G[e], D[e], U[e], x[e],
-                                       nearest[e], tick)  # fmt: skip
+                                       axes, obstacles[e], A[e], b[e], lb[e], ub[e], G[e], h[e], D[e], U[e], x[e],
+                                       nearest[e], tick, 0.0)  # fmt: skip
 
 
 class Ch4BatchTick:
@@ -98,7 +99,7 @@ class Ch4BatchTick:
         self._target[:, tick] = self._x_d
         _, _, A, b, G, h, lb, ub = self.problem
         fill_ch4_batch(theta, self._x_d, self._xd_dot, self.gains, self.limits, self._positions, self._jacobians,
-                       self.axes, self.obstacles, A, b, lb, ub, G, self._D, self._U, self._x, self._nearest, tick,
+                       self.axes, self.obstacles, A, b, lb, ub, G, h, self._D, self._U, self._x, self._nearest, tick,
                        active, self.plain)  # fmt: skip
         for g, episodes in self._class_k:
             h[episodes] = g.signed(self._D[episodes])

@@ -10,9 +10,10 @@ the first tick; the tests check whole episodes):
   (key points, then the end effector), on a ``pin.Data`` of its own;
 - the task row (4.11b), the escape-velocity box (4.11c), and for every (key point, obstacle) pair
   the row ``-u^T J_A`` of (4.9) with its distance, in one compiled pass (:func:`fill_ch4_arrays`);
-- the bounds ``sgn(D) g(|D|) - u^T dO`` through :meth:`ClassK.signed` itself, and the moving
-  obstacles' ``u^T dO`` as the plain builder computes it (one matrix-vector product per obstacle:
-  BLAS may fuse its multiply-adds).
+- the bounds ``sgn(D) g(|D|) - u^T dO``: in the same pass where ``g`` is linear and no obstacle
+  moves (``K D``, :meth:`ClassK.signed`'s product), else through :meth:`ClassK.signed` itself and
+  the moving obstacles' ``u^T dO`` as the plain builder computes it (one matrix-vector product per
+  obstacle: BLAS may fuse its multiply-adds).
 """
 
 from __future__ import annotations
@@ -38,9 +39,10 @@ _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 @njit(cache=True)
 def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
-                    A, b, lb, ub, G, D, U, x, nearest, tick):  # fmt: skip
-    """The arrays of (4.11) but the obstacle bounds; returns whether they need none of the QP's value
-    checks (every entry finite and within :data:`~qpbench.validation.MAX_MAGNITUDE`, the box not crossed).
+                    A, b, lb, ub, G, h, D, U, x, nearest, tick, linear):  # fmt: skip
+    """The arrays of (4.11), the obstacle bounds ``h`` where ``linear`` is given; returns whether they
+    need none of the QP's value checks (every entry finite and within
+    :data:`~qpbench.validation.MAX_MAGNITUDE`, the box not crossed).
 
     Parameters
     ----------
@@ -62,6 +64,9 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         Written: ``A = J``, ``b = xd_dot + k (x_d - x)``, the box of
         :func:`~qpbench.problems.blocks.limits.compute_escape_velocity_box` (its lagging-joint rule too),
         ``G`` the rows ``-u_ij^T J_Ai`` in the order ``(A_1, O_1), (A_1, O_2), ..., (A_a, O_b)``.
+    h : (a b,)
+        Written where ``linear > 0``: ``K D``, the bounds of a linear class-K function of gain
+        ``K = linear`` (1/s) and fixed obstacles; else left to the caller (and to its checks).
     D : (a b,), U : (b, a, m)
         Written: ``|A_i O_j| - d`` (m) and the unit vectors ``u_ij``, for the bounds.
     x, nearest :
@@ -98,6 +103,9 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
             distance = np.sqrt(squares)
             closest = min(closest, distance)
             D[row] = distance - d
+            if linear > 0.0:
+                h[row] = linear * D[row]
+                plain &= abs(h[row]) <= MAX_MAGNITUDE
             for i in range(m):
                 u[i] = u[i] / distance
                 U[o, p, i] = u[i]
@@ -215,6 +223,8 @@ class Ch4TickEngine(TickEngine):
             np.empty(n),
         )
         self._D, self._U = np.empty(rows), np.empty((len(scenario.obstacles), a, m))
+        g = scenario.g  # the kernel writes h where that is K D (fill_ch4_arrays)
+        self._linear = g.gain if g.kind == "linear" and not self.moving else 0.0
         self._x, self._nearest = np.empty((ticks, m)), np.empty((ticks, a))
         self._x_d, self._xd_dot = np.empty((ticks, m)), np.empty((ticks, m))
         self._times: list[float] = []  # the path sampled at each tick (sample_path), at the first fill
@@ -244,17 +254,18 @@ class Ch4TickEngine(TickEngine):
         np.copyto(p.q, self._q)
         self._plain = fill_ch4_arrays(
             theta, x_d, xd_dot, self.gains, self.limits, positions, jacobians, self.axes, self.obstacles,
-            p.A, p.b, p.lb, p.ub, p.G, self._D, self._U, self._x, self._nearest, tick,
+            p.A, p.b, p.lb, p.ub, p.G, self._h, self._D, self._U, self._x, self._nearest, tick, self._linear,
         )  # fmt: skip
-        self._h[:] = self.scenario.g.signed(self._D)
-        for j, velocity in self.moving:  # (a, b) rows, as compute_obstacle_rows writes them
-            self._h.reshape(self._U.shape[1], -1)[:, j] -= self._U[j] @ velocity
+        if not self._linear:
+            self._h[:] = self.scenario.g.signed(self._D)
+            for j, velocity in self.moving:  # (a, b) rows, as compute_obstacle_rows writes them
+                self._h.reshape(self._U.shape[1], -1)[:, j] -= self._U[j] @ velocity
         self._filled = tick + 1
 
     def is_plain(self) -> bool:
-        """:meth:`TickEngine.is_plain` from the kernel's answer and ``h``'s largest magnitude
-        (``P = I`` and ``q = 0`` are)."""
-        return self._plain and all_within(self._h, MAX_MAGNITUDE)
+        """:meth:`TickEngine.is_plain` from the kernel's answer and, where the kernel did not write
+        ``h``, its largest magnitude (``P = I`` and ``q = 0`` are)."""
+        return self._plain and (self._linear > 0.0 or all_within(self._h, MAX_MAGNITUDE))
 
     def measures(self) -> dict[str, np.ndarray]:
         """``tracking_error``, ``min_distance`` and ``distance_<key point>`` (m), as the scenario's

@@ -99,14 +99,15 @@ def simulate(
     ticks_fast = FastTicks.of(scenario, solver, profile, steps) if fast and reference is None else None
     build = _builder(scenario)
     divergence, done = None, 0
+    advance, dt, solved = scenario.advance, scenario.dt, SolveStatus.SOLVED  # looked up once, not every tick
     with quiet_solvers(f"{scenario.name} with {getattr(solver, 'name', solver)}"):
-        solver.start_episode(scenario.dt)
+        solver.start_episode(dt)
         ticks = times.tolist()  # Python floats: a tick's scalar arithmetic is quicker on them
         for tick, t in enumerate(progress_bar(ticks, desc=scenario.name, unit="tick", enabled=progress)):
             harvest = bool(harvest_every and tick % harvest_every == 0)
             try:
                 u, qp = ticks_fast.command(tick, state["theta"], t, harvest) if ticks_fast else (None, None)
-                status = SolveStatus.SOLVED
+                status = solved
                 if u is None:  # the plain tick: the solver's result, the fallback
                     if qp is None:
                         qp = build(state, t, tick_id(scenario.name, t))
@@ -117,7 +118,7 @@ def simulate(
                     if harvest:
                         harvested.append(qp)
                 tick_measures = _measure(scenario, state, t, qp, u, reference, profile) if ticks_fast is None else {}
-                following = scenario.advance(state, u, t, scenario.dt)
+                following = advance(state, u, t, dt)
                 _check_state(following)
             except DIVERGED as error:
                 if tick == 0:  # the loop's first QP is the scenario's, not the solver's doing
