@@ -361,3 +361,29 @@ def test_an_array_path_that_raises_costs_nothing_but_time():
     raising = simulate(scenario, RaisingArrayPath(), PROFILES["mid"])
     plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
     assert np.array_equal(raising.theta, plain.theta) and raising.status == plain.status
+
+
+class ScribblingArrayPath(QpsolversSolver):
+    """DAQP whose array path writes into every array it is given once it has answered (a plug-in's bug)."""
+
+    def __init__(self) -> None:
+        super().__init__("daqp")
+
+    def array_solver(self, profile):
+        solve_arrays = super().array_solver(profile)
+
+        def solve(problem):
+            x = solve_arrays(problem)
+            for name in ("P", "q", "G", "h", "A", "b", "lb", "ub"):
+                getattr(problem, name)[...] = 7.0
+            return x
+
+        return solve
+
+
+def test_an_array_path_that_writes_into_its_arrays_changes_no_tick():
+    """The engine writes every array of the tick again, P = I and q = 0 included."""
+    scenario = get_scenario("ch4-single-obstacle", duration=0.05)
+    scribbled = simulate(scenario, ScribblingArrayPath(), PROFILES["mid"])
+    plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
+    assert np.array_equal(scribbled.theta, plain.theta) and scribbled.status == plain.status

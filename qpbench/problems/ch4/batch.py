@@ -29,15 +29,15 @@ from qpbench.validation import MAX_MAGNITUDE
 
 @njit(cache=True)
 def fill_ch4_batch(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
-                   A, b, lb, ub, G, h, D, U, x, nearest, tick, active, plain):  # fmt: skip  # pragma: no cover
+                   P, q, A, b, lb, ub, G, h, D, U, x, nearest, tick, active, plain):  # fmt: skip  # pragma: no cover
     """:func:`~qpbench.problems.ch4.tick.fill_ch4_arrays` of each ``active`` episode (every argument but
     ``axes`` and ``tick`` with a leading episode axis), its answer into ``plain``; the bounds ``h``
     are left to the caller (its class-K functions, once per group)."""
     for e in range(theta.shape[0]):
         if active[e]:
             plain[e] = fill_ch4_arrays(theta[e], x_d[e], xd_dot[e], gains[e], limits[e], positions[e], jacobians[e],
-                                       axes, obstacles[e], A[e], b[e], lb[e], ub[e], G[e], h[e], D[e], U[e], x[e],
-                                       nearest[e], tick, 0.0)  # fmt: skip
+                                       axes, obstacles[e], P[e], q[e], A[e], b[e], lb[e], ub[e], G[e], h[e], D[e],
+                                       U[e], x[e], nearest[e], tick, 0.0)  # fmt: skip
 
 
 class Ch4BatchTick:
@@ -47,7 +47,7 @@ class Ch4BatchTick:
     ----------
     problem :
         ``(P, q, A, b, G, h, lb, ub)``, each with a leading axis of one row per episode, as
-        :meth:`fill` writes them (``P = I``, ``q = 0`` are written once).
+        :meth:`fill` writes them.
     plain : (B,)
         Whether each episode's arrays, as :meth:`fill` last wrote them, need none of the QP's value
         checks (:meth:`~qpbench.problems.loop.tick_engine.TickEngine.is_plain`).
@@ -97,10 +97,10 @@ class Ch4BatchTick:
         for path, episodes in self._paths:
             self._x_d[episodes], self._xd_dot[episodes] = path(t)
         self._target[:, tick] = self._x_d
-        _, _, A, b, G, h, lb, ub = self.problem
+        P, q, A, b, G, h, lb, ub = self.problem
         fill_ch4_batch(theta, self._x_d, self._xd_dot, self.gains, self.limits, self._positions, self._jacobians,
-                       self.axes, self.obstacles, A, b, lb, ub, G, h, self._D, self._U, self._x, self._nearest, tick,
-                       active, self.plain)  # fmt: skip
+                       self.axes, self.obstacles, P, q, A, b, lb, ub, G, h, self._D, self._U, self._x, self._nearest,
+                       tick, active, self.plain)  # fmt: skip
         for g, episodes in self._class_k:
             h[episodes] = g.signed(self._D[episodes])
         for e in np.flatnonzero(active):

@@ -39,7 +39,7 @@ _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 @njit(cache=True)
 def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
-                    A, b, lb, ub, G, h, D, U, x, nearest, tick, linear):  # fmt: skip
+                    P, q, A, b, lb, ub, G, h, D, U, x, nearest, tick, linear):  # fmt: skip
     """The arrays of (4.11), the obstacle bounds ``h`` where ``linear`` is given; returns whether they
     need none of the QP's value checks (every entry finite and within
     :data:`~qpbench.validation.MAX_MAGNITUDE`, the box not crossed).
@@ -60,8 +60,9 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         World axes of the task space.
     obstacles : (b, m)
         Obstacle points ``O_j`` (m).
-    A, b, lb, ub, G :
-        Written: ``A = J``, ``b = xd_dot + k (x_d - x)``, the box of
+    P, q, A, b, lb, ub, G :
+        Written: ``P = I``, ``q = 0`` (a solver may have written into them), ``A = J``,
+        ``b = xd_dot + k (x_d - x)``, the box of
         :func:`~qpbench.problems.blocks.limits.compute_escape_velocity_box` (its lagging-joint rule too),
         ``G`` the rows ``-u_ij^T J_Ai`` in the order ``(A_1, O_1), (A_1, O_2), ..., (A_a, O_b)``.
     h : (a b,)
@@ -76,6 +77,10 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
     k, alpha, d = gains[0], gains[1], gains[2]
     n, a, m, count = theta.shape[0], positions.shape[0] - 1, axes.shape[0], obstacles.shape[0]
     plain = True
+    for i in range(n):
+        q[i] = 0.0
+        for j in range(n):
+            P[i, j] = 1.0 if i == j else 0.0
     for i in range(m):
         x[tick, i] = positions[a, axes[i]]
         for j in range(n):
@@ -211,7 +216,7 @@ class Ch4TickEngine(TickEngine):
         )
         n, m, a = robot.n, robot.m, len(robot.key_points)
         rows = a * len(scenario.obstacles)
-        self._P, self._q, self._h = np.eye(n), np.zeros(n), np.empty(rows)
+        self._h = np.empty(rows)
         self.problem = qpsolvers.Problem(
             np.eye(n),
             np.zeros(n),
@@ -250,10 +255,8 @@ class Ch4TickEngine(TickEngine):
             self._x_d[tick], self._xd_dot[tick] = self.scenario.path(t)
             self._times[tick] = t
         x_d, xd_dot = self._x_d[tick], self._xd_dot[tick]
-        np.copyto(p.P, self._P)  # a solver may have written into them
-        np.copyto(p.q, self._q)
         self._plain = fill_ch4_arrays(
-            theta, x_d, xd_dot, self.gains, self.limits, positions, jacobians, self.axes, self.obstacles,
+            theta, x_d, xd_dot, self.gains, self.limits, positions, jacobians, self.axes, self.obstacles, p.P, p.q,
             p.A, p.b, p.lb, p.ub, p.G, self._h, self._D, self._U, self._x, self._nearest, tick, self._linear,
         )  # fmt: skip
         if not self._linear:
