@@ -356,13 +356,6 @@ class RaisingArrayPath(QpsolversSolver):
         return solve
 
 
-def test_an_array_path_that_raises_costs_nothing_but_time():
-    scenario = get_scenario("ch4-single-obstacle", duration=0.02)
-    raising = simulate(scenario, RaisingArrayPath(), PROFILES["mid"])
-    plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
-    assert np.array_equal(raising.theta, plain.theta) and raising.status == plain.status
-
-
 class ScribblingArrayPath(QpsolversSolver):
     """DAQP whose array path writes into every array it is given once it has answered (a plug-in's bug)."""
 
@@ -381,9 +374,11 @@ class ScribblingArrayPath(QpsolversSolver):
         return solve
 
 
-def test_an_array_path_that_writes_into_its_arrays_changes_no_tick():
-    """The engine writes every array of the tick again, P = I and q = 0 included."""
+@pytest.mark.parametrize("faulty", [RaisingArrayPath, ScribblingArrayPath])
+def test_an_array_path_that_raises_or_writes_into_its_arrays_costs_nothing_but_time(faulty):
+    """A tick whose array path raises goes through solve(); one that writes into its arrays changes
+    no later tick (the engine writes every array of a tick again, P = I and q = 0 included)."""
     scenario = get_scenario("ch4-single-obstacle", duration=0.05)
-    scribbled = simulate(scenario, ScribblingArrayPath(), PROFILES["mid"])
+    faults = simulate(scenario, faulty(), PROFILES["mid"])
     plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
-    assert np.array_equal(scribbled.theta, plain.theta) and scribbled.status == plain.status
+    assert np.array_equal(faults.theta, plain.theta) and faults.status == plain.status
