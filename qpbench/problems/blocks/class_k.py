@@ -38,8 +38,9 @@ class ClassK:
     def signed(self, D: np.ndarray) -> np.ndarray:
         """``sgn(D) g(|D|)``, the right-hand side term of (4.8).
 
-        For ``linear`` that is ``K D``, computed so: the same numbers in one product instead of four
-        (a closed loop asks every tick), but that a zero keeps its sign (``-0`` is no distance less ``d``).
+        For ``linear`` that is ``K D``, and computed so: the same numbers from one product instead of
+        four (a closed loop asks every tick), the sign of a zero apart (``sgn(-0) K |-0|`` is ``+0``;
+        a distance less ``d`` is never ``-0``).
         """
         if self.kind == "linear":
             return self.gain * D
