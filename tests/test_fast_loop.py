@@ -382,3 +382,13 @@ def test_an_array_path_that_raises_or_writes_into_its_arrays_costs_nothing_but_t
     faults = simulate(scenario, faulty(), PROFILES["mid"])
     plain = simulate(scenario, get_solver("daqp"), PROFILES["mid"], fast=False)
     assert np.array_equal(faults.theta, plain.theta) and faults.status == plain.status
+
+
+@pytest.mark.parametrize("kind", ["linear", "quadratic", "tanh5", "sigmoid"])
+def test_the_signed_class_k_term_is_sgn_d_times_g_of_abs_d(kind):
+    """``ClassK.signed`` is ``sgn(D) g(|D|)`` for every kind; the linear one, computed as ``K D``, gives
+    the same numbers (the engine writes ``K D`` in its kernel where ``linear_gain`` is set)."""
+    g = ClassK(kind, 200.0)
+    D = np.array([-0.3, -1e-9, 0.0, 2e-7, 0.05, 4.0])
+    assert g.signed(D).tobytes() == (np.sign(D) * g(D)).tobytes()
+    assert g.linear_gain == (200.0 if kind == "linear" else 0.0)

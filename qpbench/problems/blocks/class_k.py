@@ -42,6 +42,11 @@ class ClassK:
         four (a closed loop asks every tick), the sign of a zero apart (``sgn(-0) K |-0|`` is ``+0``;
         a distance less ``d`` is never ``-0``).
         """
-        if self.kind == "linear":
-            return self.gain * D
+        if self.linear_gain:
+            return self.linear_gain * D
         return np.sign(D) * self(D)
+
+    @property
+    def linear_gain(self) -> float:
+        """``K`` (1/s) where ``g`` is linear, so that :meth:`signed` is ``K D``; 0 otherwise."""
+        return self.gain if self.kind == "linear" else 0.0

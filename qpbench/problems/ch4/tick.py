@@ -228,8 +228,7 @@ class Ch4TickEngine(TickEngine):
             np.empty(n),
         )
         self._D, self._U = np.empty(rows), np.empty((len(scenario.obstacles), a, m))
-        g = scenario.g  # the kernel writes h where that is K D (fill_ch4_arrays)
-        self._linear = g.gain if g.kind == "linear" and not self.moving else 0.0
+        self._linear = 0.0 if self.moving else scenario.g.linear_gain  # the kernel writes h = K D then
         self._x, self._nearest = np.empty((ticks, m)), np.empty((ticks, a))
         self._x_d, self._xd_dot = np.empty((ticks, m)), np.empty((ticks, m))
         self._times: list[float] = []  # the path sampled at each tick (sample_path), at the first fill
