@@ -11,8 +11,8 @@ from pathlib import Path
 
 import jupytext
 import pytest
-from nbclient import NotebookClient
 
+from qpbench.teaching.gallery import notebook_client
 from qpbench.teaching.notebook_html import REMOTE, UNTYPESET, notebook_html
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -42,9 +42,7 @@ def test_example_executes_as_a_notebook_with_its_figure_inline(script, tmp_path,
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the notebook must not need one
     notebook = jupytext.read(script)
     assert notebook.metadata["kernelspec"]["name"] == "python3"
-    NotebookClient(
-        notebook, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(EXAMPLES)}}
-    ).execute()
+    notebook_client(notebook, EXAMPLES, timeout=300).execute()  # the gallery's client
     outputs = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs]
     text = "".join(output.get("text", "") for output in outputs if output.output_type == "stream")
     assert "daqp: solved, certified at" in text

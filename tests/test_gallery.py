@@ -113,6 +113,33 @@ def test_a_widget_is_drawn_as_its_output_held_after_the_run(gallery):
     assert "widget-view+json" not in page and "widget-state+json" not in page
 
 
+def test_output_widgets_send_nothing_to_the_kernel_while_their_cells_run(tmp_path, monkeypatch):
+    """nbclient's Output widget front end writes each captured output back on the shell channel,
+    which it polls for the cell's reply at the same time: a reply that arrives then is read only
+    when the cell's timeout runs out (a 600 s stall of the ch. 4 notebook). The gallery's client
+    keeps the captured outputs and writes nothing back."""
+    import nbformat
+    from jupyter_client.channels import ZMQSocketChannel
+
+    from qpbench.teaching.gallery import notebook_client
+
+    sent = []
+    send = ZMQSocketChannel.send
+    monkeypatch.setattr(ZMQSocketChannel, "send", lambda channel, msg: sent.append(msg) or send(channel, msg))
+    cell = "out = Output()\ndisplay(out)\nfor i in range(20):\n    with out:\n        print(i)"
+    notebook = nbformat.v4.new_notebook(
+        cells=[nbformat.v4.new_code_cell("from ipywidgets import Output\nfrom IPython.display import display")]
+        + [nbformat.v4.new_code_cell(cell) for _ in range(3)]
+    )
+    client = notebook_client(notebook, tmp_path, timeout=60)
+    client.execute()
+    assert [msg["header"]["msg_type"] for msg in sent].count("execute_request") == 4
+    assert not [msg for msg in sent if msg["header"]["msg_type"].startswith("comm")]
+    widgets = [state for state in client.widget_state.values() if state.get("_model_name") == "OutputModel"]
+    printed = "".join(f"{i}\n" for i in range(20))
+    assert len(widgets) == 3 and all("".join(o["text"] for o in w["outputs"]) == printed for w in widgets)
+
+
 def test_the_report_copies_the_gallery_beside_itself_and_links_each_page(gallery):
     root, _ = gallery
     assert main(["report", str(root / "run"), "--out", str(root / "report"), "-q"]) == 0

@@ -10,6 +10,7 @@ list says which cell's error stopped it.
 
 from __future__ import annotations
 
+import functools
 import html
 import json
 import logging
@@ -64,6 +65,43 @@ def find_notebooks(examples: Path, names: Sequence[str] = ()) -> list[Path]:
     return chosen
 
 
+def notebook_client(notebook, folder: Path, timeout: float = CELL_TIMEOUT):
+    """An nbclient client that runs ``notebook`` in a python3 kernel working in ``folder``, each cell
+    given ``timeout`` s, and whose Output widgets keep what they capture without writing it back.
+
+    nbclient plays the Output widget's front end and sends the kernel the widget's outputs on the
+    shell channel at each output, while it waits on that channel for the cell's reply; where the
+    reply comes in just then it is only read when the wait times out (nbclient issue 312). A cell
+    of the chapter-4 notebook whose sliders draw into such a widget waited 600 s, then went on
+    with no error, in 1 of 15 gallery runs; of 230 cells printing 50 times into a widget, 22
+    waited their whole timeout, and none without the write-back. The page needs only what the
+    widget captured, which nbclient keeps itself.
+    """
+    from nbclient import NotebookClient
+
+    client = NotebookClient(
+        notebook,
+        timeout=timeout,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(folder)}},
+        log=_LOG,
+    )
+    client.widget_registry = {"@jupyter-widgets/output": {"OutputModel": _capturing_output_widget()}}
+    return client
+
+
+@functools.cache
+def _capturing_output_widget() -> type:
+    """nbclient's Output widget front end, without sending its state back to the kernel."""
+    from nbclient.output_widget import OutputWidget
+
+    class CapturingOutputWidget(OutputWidget):
+        def sync_state(self) -> None:
+            """Nothing back to the kernel: it never reads the outputs, and a write races the reply."""
+
+    return CapturingOutputWidget
+
+
 def execute_notebook(path: Path, figures: Path, *, fast: bool, log: Path):
     """Run the notebook ``path`` in a fresh kernel whose working directory is its folder.
 
@@ -71,18 +109,11 @@ def execute_notebook(path: Path, figures: Path, *, fast: bool, log: Path):
     kernel's own messages go to the file ``log``. Returns the executed notebook (its outputs up
     to the error, if one stopped it) and the error's one line, or None.
     """
-    from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
     notebook = read_notebook(path)
     env = {**os.environ, "QPBENCH_EXAMPLES_OUT": str(figures.resolve()), "QPBENCH_EXAMPLES_FAST": "1" if fast else "0"}
-    client = NotebookClient(
-        notebook,
-        timeout=CELL_TIMEOUT,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}},
-        log=_LOG,
-    )
+    client = notebook_client(notebook, path.parent)
     with log.open("a", encoding="utf-8") as stream:
         stream.write(f"--- {path.name}\n")
         stream.flush()
