@@ -3,7 +3,7 @@
 A :class:`Ch4BatchTick` is B :class:`~qpbench.problems.ch4.tick.Ch4TickEngine` ticks at once,
 for the batched loops of a sweep (:mod:`~qpbench.problems.loop.batch`). Per episode, the
 kinematics come from Pinocchio on the episode's own model and data
-(:func:`~qpbench.problems.ch4.tick.compute_frame_kinematics`); then one compiled pass writes every
+(:func:`~qpbench.problems.robots.frame_kinematics.compute_frame_kinematics`); then one compiled pass writes every
 episode's arrays (:func:`~qpbench.problems.ch4.tick.fill_ch4_arrays` on each), a path shared by
 several episodes is evaluated once, and the bounds go through :meth:`ClassK.signed` once per
 class-K function. The operations on each episode's numbers are its engine's, so each episode's
@@ -20,9 +20,10 @@ import numpy as np
 import qpsolvers
 
 from qpbench.kernel_cache import njit
-from qpbench.problems.ch4.tick import Ch4TickEngine, ch4_measures, compute_frame_kinematics, fill_ch4_arrays
+from qpbench.problems.ch4.tick import Ch4TickEngine, ch4_measures, fill_ch4_arrays
 from qpbench.problems.loop.scenario import Scenario
 from qpbench.problems.loop.tick_engine import arrays_match
+from qpbench.problems.robots.frame_kinematics import compute_frame_kinematics
 from qpbench.qp import QP
 from qpbench.validation import MAX_MAGNITUDE
 
@@ -92,7 +93,7 @@ class Ch4BatchTick:
         for e in np.flatnonzero(active):
             engine = self.engines[e]
             self._positions[e], self._jacobians[e] = compute_frame_kinematics(
-                engine.model, engine.data, engine.frames, theta[e]
+                engine.model, engine.data, engine.frames, engine.supports, theta[e]
             )
         for path, episodes in self._paths:
             self._x_d[episodes], self._xd_dot[episodes] = path(t)

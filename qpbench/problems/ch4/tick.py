@@ -6,8 +6,10 @@
 operations in the same order, so the arrays are the plain builder's bit for bit (the loop checks
 the first tick; the tests check whole episodes):
 
-- kinematics from Pinocchio, one joint-Jacobian pass and one placement and Jacobian per frame
-  (key points, then the end effector), on a ``pin.Data`` of its own;
+- kinematics from Pinocchio, one joint-Jacobian pass and one placement per frame (key points,
+  then the end effector), on a ``pin.Data`` of its own, and the frames' Jacobians from the joint
+  Jacobians in one compiled pass (:mod:`~qpbench.problems.robots.frame_kinematics`: Pinocchio's
+  ``getFrameJacobian`` bit for bit);
 - the task row (4.11b), the escape-velocity box (4.11c), and for every (key point, obstacle) pair
   the row ``-u^T J_A`` of (4.9) with its distance, in one compiled pass (:func:`fill_ch4_arrays`);
 - the bounds ``sgn(D) g(|D|) - u^T dO``: in the same pass where ``g`` is linear and no obstacle
@@ -22,7 +24,6 @@ from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
-import pinocchio as pin
 import qpsolvers
 
 from qpbench.kernel_cache import njit
@@ -32,9 +33,8 @@ from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
 from qpbench.problems.loop.checks import all_within
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.problems.robots import Robot
+from qpbench.problems.robots.frame_kinematics import compute_frame_kinematics, support_columns
 from qpbench.validation import MAX_MAGNITUDE
-
-_WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @njit(cache=True)
@@ -124,18 +124,6 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
     return plain
 
 
-def compute_frame_kinematics(model, data, frames: tuple[int, ...], theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, n)`` of ``frames`` at
-    ``theta`` (rad), from Pinocchio: one joint-Jacobian pass, one placement and Jacobian per frame.
-
-    Stacked from lists, not written row by row into arrays kept for it: 2-5 us less a tick on the
-    arms of 8-14 frames (of 16-28 us), as a row's assignment costs about what its Pinocchio call does.
-    """
-    pin.computeJointJacobians(model, data, theta)
-    positions = np.array([pin.updateFramePlacement(model, data, frame).translation for frame in frames])
-    return positions, np.array([pin.getFrameJacobian(model, data, frame, _WORLD) for frame in frames])
-
-
 def sample_path(
     path: Callable[[float], tuple[np.ndarray, np.ndarray]], dt: float, x_d: np.ndarray, xd_dot: np.ndarray
 ) -> list[float]:
@@ -206,6 +194,7 @@ class Ch4TickEngine(TickEngine):
         self.scenario, self.robot = scenario, robot
         self.model, self.data = robot.model, robot.model.createData()
         self.frames = robot.frame_ids
+        self.supports = support_columns(self.model, self.frames)
         self.axes = np.array(robot.task_axes)
         limits = scenario.limits
         self.gains = np.array([scenario.k, scenario.alpha, scenario.d], dtype=float)
@@ -247,7 +236,7 @@ class Ch4TickEngine(TickEngine):
     def fill(self, tick: int, theta: np.ndarray, t: float) -> None:
         """Write (4.11) at ``theta`` (rad) and ``t`` (s) into :attr:`problem`, the measures into row ``tick``."""
         p = self.problem
-        positions, jacobians = compute_frame_kinematics(self.model, self.data, self.frames, theta)
+        positions, jacobians = compute_frame_kinematics(self.model, self.data, self.frames, self.supports, theta)
         if not self._times:
             self._times = sample_path(self.scenario.path, self.scenario.dt, self._x_d, self._xd_dot)
         if t != self._times[tick]:  # not the time the path was sampled at (or it raised there: here too)
