@@ -1,5 +1,6 @@
-"""The closed loop's frame kinematics: every frame's Jacobian transported from Pinocchio's joint
-Jacobians in one compiled pass is Pinocchio's own ``getFrameJacobian``, bit for bit."""
+"""The closed loop's frame kinematics: every frame's position and Jacobian, computed in one compiled
+pass from Pinocchio's joint placements and Jacobians, are Pinocchio's own (``updateFramePlacement``,
+``getFrameJacobian``), bit for bit."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pytest
 
 from qpbench.problems.robots import iiwa, jaco2, planar4
 from qpbench.problems.robots.chain import chain
-from qpbench.problems.robots.frame_kinematics import compute_frame_kinematics, support_columns
+from qpbench.problems.robots.frame_kinematics import FrameKinematics, support_columns
 from qpbench.problems.robots.urdf import ARMS, urdf_arm
 
 MODELS = {
@@ -27,16 +28,15 @@ MODELS = {
 @pytest.mark.parametrize("name", MODELS)
 def test_every_frame_s_jacobian_and_position_are_pinocchio_s_bit_for_bit(name):
     model = MODELS[name]()
-    data, reference = model.createData(), model.createData()
-    frames = tuple(range(model.nframes))
-    supports = support_columns(model, frames)
+    reference = model.createData()
+    kinematics = FrameKinematics(model, tuple(range(model.nframes)))
     np.random.seed(3)  # pin.randomConfiguration draws from NumPy's global generator
     for trial in range(20):
         q = pin.neutral(model) if trial == 0 else pin.randomConfiguration(model)
-        positions, jacobians = compute_frame_kinematics(model, data, frames, supports, q)
+        positions, jacobians = kinematics.compute(q)
         pin.framesForwardKinematics(model, reference, q)
         pin.computeJointJacobians(model, reference, q)
-        for i, frame in enumerate(frames):
+        for i, frame in enumerate(kinematics.frames):
             assert positions[i].tobytes() == reference.oMf[frame].translation.tobytes(), (name, frame)
             expected = pin.getFrameJacobian(model, reference, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             assert jacobians[i].tobytes() == expected.tobytes(), (name, model.frames[frame].name, trial)

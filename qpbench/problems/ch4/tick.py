@@ -33,12 +33,12 @@ from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
 from qpbench.problems.loop.checks import all_within
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.problems.robots import Robot
-from qpbench.problems.robots.frame_kinematics import compute_frame_kinematics, support_columns
+from qpbench.problems.robots.frame_kinematics import FrameKinematics, frame_positions, transported_entry
 from qpbench.validation import MAX_MAGNITUDE
 
 
 @njit(cache=True)
-def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axes, obstacles,
+def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, H, J, parents, offsets, supports, axes, obstacles,
                     P, q, A, b, lb, ub, G, h, D, U, x, nearest, tick, linear):  # fmt: skip
     """The arrays of (4.11), the obstacle bounds ``h`` where ``linear`` is given; returns whether they
     need none of the QP's value checks (every entry finite and within
@@ -54,8 +54,11 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         ``k`` (1/s), ``alpha`` (1/s) and the safety distance ``d`` (m).
     limits : (4, n)
         ``theta_min``, ``theta_max`` (rad), ``dtheta_min``, ``dtheta_max`` (rad/s).
-    positions : (a + 1, 3), jacobians : (a + 1, 6, n)
-        World positions (m) and ``[linear; angular]`` Jacobians of the key points, then the end effector.
+    H, J, parents, offsets, supports :
+        The frames' kinematics (:class:`~qpbench.problems.robots.frame_kinematics.FrameKinematics`:
+        the joints' placements and Jacobians, then each frame's joint, offset and supporting
+        columns) of the key points, then the end effector: their positions and their Jacobians'
+        task rows follow entry by entry, Pinocchio's bit for bit.
     axes : (m,)
         World axes of the task space.
     obstacles : (b, m)
@@ -75,7 +78,8 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         nearest obstacle (m).
     """
     k, alpha, d = gains[0], gains[1], gains[2]
-    n, a, m, count = theta.shape[0], positions.shape[0] - 1, axes.shape[0], obstacles.shape[0]
+    n, a, m, count = theta.shape[0], parents.shape[0] - 1, axes.shape[0], obstacles.shape[0]
+    positions = frame_positions(H, parents, offsets)
     plain = True
     for i in range(n):
         q[i] = 0.0
@@ -84,7 +88,7 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
     for i in range(m):
         x[tick, i] = positions[a, axes[i]]
         for j in range(n):
-            A[i, j] = jacobians[a, axes[i], j]
+            A[i, j] = transported_entry(J, positions[a], axes[i], j) if supports[a, j] else 0.0
             plain &= abs(A[i, j]) <= MAX_MAGNITUDE  # False for a NaN
         b[i] = xd_dot[i] + k * (x_d[i] - x[tick, i])
         plain &= abs(b[i]) <= MAX_MAGNITUDE
@@ -92,12 +96,12 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
         lb[j] = min(max(alpha * (limits[0, j] - theta[j]), limits[2, j]), limits[3, j])
         ub[j] = max(min(alpha * (limits[1, j] - theta[j]), limits[3, j]), limits[2, j])
         plain &= ub[j] - lb[j] >= 0.0  # False for a NaN and for lb = +inf, ub = -inf
-    u, point, J = np.empty(m), np.empty(m), np.empty((m, n))  # J: the key point's task rows
+    u, point, J_A = np.empty(m), np.empty(m), np.empty((m, n))  # J_A: the key point's task rows
     for p in range(a):
         for i in range(m):
             point[i] = positions[p, axes[i]]
             for j in range(n):
-                J[i, j] = jacobians[p, axes[i], j]
+                J_A[i, j] = transported_entry(J, positions[p], axes[i], j) if supports[p, j] else 0.0
         closest = np.inf
         for o in range(count):
             row = p * count + o
@@ -117,7 +121,7 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, positions, jacobians, axe
             for j in range(n):
                 rate = 0.0
                 for i in range(m):
-                    rate += u[i] * J[i, j]
+                    rate += u[i] * J_A[i, j]
                 G[row, j] = -rate
                 plain &= abs(rate) <= MAX_MAGNITUDE
         nearest[tick, p] = closest
@@ -192,9 +196,7 @@ class Ch4TickEngine(TickEngine):
     def __init__(self, scenario: Ch4Fields, ticks: int) -> None:
         robot = scenario.robot
         self.scenario, self.robot = scenario, robot
-        self.model, self.data = robot.model, robot.model.createData()
-        self.frames = robot.frame_ids
-        self.supports = support_columns(self.model, self.frames)
+        self.kinematics = FrameKinematics(robot.model, robot.frame_ids)
         self.axes = np.array(robot.task_axes)
         limits = scenario.limits
         self.gains = np.array([scenario.k, scenario.alpha, scenario.d], dtype=float)
@@ -236,7 +238,8 @@ class Ch4TickEngine(TickEngine):
     def fill(self, tick: int, theta: np.ndarray, t: float) -> None:
         """Write (4.11) at ``theta`` (rad) and ``t`` (s) into :attr:`problem`, the measures into row ``tick``."""
         p = self.problem
-        positions, jacobians = compute_frame_kinematics(self.model, self.data, self.frames, self.supports, theta)
+        kinematics = self.kinematics
+        H, J = kinematics.compute_joints(theta)
         if not self._times:
             self._times = sample_path(self.scenario.path, self.scenario.dt, self._x_d, self._xd_dot)
         if t != self._times[tick]:  # not the time the path was sampled at (or it raised there: here too)
@@ -244,8 +247,9 @@ class Ch4TickEngine(TickEngine):
             self._times[tick] = t
         x_d, xd_dot = self._x_d[tick], self._xd_dot[tick]
         self._plain = fill_ch4_arrays(
-            theta, x_d, xd_dot, self.gains, self.limits, positions, jacobians, self.axes, self.obstacles, p.P, p.q,
-            p.A, p.b, p.lb, p.ub, p.G, self._h, self._D, self._U, self._x, self._nearest, tick, self._linear,
+            theta, x_d, xd_dot, self.gains, self.limits, H, J, kinematics.parents, kinematics.offsets,
+            kinematics.supports, self.axes, self.obstacles, p.P, p.q, p.A, p.b, p.lb, p.ub, p.G, self._h, self._D,
+            self._U, self._x, self._nearest, tick, self._linear,
         )  # fmt: skip
         if not self._linear:
             self._h[:] = self.scenario.g.signed(self._D)

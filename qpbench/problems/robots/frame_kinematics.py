@@ -1,14 +1,16 @@
 """World positions and Jacobians of several frames of a Pinocchio model, for a closed loop's tick.
 
-Pinocchio computes the joint Jacobians of the whole chain in one pass (``computeJointJacobians``,
-``data.J``: each joint's ``[linear; angular]`` axis in world coordinates at the world origin) and a
-frame's Jacobian from them (``getFrameJacobian``): the columns of the joints that support the frame,
-the linear rows moved from the origin to the frame, ``v - p x w``. Called from Python, frame after
-frame, that second step was half the kinematics of a tick (12 of 25 us for Panda's 14 frames, of
-which Pinocchio's arithmetic is a few dozen multiplications): :func:`transport_jacobians` does it for
-every frame in one compiled pass, with Pinocchio's operations in Pinocchio's order, so the Jacobians
-are ``getFrameJacobian``'s (``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot). Positions
-are Pinocchio's frame placements, one call a frame.
+Pinocchio computes the joint placements and Jacobians of the whole chain in one pass
+(``computeJointJacobians``: ``data.oMi``, and ``data.J``, each joint's ``[linear; angular]`` axis in
+world coordinates at the world origin); a frame's placement and Jacobian follow from them
+(``updateFramePlacement``: the parent joint's placement times the frame's fixed one;
+``getFrameJacobian``: the columns of the joints that support the frame, the linear rows moved from
+the origin to the frame, ``v - p x w``). Called from Python, frame after frame, those two steps
+were nine tenths of a tick's kinematics (22 of 25 us for Panda's 14 frames) for a few hundred
+flops. Here Python reads each parent joint's placement once (:meth:`FrameKinematics.compute_joints`)
+and compiled code does the rest, with Pinocchio's operations in Pinocchio's order
+(:func:`frame_position`, :func:`transported_entry`), so positions and Jacobians are Pinocchio's
+(``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot, a tree with a free flyer included).
 """
 
 from __future__ import annotations
@@ -31,36 +33,96 @@ def support_columns(model: pin.Model, frames: tuple[int, ...]) -> np.ndarray:
     return columns
 
 
+class FrameKinematics:
+    """The kinematics of ``frames`` of ``model``, on a ``pin.Data`` of its own.
+
+    Attributes
+    ----------
+    joints : tuple of int
+        The joints that carry the frames, whose placements :meth:`compute_joints` reads.
+    parents : (f,)
+        Each frame's joint, as a row of :meth:`compute_joints`' placements.
+    offsets : (f, 3)
+        Each frame's position in its joint's frame (m).
+    supports : (f, nv)
+        :func:`support_columns` of the frames.
+    """
+
+    def __init__(self, model: pin.Model, frames: tuple[int, ...]) -> None:
+        self.model, self.data, self.frames = model, model.createData(), tuple(frames)
+        carriers = [model.frames[frame].parentJoint for frame in self.frames]
+        self.joints = tuple(sorted(set(carriers)))
+        self.parents = np.array([self.joints.index(joint) for joint in carriers], dtype=np.int64)
+        self.offsets = np.array([model.frames[frame].placement.translation for frame in self.frames]).reshape(-1, 3)
+        self.supports = support_columns(model, self.frames)
+
+    def compute_joints(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The homogeneous world placements ``(j, 4, 4)`` of :attr:`joints` and the joint Jacobians
+        ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint."""
+        pin.computeJointJacobians(self.model, self.data, theta)
+        placements = self.data.oMi
+        return np.array([placements[joint].homogeneous for joint in self.joints]), self.data.J
+
+    def compute(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world
+        axes of the frames at ``theta`` (rad)."""
+        H, J = self.compute_joints(theta)
+        return frame_kinematics(H, J, self.parents, self.offsets, self.supports)
+
+
+@njit(inline="always")
+def frame_position(H: np.ndarray, parent: int, offset: np.ndarray, axis: int) -> float:
+    """Coordinate ``axis`` of the world position (m) of the point at ``offset`` (m) in joint
+    ``parent``'s frame, of placements ``H`` ``(j, 4, 4)``: ``t + R offset``, in Pinocchio's order."""
+    R = H[parent]
+    return R[axis, 3] + (R[axis, 0] * offset[0] + R[axis, 1] * offset[1] + R[axis, 2] * offset[2])
+
+
+@njit(inline="always")
+def transported_entry(J: np.ndarray, p: np.ndarray, row: int, k: int) -> float:
+    """Entry ``(row, k)`` of the ``[linear; angular]`` Jacobian of the point at world position ``p``
+    (m) that column ``k`` of the joint Jacobians ``J`` ``(6, nv)`` moves: ``v - p x w`` in the
+    linear rows, ``w`` in the angular ones, with Pinocchio's operations in Pinocchio's order."""
+    if row == 0:
+        return J[0, k] - (p[1] * J[5, k] - p[2] * J[4, k])
+    if row == 1:
+        return J[1, k] - (p[2] * J[3, k] - p[0] * J[5, k])
+    if row == 2:
+        return J[2, k] - (p[0] * J[4, k] - p[1] * J[3, k])
+    return J[row, k]
+
+
+@njit(cache=True)
+def frame_positions(H: np.ndarray, parents: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """World positions ``(f, 3)`` (m) of the frames at ``offsets`` ``(f, 3)`` in joints ``parents``
+    ``(f,)`` of placements ``H`` (:func:`frame_position`)."""
+    positions = np.empty((parents.shape[0], 3))
+    for i in range(parents.shape[0]):
+        for axis in range(3):
+            positions[i, axis] = frame_position(H, parents[i], offsets[i], axis)
+    return positions
+
+
 @njit(cache=True)
 def transport_jacobians(J: np.ndarray, positions: np.ndarray, supports: np.ndarray) -> np.ndarray:
     """The ``[linear; angular]`` Jacobians ``(f, 6, nv)`` of points at world ``positions`` ``(f, 3)``
     (m), in world axes, from the joint Jacobians ``J`` ``(6, nv)`` of ``data.J`` and the columns
     ``supports`` ``(f, nv)`` that move each point (:func:`support_columns`): Pinocchio's
-    ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, ``v - p x w`` in its order of operations."""
+    ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, entry by entry (:func:`transported_entry`)."""
     frames, nv = supports.shape
-    out = np.zeros((frames, 6, nv))
+    jacobians = np.zeros((frames, 6, nv))
     for i in range(frames):
-        p0, p1, p2 = positions[i, 0], positions[i, 1], positions[i, 2]
         for k in range(nv):
             if supports[i, k]:
-                w0, w1, w2 = J[3, k], J[4, k], J[5, k]
-                out[i, 0, k] = J[0, k] - (p1 * w2 - p2 * w1)
-                out[i, 1, k] = J[1, k] - (p2 * w0 - p0 * w2)
-                out[i, 2, k] = J[2, k] - (p0 * w1 - p1 * w0)
-                out[i, 3, k], out[i, 4, k], out[i, 5, k] = w0, w1, w2
-    return out
+                for row in range(6):
+                    jacobians[i, row, k] = transported_entry(J, positions[i], row, k)
+    return jacobians
 
 
-def compute_frame_kinematics(
-    model: pin.Model, data: pin.Data, frames: tuple[int, ...], supports: np.ndarray, theta: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world axes of
-    ``frames`` at ``theta`` (rad), ``supports`` their :func:`support_columns`: one joint-Jacobian pass,
-    one placement a frame, the Jacobians in one compiled pass (module docstring).
-
-    The positions are stacked from a list, not written row by row into an array kept for them: a
-    row's assignment costs about what its Pinocchio call does.
-    """
-    pin.computeJointJacobians(model, data, theta)
-    positions = np.array([pin.updateFramePlacement(model, data, frame).translation for frame in frames])
-    return positions, transport_jacobians(data.J, positions, supports)
+@njit(cache=True)
+def frame_kinematics(H: np.ndarray, J: np.ndarray, parents: np.ndarray, offsets: np.ndarray, supports: np.ndarray):
+    """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` of the frames
+    of a :class:`FrameKinematics` from its joints' placements ``H`` and Jacobians ``J``: Pinocchio's
+    ``updateFramePlacement`` and ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, bit for bit."""
+    positions = frame_positions(H, parents, offsets)
+    return positions, transport_jacobians(J, positions, supports)

@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from qpbench.exceptions import ModelError
 from qpbench.problems.robots.dh import DHTable, KeyPoint, build_model
+from qpbench.problems.robots.frame_kinematics import support_columns, transport_jacobians
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,7 @@ class Robot:
         self._data_dot = self.model.createData()
         self._axes = np.array(task_axes)
         self._key_ids = [self.model.getFrameId(p.name) for p in key_points]
+        self._key_supports = support_columns(self.model, tuple(self._key_ids))
         self._key_names = tuple(p.name for p in key_points)
         self._frame_ids = {frame.name: i for i, frame in enumerate(self.model.frames)}
         # The joint angles at which self.data holds frame placements (and, if _jacobians_at
@@ -188,11 +190,10 @@ class Robot:
         theta = self._check_theta(theta)
         self._update(theta)
         if self._key_points is None:
-            world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             translations = np.array([self._translation(i) for i in self._key_ids]).reshape(-1, 3)
-            spatial = [pin.getFrameJacobian(self.model, self.data, i, world) for i in self._key_ids]
+            spatial = transport_jacobians(self.data.J, translations, self._key_supports)  # getFrameJacobian's
             positions = translations[:, self._axes]
-            jacobians = np.array(spatial).reshape(-1, 6, self.n)[:, self._axes, :]
+            jacobians = spatial[:, self._axes, :]
             positions.flags.writeable = jacobians.flags.writeable = False  # shared by the calls at this theta
             self._key_points = positions, jacobians
         return self._key_points
