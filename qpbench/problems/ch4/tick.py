@@ -6,12 +6,12 @@
 operations in the same order, so the arrays are the plain builder's bit for bit (the loop checks
 the first tick; the tests check whole episodes):
 
-- kinematics from Pinocchio, one joint-Jacobian pass and one placement per frame (key points,
-  then the end effector), on a ``pin.Data`` of its own, and the frames' Jacobians from the joint
-  Jacobians in one compiled pass (:mod:`~qpbench.problems.robots.frame_kinematics`: Pinocchio's
-  ``getFrameJacobian`` bit for bit);
-- the task row (4.11b), the escape-velocity box (4.11c), and for every (key point, obstacle) pair
-  the row ``-u^T J_A`` of (4.9) with its distance, in one compiled pass (:func:`fill_ch4_arrays`);
+- kinematics from Pinocchio, one joint-Jacobian pass and one placement read per frame-carrying
+  joint, on a ``pin.Data`` of its own (:class:`~qpbench.problems.robots.frame_kinematics.FrameKinematics`);
+- in one compiled pass (:func:`fill_ch4_arrays`): the frames' positions and Jacobian rows (key
+  points, then the end effector; Pinocchio's ``updateFramePlacement`` and ``getFrameJacobian``
+  bit for bit), the task row (4.11b), the escape-velocity box (4.11c), and for every (key point,
+  obstacle) pair the row ``-u^T J_A`` of (4.9) with its distance;
 - the bounds ``sgn(D) g(|D|) - u^T dO``: in the same pass where ``g`` is linear and no obstacle
   moves (``K D``, :meth:`ClassK.signed`'s product), else through :meth:`ClassK.signed` itself and
   the moving obstacles' ``u^T dO`` as the plain builder computes it (one matrix-vector product per
