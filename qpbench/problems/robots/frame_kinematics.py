@@ -74,8 +74,8 @@ class FrameKinematics:
 def frame_position(H: np.ndarray, parent: int, offset: np.ndarray, axis: int) -> float:
     """Coordinate ``axis`` of the world position (m) of the point at ``offset`` (m) in joint
     ``parent``'s frame, of placements ``H`` ``(j, 4, 4)``: ``t + R offset``, in Pinocchio's order."""
-    R = H[parent]
-    return R[axis, 3] + (R[axis, 0] * offset[0] + R[axis, 1] * offset[1] + R[axis, 2] * offset[2])
+    M = H[parent]  # [R t; 0 1]
+    return M[axis, 3] + (M[axis, 0] * offset[0] + M[axis, 1] * offset[1] + M[axis, 2] * offset[2])
 
 
 @njit(inline="always")
