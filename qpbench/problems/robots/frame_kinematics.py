@@ -60,7 +60,7 @@ class FrameKinematics:
         """The homogeneous world placements ``(j, 4, 4)`` of :attr:`joints` and the joint Jacobians
         ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint."""
         pin.computeJointJacobians(self.model, self.data, theta)
-        placements = self.data.oMi
+        placements = self.data.oMi.tolist()  # references, in one call: indexing data.oMi copies each
         return np.array([placements[joint].homogeneous for joint in self.joints]), self.data.J
 
     def compute(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
