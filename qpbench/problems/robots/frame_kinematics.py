@@ -67,7 +67,8 @@ class FrameKinematics:
         """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world
         axes of the frames at ``theta`` (rad)."""
         H, J = self.compute_joints(theta)
-        return frame_kinematics(H, J, self.parents, self.offsets, self.supports)
+        positions = frame_positions(H, self.parents, self.offsets)
+        return positions, transport_jacobians(J, positions, self.supports)
 
 
 @njit(inline="always")
@@ -117,12 +118,3 @@ def transport_jacobians(J: np.ndarray, positions: np.ndarray, supports: np.ndarr
                 for row in range(6):
                     jacobians[i, row, k] = transported_entry(J, positions[i], row, k)
     return jacobians
-
-
-@njit(cache=True)
-def frame_kinematics(H: np.ndarray, J: np.ndarray, parents: np.ndarray, offsets: np.ndarray, supports: np.ndarray):
-    """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` of the frames
-    of a :class:`FrameKinematics` from its joints' placements ``H`` and Jacobians ``J``: Pinocchio's
-    ``updateFramePlacement`` and ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, bit for bit."""
-    positions = frame_positions(H, parents, offsets)
-    return positions, transport_jacobians(J, positions, supports)
