@@ -108,8 +108,9 @@ def test_a_network_on_another_objective_is_not_compiled(problems):
     """The chapter networks' premise is ``P = I``, ``q = 0``: the array form declines otherwise."""
     ch4 = next(qp for qp in problems if qp.metadata.chapter == 4)
     other = ch4.with_values(2.0 * ch4.P, ch4.q, ch4.G, ch4.h, ch4.A, ch4.b, ch4.lb, ch4.ub, ch4.metadata)
-    network = CompiledNetwork.for_qp(other, VARIANTS["rnn-ch4-printed"].array_form, "euler", PROFILES["mid"])
-    assert network is not None and network.solve(None, 10, 1e5, FRACTIONS, CHUNK_WORK, time.perf_counter()) is None
+    network = CompiledNetwork(VARIANTS["rnn-ch4-printed"].array_form, "euler", PROFILES["mid"])
+    assert network.applies_to(other)  # its blocks are chapter 4's: the values decide
+    assert network.solve(other, None, 10, 1e5, FRACTIONS, CHUNK_WORK, time.perf_counter()) is None
     assert RNNSolver("rnn-ch4-printed").solve(other, PROFILES["mid"]).status.value == "unsupported"
 
 

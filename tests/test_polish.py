@@ -78,17 +78,16 @@ def test_the_compiled_equilibrated_network_follows_the_python_one(chapter6):
     1e-6 of it is rounding, which each path rounds its own way)."""
     variant = VARIANTS["rnn-generic-equilibrated"]
     for qp in [qp for qp, _ in chapter6][:4]:
-        compiled = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
+        compiled = CompiledNetwork(variant.array_form, "euler", MID, equilibrated=True)
         python = IntegratedNetwork(variant.build(qp), "euler", "numba", MID)
-        assert compiled is not None
-        assert compiled.stable_step() == pytest.approx(python.stable_step(), rel=1e-9)
+        assert compiled.stable_step(qp) == pytest.approx(python.stable_step(), rel=1e-9)
         tau = python.stable_step()
         mine, theirs = np.zeros(python.size), python.initial_state()
-        run = compiled.solve(tau, 200, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter(), xi=mine)
+        run = compiled.solve(qp, tau, 200, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter(), xi=mine)
         python.advance(theirs, tau, 200, 0.0)
         assert run is not None and (run.outcome, run.steps) == ("budget", 200)
         np.testing.assert_allclose(mine, theirs, rtol=1e-5, atol=1e-7 * np.abs(theirs).max())
-        for a, b in zip(compiled.certify(mine)[1], python.certify(theirs)[0]):
+        for a, b in zip(compiled.certify(qp, mine)[1], python.certify(theirs)[0]):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5 * max(1.0, np.abs(b).max()))
 
 
@@ -115,16 +114,18 @@ def test_every_feasible_ch6_problem_is_certified_at_its_optimum(chapter6, name):
 
 
 def test_polishing_ends_a_solve_early(chapter6):
-    """The polished solver stops at its first certified polish: on most chapter-6 problems after
-    :data:`POLISH_FROM` steps, where the network alone needs hundreds or thousands."""
+    """The polished solver stops at its first certified polish: on most chapter-6 problems before
+    the first step (the KKT point of the equality rows alone, where no inequality is active at an
+    optimum) or after :data:`POLISH_FROM` steps, where the network alone needs hundreds or thousands."""
     plain, polishing = get_solver("rnn-generic-equilibrated"), get_solver("rnn-generic-equilibrated-polish")
-    early = 0
+    early, at_start = 0, 0
     for qp, _ in chapter6:
         mine, theirs = polishing.solve(qp, MID), plain.solve(qp, MID)
         if mine.extras["polished"]:
             assert mine.iterations < theirs.iterations, qp.problem_id
-            early += mine.iterations == POLISH_FROM
-    assert early >= len(chapter6) // 2
+            early += mine.iterations in (0, POLISH_FROM)
+            at_start += mine.iterations == 0
+    assert early >= len(chapter6) // 2 and at_start >= 1
 
 
 def test_a_wrong_active_set_is_not_certified(chapter6):
@@ -132,9 +133,8 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
     row inactive at the optimum fails the certificate on the QP."""
     qp, optimum = chapter6[0]
     variant = VARIANTS["rnn-generic-equilibrated"]
-    network = CompiledNetwork.for_qp(qp, variant.array_form, "euler", MID, equilibrated=True)
-    assert network is not None
-    scaled, _ = network.network_arrays()
+    network = CompiledNetwork(variant.array_form, "euler", MID, equilibrated=True)
+    scaled, _ = network.network_arrays(qp)
     slack = qp.h - qp.G @ optimum.x
     rows = slack < 1e-9 * np.abs(qp.h).max()
     lb, ub = kernel_arrays(qp)[6:8]
@@ -147,7 +147,7 @@ def test_a_wrong_active_set_is_not_certified(chapter6):
             wrong[extra] = True  # the row with most slack at the optimum, forced active
         x, multipliers = kkt_point(*scaled, wrong, bounds, at_bound)
         state = np.concatenate([x, multipliers[:m] / -1.0, multipliers[m : m + qp.n_ineq]])
-        passed, answer = network.certify(state)
+        passed, answer = network.certify(qp, state)
         independent = compute_certificate(qp, *answer).passes(MID)
         assert passed == independent
         assert passed is (extra is None), extra

@@ -161,11 +161,14 @@ def advance_built(
     :func:`split`'s ``y_sign, z_sign, T, t``; ``form_sign``: the form's own ``y = form_sign * l``
     on ``network``).
 
-    With ``polish_from > 0`` the iteration stops after ``polish_from`` steps, then after twice as
-    many more (Anderson: eight times, as each stop restarts its memory: on ch6-fixed-point-t06.660
-    stops at 16, 48, 112, ... steps kept it from the equilibrium it reaches in 308 steps without),
-    and so on, to polish the state (:func:`~qpbench.rnn.polish.polish_state`); a polished state
-    that passes the certificate ends the solve (``xi`` is set to it).
+    With ``polish_from > 0`` the state is polished (:func:`~qpbench.rnn.polish.polish_state`)
+    before the first step, after ``polish_from`` steps, then after twice as many more (Anderson:
+    eight times, as each stop restarts its memory: on ch6-fixed-point-t06.660 stops at 16, 48, 112,
+    ... steps kept it from the equilibrium it reaches in 308 steps without), and so on; a polished
+    state that passes the certificate ends the solve (``xi`` is set to it). Polished before any step,
+    the zero state gives the KKT point of the equality rows alone (and of the bounds its gradient
+    presses against): the answer wherever no inequality is active at an optimum, as on chapter 6's
+    QPs whose every feasible point is optimal.
 
     Returns ``(outcome, steps, residual, rejected, passed, polished, x, y, z, z_box)``
     (``rejected``: the mixed steps the Anderson safeguard undid).
@@ -173,7 +176,7 @@ def advance_built(
     (Kp, Ki, Kx), (Wp, Wi, Wx), c, lower, upper = built
     Pn, qn, An, bn, Gn, hn = network
     lb, ub = arrays[6], arrays[7]
-    chunk = polish_from if polish_from > 0 else max_steps
+    chunk = 0 if polish_from > 0 else max_steps  # a zero chunk: the starting state is polished
     steps, rejected = 0, 0
     while True:
         outcome, done, residual, undone = _iterate(
@@ -187,7 +190,7 @@ def advance_built(
         if passed:
             xi[:] = polished
             return kernels.CONVERGED, steps, residual, rejected, True, True, x, y, z, z_box
-        chunk *= ANDERSON_POLISH_GROWTH if method == ANDERSON else 2
+        chunk = polish_from if chunk == 0 else chunk * (ANDERSON_POLISH_GROWTH if method == ANDERSON else 2)
     if outcome != kernels.CONVERGED:
         return outcome, steps, residual, rejected, False, False, np.empty(0), np.empty(0), np.empty(0), np.empty(0)
     passed, x, y, z, z_box = certify(xi, y_sign, z_sign, T, t, *arrays)

@@ -19,7 +19,6 @@ bit (the compiled-solve tests compare them with the Python builders' networks).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -114,68 +113,76 @@ def cold_solve(
     return _rounds(form, has_W, y_sign, network, y_sign, 1.0, no_shift, no_shift[0], arrays, *run, *progress)
 
 
-@dataclass(frozen=True)
 class CompiledNetwork:
-    """A variant's network on one QP, solved cold in compiled code (:func:`cold_solve`).
+    """A variant's network at one profile, solved cold in compiled code (:func:`cold_solve`) on any
+    QP it applies to (:meth:`applies_to`).
 
-    Build it with :meth:`for_qp`; :class:`~qpbench.rnn.static.RNNSolver` calls :meth:`solve`.
+    :class:`~qpbench.rnn.static.RNNSolver` builds one per profile and calls :meth:`solve` on each QP:
+    what does not change from QP to QP (the form, the method, the profile's limits) is set here, once.
+    Around a compiled solve of some 20 us (chapter 6 at mid), the Python of building these for each
+    solve cost 4-5 us in a benchmark's alternating blocks (issue 26).
+
+    Parameters
+    ----------
+    form :
+        The variant's array form.
+    method :
+        A compiled iteration: ``euler``, ``rk4`` or ``anderson`` (:data:`~qpbench.rnn.compiled.METHODS`).
+    profile :
+        The accuracy profile the answers are certified at.
+    equilibrated :
+        Build the network on the QP's equilibrated copy (:mod:`~qpbench.rnn.compiled_equilibration`).
+    polish_from :
+        Polish the state before the first step, after that many steps and on
+        (:func:`~qpbench.rnn.compiled.advance_built`); 0: never.
     """
 
-    qp: QP
-    form: ArrayForm
-    method: str
-    profile: Profile
-    equilibrated: bool = False
-    polish_from: int = 0
+    __slots__ = ("form", "method", "profile", "equilibrated", "polish_from", "_head", "_judge")
 
-    @classmethod
-    def for_qp(
-        cls,
-        qp: QP,
-        form: ArrayForm | None,
-        method: str,
-        profile: Profile,
-        equilibrated: bool = False,
-        polish_from: int = 0,
-    ) -> CompiledNetwork | None:
-        """The network of ``form`` on ``qp`` (``equilibrated``: on its equilibrated copy,
-        :mod:`~qpbench.rnn.compiled_equilibration`; ``polish_from > 0``: its state polished from
-        that many steps on), or None where ``form`` is missing, is another chapter's or ``method``
-        is not compiled. Whether the network applies to the QP's values, :meth:`solve` says."""
-        if form is None or method not in METHODS:
-            return None
-        if form.blocks is not None and tuple(block.name for block in qp.blocks) != form.blocks:
-            return None
-        return cls(qp, form, method, profile, equilibrated, polish_from)
+    def __init__(
+        self, form: ArrayForm, method: str, profile: Profile, equilibrated: bool = False, polish_from: int = 0
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method: {method!r} is not compiled; expected one of {sorted(METHODS)}")
+        self.form, self.method, self.profile = form, method, profile
+        self.equilibrated, self.polish_from = equilibrated, polish_from
+        self._head = (form.form, form.has_W, form.y_sign, equilibrated)
+        self._judge = (limits_of(profile), profile.eps_rel)
 
-    def network_arrays(self) -> tuple[tuple[np.ndarray, ...], tuple]:
-        """``((P, q, A, b, G, h), mapping)``: the arrays the network is built on (the QP's, or their
+    def applies_to(self, qp: QP) -> bool:
+        """Whether the network's blocks are ``qp``'s (a chapter's network on another chapter's QP is
+        not). Whether it applies to the QP's values, :meth:`solve` says."""
+        blocks = self.form.blocks
+        return blocks is None or tuple(block.name for block in qp.blocks) == blocks
+
+    def network_arrays(self, qp: QP) -> tuple[tuple[np.ndarray, ...], tuple]:
+        """``((P, q, A, b, G, h), mapping)``: the arrays the network is built on (``qp``'s, or their
         equilibrated copy) and the map of its state back to the QP's answer (``y_sign, z_sign, T,
         t`` of :func:`~qpbench.rnn.compiled.split`)."""
-        P, q, A, b, G, h = kernel_arrays(self.qp)[:6]
+        P, q, A, b, G, h = kernel_arrays(qp)[:6]
         y_sign = self.form.y_sign
         if not self.equilibrated:
             return (P, q, A, b, G, h), (y_sign, 1.0, np.zeros((0, q.shape[0])), np.zeros(0))
         network, y_scale, z_scale, T, t = equilibrate_arrays(P, q, A, b, G, h)
         return network, (y_sign * y_scale, z_scale, T, t)
 
-    def stable_step(self) -> float | None:
-        """:func:`~qpbench.rnn.network.stable_step` of this network (None where it does not apply)."""
-        lb, ub = kernel_arrays(self.qp)[6:8]
-        network, _ = self.network_arrays()
+    def stable_step(self, qp: QP) -> float | None:
+        """:func:`~qpbench.rnn.network.stable_step` of this network on ``qp`` (None where it does not apply)."""
+        lb, ub = kernel_arrays(qp)[6:8]
+        network, _ = self.network_arrays(qp)
         applies, rate, _, _ = prepare(self.form.form, self.form.has_W, *network, lb, ub, MAX_STEP)
-        return stable_step_of_rate(rate, n=self.qp.n) if applies else None
+        return stable_step_of_rate(rate, n=qp.n) if applies else None
 
-    def certify(self, xi: np.ndarray) -> tuple[bool, tuple]:
-        """Whether the state ``xi`` passes the certificate in compiled code (convexity apart), and
-        its answer ``(x, y, z, z_box)`` on the QP (``z_box`` None without a box)."""
-        _, mapping = self.network_arrays()
-        judge = (limits_of(self.profile), self.profile.eps_rel)
-        passed, x, y, z, z_box = certify_state(xi, *mapping, *kernel_arrays(self.qp), self.qp.P_norm, *judge)
-        return bool(passed), (x, y, z, z_box if self.qp.lb is not None else None)
+    def certify(self, qp: QP, xi: np.ndarray) -> tuple[bool, tuple]:
+        """Whether the state ``xi`` passes the certificate on ``qp`` in compiled code (convexity
+        apart), and its answer ``(x, y, z, z_box)`` (``z_box`` None without a box)."""
+        _, mapping = self.network_arrays(qp)
+        passed, x, y, z, z_box = certify_state(xi, *mapping, *kernel_arrays(qp), qp.P_norm, *self._judge)
+        return bool(passed), (x, y, z, z_box if qp.lb is not None else None)
 
     def solve(
         self,
+        qp: QP,
         tau: float | None,
         max_steps: int,
         max_time_eps: float,
@@ -184,36 +191,34 @@ class CompiledNetwork:
         start: float,
         xi: np.ndarray | None = None,
     ) -> ColdRun | None:
-        """:func:`cold_solve` from ``xi`` (in place; the zero state if None) to the natural residuals
-        ``fractions`` of the profile's primal tolerance, each chunk of ``chunk_work`` multiply-adds
-        followed by a look at the profile's time limit, counted from ``start``
+        """:func:`cold_solve` of ``qp`` from ``xi`` (in place; the zero state if None) to the natural
+        residuals ``fractions`` of the profile's primal tolerance, each chunk of ``chunk_work``
+        multiply-adds followed by a look at the profile's time limit, counted from ``start``
         (``time.perf_counter``); ``tau`` None: the norm step (Anderson) or the stable step. None where
         the network does not apply to the QP (its Python builder says why)."""
         if tau is None and self.method != "anderson":
-            tau = self.stable_step()
+            tau = self.stable_step(qp)
             if tau is None:
                 return None
-        qp, profile, form = self.qp, self.profile, self.form
+        profile = self.profile
         arrays = kernel_arrays(qp)
         n, m, k = qp.n, arrays[2].shape[0], arrays[4].shape[0]
         xi = np.zeros(n + m + k) if xi is None else xi  # [x; l; mu]
-        problem = (form.form, form.has_W, form.y_sign, self.equilibrated, *arrays, qp.P_norm)
-        judge = (limits_of(profile), profile.eps_rel, qp.is_convex)
-        run = (tau or 0.0, max_steps, max_time_eps, chunk_work, fractions, profile.primal, METHODS[self.method])
-        progress: tuple = (0, 0, 0.0, 0)
-        while True:
-            status, *progress, outcome, tau, residual, passed, polished, answer = cold_solve(
-                *problem, *judge, *run, self.polish_from, xi, *progress
-            )
-            if status == NOT_APPLICABLE:
-                return None
+        arguments = (
+            *self._head, *arrays, qp.P_norm, *self._judge, qp.is_convex, tau or 0.0, max_steps, max_time_eps,
+            chunk_work, fractions, profile.primal, METHODS[self.method], self.polish_from, xi,
+        )  # fmt: skip
+        status, *progress, outcome, tau, residual, passed, polished, answer = cold_solve(*arguments, 0, 0, 0.0, 0)
+        timed_out = time.perf_counter() - start > profile.time_limit
+        while status == MORE and not timed_out:
+            status, *progress, outcome, tau, residual, passed, polished, answer = cold_solve(*arguments, *progress)
             timed_out = time.perf_counter() - start > profile.time_limit
-            if status == DONE or timed_out:
-                break
+        if status == NOT_APPLICABLE:
+            return None
         _, steps, time_eps, rejected = progress
         if outcome != kernels.CONVERGED:
             return ColdRun(OUTCOMES[outcome], steps, time_eps, tau, residual, rejected, polished, timed_out)
-        x, y, z = answer[:n], answer[n : n + m], answer[n + m : n + m + k]
-        split = (x, y, z, answer[n + m + k :] if qp.lb is not None else None)
+        z_box = answer[n + m + k :] if qp.lb is not None else None
+        split = (answer[:n], answer[n : n + m], answer[n + m : n + m + k], z_box)
         violations = [] if passed else compute_certificate(qp, *split).violations(profile)
         return ColdRun("converged", steps, time_eps, tau, residual, rejected, polished, timed_out, split, violations)

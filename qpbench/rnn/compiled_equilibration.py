@@ -32,36 +32,32 @@ def _row_norms(M):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _symmetric_pinv(M):  # pragma: no cover - compiled
-    """``np.linalg.pinv(M, hermitian=True)`` of a symmetric ``M``, as NumPy computes it: the
-    eigendecomposition, eigenvalues by decreasing magnitude, those below ``1e-15`` of the largest
-    counted as zero."""
+    """``(np.linalg.pinv(M, hermitian=True), the largest eigenvalue magnitude of M)`` of a symmetric
+    ``M``, as NumPy computes the pseudo-inverse: the eigendecomposition, eigenvalues by decreasing
+    magnitude, those below ``1e-15`` of the largest counted as zero."""
     eigenvalues, V = np.linalg.eigh(M)
     magnitudes = np.abs(eigenvalues)
     order = np.argsort(magnitudes)[::-1]
     s = magnitudes[order]
     U = V[:, order]
     Vt = (U * np.sign(eigenvalues[order])).T
-    cut = 1e-15 * s[0] if s.shape[0] else 0.0
+    largest = s[0] if s.shape[0] else 0.0
     inverse = np.zeros_like(s)
     for i in range(s.shape[0]):
-        if s[i] > cut:
+        if s[i] > 1e-15 * largest:
             inverse[i] = 1.0 / s[i]
-    return np.dot(Vt.T, inverse.reshape(-1, 1) * U.T)
-
-
-@njit(cache=True)
-def _largest_eigenvalue(M):  # pragma: no cover - compiled
-    """The largest eigenvalue of the symmetric positive semidefinite ``M`` (its 2-norm)."""
-    return np.linalg.eigvalsh(M)[-1] if M.shape[0] else 0.0
+    return np.dot(Vt.T, inverse.reshape(-1, 1) * U.T), largest
 
 
 @njit(cache=True)
 def _augmented_weight(P, A):  # pragma: no cover - compiled
-    """``(True, S)`` with ``P = A^T S A`` to :data:`~qpbench.rnn.equilibration.IN_SPAN`, else ``(False, S)``."""
-    gram = _symmetric_pinv(np.dot(A, A.T))
+    """``(True, S, ||A||_2^2)`` with ``P = A^T S A`` to :data:`~qpbench.rnn.equilibration.IN_SPAN`, else
+    ``(False, S, ||A||_2^2)``; the squared 2-norm is the Gram matrix's largest eigenvalue, from the
+    eigendecomposition that inverts it."""
+    gram, norm_squared = _symmetric_pinv(np.dot(A, A.T))
     S = np.dot(np.dot(np.dot(np.dot(gram, A), P), A.T), gram)
     rest = P - np.dot(np.dot(A.T, S), A)
-    return np.sqrt(np.sum(rest * rest)) <= IN_SPAN * np.sqrt(np.sum(P * P)), S
+    return np.sqrt(np.sum(rest * rest)) <= IN_SPAN * np.sqrt(np.sum(P * P)), S, norm_squared
 
 
 @njit(cache=True)
@@ -77,9 +73,9 @@ def equilibrate_arrays(P, q, A, b, G, h):  # pragma: no cover - compiled
     bs = b / r_A
     Gs = G / r_G.reshape(-1, 1)
     hs = h / r_G
-    augmented, S = False, np.zeros((m, m))
+    augmented, S, norm_squared = False, np.zeros((m, m)), 0.0
     if m > 0 and np.any(As != 0):
-        augmented, S = _augmented_weight(P, As)
+        augmented, S, norm_squared = _augmented_weight(P, As)
     T, t = np.zeros((0, n)), np.zeros(0)
     if not augmented:
         s = max(1.0, np.max(np.abs(np.linalg.eigvalsh(P))))  # ||P||_2 of the symmetric P
@@ -91,7 +87,7 @@ def equilibrate_arrays(P, q, A, b, G, h):  # pragma: no cover - compiled
         if s <= COST_ROUNDING * max(np.max(np.abs(q)), np.max(np.abs(shift))):
             cost, s = np.zeros_like(cost), 0.0  # rounding: every feasible point is optimal
         s = s if s != 0 else 1.0
-        rho = AUGMENTATION / _largest_eigenvalue(np.dot(As, As.T))  # 2 / ||As||_2^2
+        rho = AUGMENTATION / norm_squared  # 2 / ||As||_2^2
         Ps, qs = rho * np.dot(As.T, As), cost / s - rho * np.dot(As.T, bs)
         weight = (rho * s * np.eye(m) - S) / r_A.reshape(-1, 1)
         T, t = np.dot(weight, As), np.dot(weight, bs)

@@ -25,6 +25,7 @@ from qpbench.result import SolveResult, SolveStatus
 from qpbench.solvers.base import Solver
 from qpbench.tolerances import PROFILES, Profile
 
+from .compiled import METHODS
 from .compiled_cold import CompiledNetwork
 from .integrators import ColdRun, Integration, integrate
 from .network import AffineNetwork, identity, norm_step, stable_step
@@ -94,6 +95,7 @@ class RNNSolver(Solver):
         self.variant = VARIANTS[variant]
         self.method, self.backend, self.budget, self.tau = method, backend, budget, tau
         self.history_every, self.polish = history_every, polish
+        self._networks: dict[Profile, CompiledNetwork | None] = {}  # of _compiled, by profile
         suffix = (
             "" if (method, backend) == ("euler", "numba") else f"-{method}" + ("-python" if backend == "python" else "")
         )
@@ -109,12 +111,19 @@ class RNNSolver(Solver):
         return TrackingRNN(self.variant.name, eps=eps, method=self.method if self.method != "lsoda" else "euler")
 
     def _compiled(self, qp: QP, profile: Profile) -> CompiledNetwork | None:
-        """The network compiled end to end, where the variant has an array form and this solver
-        integrates it in compiled code without recording a history (else None)."""
-        if self.backend != "numba" or self.history_every is not None:
-            return None
-        form, equilibrated = self.variant.array_form, self.variant.equilibrated
-        return CompiledNetwork.for_qp(qp, form, self.method, profile, equilibrated, POLISH_FROM if self.polish else 0)
+        """The network compiled end to end at ``profile``, where the variant has an array form that
+        applies to ``qp``'s blocks and this solver integrates it in compiled code without recording
+        a history (else None): one per profile, made at its first solve."""
+        if profile not in self._networks:
+            form, compiled = self.variant.array_form, self.method in METHODS
+            if form is None or not compiled or self.backend != "numba" or self.history_every is not None:
+                self._networks[profile] = None
+            else:
+                polish_from = POLISH_FROM if self.polish else 0
+                equilibrated = self.variant.equilibrated
+                self._networks[profile] = CompiledNetwork(form, self.method, profile, equilibrated, polish_from)
+        network = self._networks[profile]
+        return network if network is not None and network.applies_to(qp) else None
 
     def prepare(self) -> None:
         """Compile the kernels of the numba backend (:func:`compile_kernels`; about two minutes on a cold cache)."""
@@ -131,7 +140,7 @@ class RNNSolver(Solver):
         run = None
         if compiled is not None:
             budget = (self.budget.max_steps, self.budget.max_time_eps)
-            run = compiled.solve(self.tau, *budget, FRACTIONS, CHUNK_WORK, start)
+            run = compiled.solve(qp, self.tau, *budget, FRACTIONS, CHUNK_WORK, start)
         if run is None and self.polish:
             result.status = SolveStatus.UNSUPPORTED
             result.reason = f"{self.name}: polishing runs in the compiled path, which this network has not here"
@@ -293,7 +302,7 @@ def compile_kernels() -> None:
     for variant in ("rnn-generic", "rnn-lvi", "rnn-generic-equilibrated", "rnn-lvi-equilibrated"):
         for method in ("euler", "rk4", "anderson"):
             form, equilibrated = VARIANTS[variant].array_form, VARIANTS[variant].equilibrated
-            network = CompiledNetwork.for_qp(qp, form, method, profile, equilibrated, polish_from=1)
-            assert network is not None  # the generic and LVI networks apply to every QP
-            network.solve(None, 2, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter())  # tol 0: not converged
+            assert form is not None  # the generic and LVI networks have an array form
+            network = CompiledNetwork(form, method, profile, equilibrated, polish_from=1)
+            network.solve(qp, None, 2, 1e5, np.zeros(1), CHUNK_WORK, time.perf_counter())  # tol 0: not converged
             integrate(VARIANTS[variant].build(qp), np.zeros(qp.n + 2), 0.1, 2, 0.0, method)  # [x; l; mu]
