@@ -7,8 +7,11 @@ factors returned here, as the Python builders do with
 :meth:`~qpbench.rnn.equilibration.Equilibration.dual_shift`. The formulas are the module's (the
 Gram matrix's pseudo-inverse from its eigendecomposition, as NumPy's ``pinv(..., hermitian=True)``
 computes it), so the arrays agree with NumPy's to rounding, not bit for bit: numba's LAPACK is not
-NumPy's, and the 2-norms come from symmetric eigenvalues (``syevd``, some 1.5 us at the book's
-sizes) where NumPy takes singular values (``gesdd``: 3-5 us, a tenth of a chapter-6 solve).
+NumPy's, the products are summed in another order, and the 2-norms come from symmetric eigenvalues
+(``syevd``, some 1.5 us at the book's sizes) where NumPy takes singular values (``gesdd``: 3-5 us, a
+tenth of a chapter-6 solve). Matrix products go to BLAS; what NumPy would do in temporaries (scaled
+rows, sums, the weight ``rho s I - S``) is done in loops: 28 allocations on a chapter-6 QP instead of
+53, about 1 us of a 6 us equilibration (issue 26).
 """
 
 from __future__ import annotations
@@ -21,43 +24,69 @@ from .equilibration import AUGMENTATION, COST_ROUNDING, IN_SPAN
 
 
 @njit(cache=True)
-def _row_norms(M):  # pragma: no cover - compiled
-    """Euclidean norm of each row, 1 for an all-zero row (it stays as it is)."""
-    norms = np.empty(M.shape[0])
-    for i in range(M.shape[0]):
+def _unit_rows(M, v):  # pragma: no cover - compiled
+    """``(M', v', r)``: each row of ``M`` and its entry of ``v`` divided by the row's Euclidean norm
+    ``r`` (1 for an all-zero row: it stays as it is)."""
+    rows, n = M.shape
+    Ms, vs, r = np.empty((rows, n)), np.empty(rows), np.empty(rows)
+    for i in range(rows):
         norm = np.sqrt(np.dot(M[i], M[i]))
-        norms[i] = norm if norm > 0 else 1.0
-    return norms
+        r[i] = norm if norm > 0 else 1.0
+        for j in range(n):
+            Ms[i, j] = M[i, j] / r[i]
+        vs[i] = v[i] / r[i]
+    return Ms, vs, r
 
 
 @njit(cache=True)
 def _symmetric_pinv(M):  # pragma: no cover - compiled
     """``(np.linalg.pinv(M, hermitian=True), the largest eigenvalue magnitude of M)`` of a symmetric
     ``M``, as NumPy computes the pseudo-inverse: the eigendecomposition, eigenvalues by decreasing
-    magnitude, those below ``1e-15`` of the largest counted as zero."""
+    magnitude, those below ``1e-15`` of the largest counted as zero. (The order matters: chapter 6's
+    cost on the feasible set is a difference of terms some 1e6 times larger, which carries the
+    rounding of ``S`` into it.)"""
     eigenvalues, V = np.linalg.eigh(M)
     magnitudes = np.abs(eigenvalues)
     order = np.argsort(magnitudes)[::-1]
-    s = magnitudes[order]
-    U = V[:, order]
-    Vt = (U * np.sign(eigenvalues[order])).T
-    largest = s[0] if s.shape[0] else 0.0
-    inverse = np.zeros_like(s)
-    for i in range(s.shape[0]):
-        if s[i] > 1e-15 * largest:
-            inverse[i] = 1.0 / s[i]
-    return np.dot(Vt.T, inverse.reshape(-1, 1) * U.T), largest
+    largest = magnitudes[order[0]] if order.shape[0] else 0.0
+    scaled_T = np.empty((order.shape[0], V.shape[0]))  # row r: (1 / s_r) times the r-th vector, signed
+    for r in range(order.shape[0]):
+        j = order[r]
+        inverse = 1.0 / magnitudes[j] if magnitudes[j] > 1e-15 * largest else 0.0
+        for i in range(V.shape[0]):
+            scaled_T[r, i] = inverse * V[i, j]
+    U = np.empty((V.shape[0], order.shape[0]))  # the vectors by decreasing magnitude, times their sign
+    for r in range(order.shape[0]):
+        j = order[r]
+        sign = np.sign(eigenvalues[j])
+        for i in range(V.shape[0]):
+            U[i, r] = V[i, j] * sign
+    return np.dot(U, scaled_T), largest
 
 
 @njit(cache=True)
 def _augmented_weight(P, A):  # pragma: no cover - compiled
     """``(True, S, ||A||_2^2)`` with ``P = A^T S A`` to :data:`~qpbench.rnn.equilibration.IN_SPAN`, else
     ``(False, S, ||A||_2^2)``; the squared 2-norm is the Gram matrix's largest eigenvalue, from the
-    eigendecomposition that inverts it."""
+    eigendecomposition that inverts it. The products are associated as NumPy's ``gram @ A @ P @ A.T
+    @ gram`` of :func:`~qpbench.rnn.equilibration.compute_augmented_weight` (see :func:`_symmetric_pinv`)."""
     gram, norm_squared = _symmetric_pinv(np.dot(A, A.T))
     S = np.dot(np.dot(np.dot(np.dot(gram, A), P), A.T), gram)
-    rest = P - np.dot(np.dot(A.T, S), A)
-    return np.sqrt(np.sum(rest * rest)) <= IN_SPAN * np.sqrt(np.sum(P * P)), S, norm_squared
+    back = np.dot(np.dot(A.T, S), A)
+    rest, total = 0.0, 0.0  # ||P - A^T S A||_F^2 and ||P||_F^2
+    for i in range(P.shape[0]):
+        for j in range(P.shape[1]):
+            rest += (P[i, j] - back[i, j]) ** 2
+            total += P[i, j] ** 2
+    return np.sqrt(rest) <= IN_SPAN * np.sqrt(total), S, norm_squared
+
+
+@njit(cache=True)
+def _any_nonzero(M):  # pragma: no cover - compiled
+    for value in M.ravel():
+        if value != 0:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -68,27 +97,30 @@ def equilibrate_arrays(P, q, A, b, G, h):  # pragma: no cover - compiled
     empty where the objective was scaled only; see :mod:`~qpbench.rnn.equilibration`).
     """
     n, m = q.shape[0], A.shape[0]
-    r_A, r_G = _row_norms(A), _row_norms(G)
-    As = A / r_A.reshape(-1, 1)
-    bs = b / r_A
-    Gs = G / r_G.reshape(-1, 1)
-    hs = h / r_G
-    augmented, S, norm_squared = False, np.zeros((m, m)), 0.0
-    if m > 0 and np.any(As != 0):
+    As, bs, r_A = _unit_rows(A, b)
+    Gs, hs, r_G = _unit_rows(G, h)
+    augmented, S, norm_squared = False, np.zeros((0, 0)), 0.0
+    if m > 0 and _any_nonzero(As):
         augmented, S, norm_squared = _augmented_weight(P, As)
-    T, t = np.zeros((0, n)), np.zeros(0)
     if not augmented:
         s = max(1.0, np.max(np.abs(np.linalg.eigvalsh(P))))  # ||P||_2 of the symmetric P
-        Ps, qs = P / s, q / s
-    else:
-        shift = np.dot(As.T, np.dot(S, bs))
-        cost = q + shift  # the objective on the feasible set, up to a constant
-        s = np.max(np.abs(cost))
-        if s <= COST_ROUNDING * max(np.max(np.abs(q)), np.max(np.abs(shift))):
-            cost, s = np.zeros_like(cost), 0.0  # rounding: every feasible point is optimal
-        s = s if s != 0 else 1.0
-        rho = AUGMENTATION / norm_squared  # 2 / ||As||_2^2
-        Ps, qs = rho * np.dot(As.T, As), cost / s - rho * np.dot(As.T, bs)
-        weight = (rho * s * np.eye(m) - S) / r_A.reshape(-1, 1)
-        T, t = np.dot(weight, As), np.dot(weight, bs)
+        return (P / s, q / s, As, bs, Gs, hs), s / r_A, s / r_G, np.zeros((0, n)), np.zeros(0)
+    shift = np.dot(As.T, np.dot(S, bs))  # cost = q + shift: the objective on the feasible set, up to a constant
+    s, q_size, shift_size = 0.0, 0.0, 0.0
+    for j in range(n):
+        s, q_size, shift_size = max(s, abs(q[j] + shift[j])), max(q_size, abs(q[j])), max(shift_size, abs(shift[j]))
+    rounding = s <= COST_ROUNDING * max(q_size, shift_size)  # every feasible point is optimal: no cost
+    s = 1.0 if rounding or s == 0 else s
+    rho = AUGMENTATION / norm_squared  # 2 / ||As||_2^2
+    Ps = np.dot(As.T, As)
+    Ps *= rho
+    pull = np.dot(As.T, bs)
+    qs = np.empty(n)
+    for j in range(n):
+        qs[j] = (0.0 if rounding else (q[j] + shift[j]) / s) - rho * pull[j]
+    weight = np.empty((m, m))  # (rho s I - S) / r_A, by row
+    for i in range(m):
+        for j in range(m):
+            weight[i, j] = ((rho * s if i == j else 0.0) - S[i, j]) / r_A[i]
+    T, t = np.dot(weight, As), np.dot(weight, bs)
     return (Ps, qs, As, bs, Gs, hs), s / r_A, s / r_G, T, t

@@ -54,7 +54,9 @@ def kkt_point(P, q, A, b, G, h, rows, bounds, at_bound):  # pragma: no cover - c
     n, m, k = q.shape[0], A.shape[0], G.shape[0]
     equalities = np.zeros(m, dtype=np.bool_)
     for i in range(m):
-        equalities[i] = np.any(A[i] != 0) or b[i] != 0
+        equalities[i] = b[i] != 0
+        for j in range(n):
+            equalities[i] |= A[i, j] != 0
     r = int(equalities.sum()) + int(rows.sum()) + int(bounds.sum())
     M, rhs = np.zeros((n + r, n + r)), np.zeros(n + r)
     M[:n, :n] = P
@@ -87,7 +89,13 @@ def polish_state(xi, y_sign, P, q, A, b, G, h, lb, ub):  # pragma: no cover - co
     (``lb``, ``ub`` empty: no box; qpsolvers' ``y = y_sign * l``)."""
     n, m, k = q.shape[0], A.shape[0], G.shape[0]
     x, l, mu = xi[:n], xi[n : n + m], xi[n + m :]
-    gradient = np.dot(P, x) + q + np.dot(A.T, y_sign * l) + np.dot(G.T, mu)
+    gradient = np.dot(P, x)  # + q + A^T y + G^T mu, in place
+    for j in range(n):
+        gradient[j] += q[j]
+        for i in range(m):
+            gradient[j] += A[i, j] * (y_sign * l[i])
+        for i in range(k):
+            gradient[j] += G[i, j] * mu[i]
     rows = np.zeros(k, dtype=np.bool_)
     for i in range(k):
         rows[i] = mu[i] > h[i] - np.dot(G[i], x)
