@@ -114,16 +114,18 @@ class RNNSolver(Solver):
         """The network compiled end to end at ``profile``, where the variant has an array form that
         applies to ``qp``'s blocks and this solver integrates it in compiled code without recording
         a history (else None): one per profile, made at its first solve."""
-        if profile not in self._networks:
-            form, compiled = self.variant.array_form, self.method in METHODS
-            if form is None or not compiled or self.backend != "numba" or self.history_every is not None:
-                self._networks[profile] = None
-            else:
-                polish_from = POLISH_FROM if self.polish else 0
-                equilibrated = self.variant.equilibrated
-                self._networks[profile] = CompiledNetwork(form, self.method, profile, equilibrated, polish_from)
-        network = self._networks[profile]
+        try:
+            network = self._networks[profile]
+        except KeyError:
+            network = self._networks[profile] = self._compiled_network(profile)
         return network if network is not None and network.applies_to(qp) else None
+
+    def _compiled_network(self, profile: Profile) -> CompiledNetwork | None:
+        form, compiled = self.variant.array_form, self.method in METHODS
+        if form is None or not compiled or self.backend != "numba" or self.history_every is not None:
+            return None
+        polish_from = POLISH_FROM if self.polish else 0
+        return CompiledNetwork(form, self.method, profile, self.variant.equilibrated, polish_from)
 
     def prepare(self) -> None:
         """Compile the kernels of the numba backend (:func:`compile_kernels`; about two minutes on a cold cache)."""
