@@ -55,13 +55,18 @@ class FrameKinematics:
         self.parents = np.array([self.joints.index(joint) for joint in carriers], dtype=np.int64)
         self.offsets = np.array([model.frames[frame].placement.translation for frame in self.frames]).reshape(-1, 3)
         self.supports = support_columns(model, self.frames)
+        self._H = np.empty((len(self.joints), 4, 4))
 
     def compute_joints(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The homogeneous world placements ``(j, 4, 4)`` of :attr:`joints` and the joint Jacobians
-        ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint."""
+        ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint. Both arrays
+        are this object's, written again at the next call (``data.J`` is Pinocchio's)."""
         pin.computeJointJacobians(self.model, self.data, theta)
         placements = self.data.oMi.tolist()  # references, in one call: indexing data.oMi copies each
-        return np.array([placements[joint].homogeneous for joint in self.joints]), self.data.J
+        H = self._H
+        for row, joint in enumerate(self.joints):  # into one array: stacking a list of them cost 1.5 us more
+            H[row] = placements[joint].homogeneous
+        return H, self.data.J
 
     def compute(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world
