@@ -27,6 +27,7 @@ MODELS = {
 
 @pytest.mark.parametrize("name", MODELS)
 def test_every_frame_s_jacobian_and_position_are_pinocchio_s_bit_for_bit(name):
+    """One object over twenty configurations: the placements it reads are each pass's, not the first's."""
     model = MODELS[name]()
     reference = model.createData()
     kinematics = FrameKinematics(model, tuple(range(model.nframes)))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,13 +28,21 @@ class CirclePath:
     radius: float
     omega: float
     basis: np.ndarray
+    _rows: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # Each task axis's (c_i, E_i0, E_i1) as Python floats: a closed loop asks once a tick, and
+        # NumPy's matrix products on these few numbers cost 4.2 us a call against 1.7 us (issue 26).
+        rows = zip(np.asarray(self.centre, dtype=float).tolist(), *np.asarray(self.basis, dtype=float).T.tolist())
+        object.__setattr__(self, "_rows", tuple(rows))
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``(x_d(t), xd_dot(t))`` in m and m/s."""
         w, r = self.omega, self.radius
-        c, s = math.cos(w * t), math.sin(w * t)  # a closed loop asks twice a tick: math, not NumPy, for scalars
-        x_d = self.centre + self.basis @ np.array([r * c, r * s])
-        xd_dot = self.basis @ np.array([-r * w * s, r * w * c])
+        c, s = math.cos(w * t), math.sin(w * t)
+        a, b, da, db = r * c, r * s, -r * w * s, r * w * c
+        x_d = np.array([o + (e0 * a + e1 * b) for o, e0, e1 in self._rows])
+        xd_dot = np.array([e0 * da + e1 * db for _, e0, e1 in self._rows])
         return x_d, xd_dot
 
 

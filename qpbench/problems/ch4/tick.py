@@ -222,6 +222,12 @@ class Ch4TickEngine(TickEngine):
         self._linear = 0.0 if self.moving else scenario.g.linear_gain  # the kernel writes h = K D then
         self._x, self._nearest = np.empty((ticks, m)), np.empty((ticks, a))
         self._x_d, self._xd_dot = np.empty((ticks, m)), np.empty((ticks, m))
+        # The kernel's arguments that are the same objects every tick (the problem's arrays are read
+        # each tick: a solver's array path may put others in their place).
+        self._fixed = (self.gains, self.limits)
+        kinematics = self.kinematics
+        self._frames = (kinematics.parents, kinematics.offsets, kinematics.supports, self.axes, self.obstacles)
+        self._written = (self._h, self._D, self._U, self._x, self._nearest)
         self._times: list[float] = []  # the path sampled at each tick (sample_path), at the first fill
         self._plain = False
         self._filled = 0
@@ -238,8 +244,7 @@ class Ch4TickEngine(TickEngine):
     def fill(self, tick: int, theta: np.ndarray, t: float) -> None:
         """Write (4.11) at ``theta`` (rad) and ``t`` (s) into :attr:`problem`, the measures into row ``tick``."""
         p = self.problem
-        kinematics = self.kinematics
-        H, J = kinematics.compute_joints(theta)
+        H, J = self.kinematics.compute_joints(theta)
         if not self._times:
             self._times = sample_path(self.scenario.path, self.scenario.dt, self._x_d, self._xd_dot)
         if t != self._times[tick]:  # not the time the path was sampled at (or it raised there: here too)
@@ -247,9 +252,8 @@ class Ch4TickEngine(TickEngine):
             self._times[tick] = t
         x_d, xd_dot = self._x_d[tick], self._xd_dot[tick]
         self._plain = fill_ch4_arrays(
-            theta, x_d, xd_dot, self.gains, self.limits, H, J, kinematics.parents, kinematics.offsets,
-            kinematics.supports, self.axes, self.obstacles, p.P, p.q, p.A, p.b, p.lb, p.ub, p.G, self._h, self._D,
-            self._U, self._x, self._nearest, tick, self._linear,
+            theta, x_d, xd_dot, *self._fixed, H, J, *self._frames, p.P, p.q, p.A, p.b, p.lb, p.ub, p.G,
+            *self._written, tick, self._linear,
         )  # fmt: skip
         if not self._linear:
             self._h[:] = self.scenario.g.signed(self._D)

@@ -56,17 +56,21 @@ class FrameKinematics:
         self.offsets = np.array([model.frames[frame].placement.translation for frame in self.frames]).reshape(-1, 3)
         self.supports = support_columns(model, self.frames)
         self._H = np.empty((len(self.joints), 4, 4))
+        # data.oMi.tolist() returns references to the placements Pinocchio writes into (indexing
+        # data.oMi copies each), and data.J a view: taken once, they read each pass's (tested).
+        placements = self.data.oMi.tolist()
+        self._placements = [placements[joint] for joint in self.joints]
+        self._J = self.data.J  # a view of Pinocchio's array, as live
 
     def compute_joints(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The homogeneous world placements ``(j, 4, 4)`` of :attr:`joints` and the joint Jacobians
         ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint. Both arrays
         are this object's, written again at the next call (``data.J`` is Pinocchio's)."""
         pin.computeJointJacobians(self.model, self.data, theta)
-        placements = self.data.oMi.tolist()  # references, in one call: indexing data.oMi copies each
         H = self._H
-        for row, joint in enumerate(self.joints):  # into one array: stacking a list of them cost 1.5 us more
-            H[row] = placements[joint].homogeneous
-        return H, self.data.J
+        for row, placement in enumerate(self._placements):  # into one array: stacking a list cost 1.5 us more
+            H[row] = placement.homogeneous
+        return H, self._J
 
     def compute(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world
