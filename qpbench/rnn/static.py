@@ -36,8 +36,8 @@ from .variants import VARIANTS
 TIGHTENING = (1e-1, 1e-2, 1e-3)
 #: :data:`TIGHTENING` as the compiled solve takes it (:mod:`~qpbench.rnn.compiled_cold`).
 FRACTIONS = np.array(TIGHTENING)
-#: Steps before a polishing network first polishes its state (then again after longer and longer
-#: stretches: :func:`~qpbench.rnn.compiled.advance_built`).
+#: Steps before a polishing network polishes its state the second time (the first is before any step;
+#: then again after longer and longer stretches: :func:`~qpbench.rnn.compiled.advance_built`).
 POLISH_FROM = 8
 #: Multiply-adds of one integration chunk (some 50 ms here, at about 1 ns each): between chunks the time limit is
 #: looked at, so a network that is slow at its size stops at the limit with ``timeout``.
@@ -73,9 +73,9 @@ class RNNSolver(Solver):
     tau :
         Step in units of eps; ``None`` for :func:`~qpbench.rnn.network.stable_step`.
     polish :
-        Polish the state from :data:`POLISH_FROM` steps on (:mod:`~qpbench.rnn.polish`: the KKT point
-        of the active set the state shows, certified on the QP), in the compiled path only: a
-        network without one reports ``unsupported``.
+        Polish the state before the first step and from :data:`POLISH_FROM` steps on
+        (:mod:`~qpbench.rnn.polish`: the KKT point of the active set the state shows, certified on
+        the QP), in the compiled path only: a network without one reports ``unsupported``.
     history_every :
         If set, record ``(time in eps, natural residual, primal residual)`` every that many
         steps in ``result.extras["history"]`` and the primal state then in
