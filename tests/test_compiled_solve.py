@@ -90,7 +90,10 @@ def test_which_solves_are_compiled(problems):
     mid = PROFILES["mid"]
     ch2 = next(qp for qp in problems if qp.metadata.chapter == 2)
     ch4 = next(qp for qp in problems if qp.metadata.chapter == 4)
-    assert RNNSolver("rnn-generic", method="anderson")._compiled(ch4, mid) is not None
+    anderson = RNNSolver("rnn-generic", method="anderson")
+    assert anderson._compiled(ch4, mid) is not None
+    assert anderson._compiled(ch2, mid) is anderson._compiled(ch4, mid)  # one network a profile, for every QP
+    assert anderson._compiled(ch4, PROFILES["high"]) is not anderson._compiled(ch4, mid)
     assert RNNSolver("rnn-ch2-printed")._compiled(ch2, mid) is not None
     assert RNNSolver("rnn-ch4-printed")._compiled(ch2, mid) is None  # another chapter's blocks
     assert RNNSolver("rnn-ch4-printed")._compiled(ch4, mid) is not None
@@ -102,6 +105,11 @@ def test_which_solves_are_compiled(problems):
     assert RNNSolver("rnn-generic", history_every=10)._compiled(ch4, mid) is None
     result = RNNSolver("rnn-ch4-printed").solve(ch2, mid)  # the Python builder says why
     assert result.status.value == "unsupported" and "blocks" in result.reason
+
+
+def test_a_method_that_is_not_compiled_is_refused():
+    with pytest.raises(ValueError, match="method: 'lsoda' is not compiled"):
+        CompiledNetwork(VARIANTS["rnn-generic"].array_form, "lsoda", PROFILES["mid"])
 
 
 def test_a_network_on_another_objective_is_not_compiled(problems):

@@ -121,6 +121,7 @@ class RNNSolver(Solver):
         return network if network is not None and network.applies_to(qp) else None
 
     def _compiled_network(self, profile: Profile) -> CompiledNetwork | None:
+        """:meth:`_compiled`'s network at ``profile``, before it looks at a QP's blocks (None: none)."""
         form, compiled = self.variant.array_form, self.method in METHODS
         if form is None or not compiled or self.backend != "numba" or self.history_every is not None:
             return None
