@@ -7,11 +7,11 @@ factors returned here, as the Python builders do with
 :meth:`~qpbench.rnn.equilibration.Equilibration.dual_shift`. The formulas are the module's (the
 Gram matrix's pseudo-inverse from its eigendecomposition, as NumPy's ``pinv(..., hermitian=True)``
 computes it), so the arrays agree with NumPy's to rounding, not bit for bit: numba's LAPACK is not
-NumPy's, the products are summed in another order, and the 2-norms come from symmetric eigenvalues
-(``syevd``, some 1.5 us at the book's sizes) where NumPy takes singular values (``gesdd``: 3-5 us, a
-tenth of a chapter-6 solve). Matrix products go to BLAS; what NumPy would do in temporaries (scaled
-rows, sums, the weight ``rho s I - S``) is done in loops: 28 allocations on a chapter-6 QP instead of
-53, about 1 us of a 6 us equilibration (issue 26).
+NumPy's, and the 2-norms come from symmetric eigenvalues (``syevd``, some 1.5 us at the book's
+sizes) where NumPy takes singular values (``gesdd``: 3-5 us, a tenth of a chapter-6 solve). Matrix
+products go to BLAS, associated as NumPy's; what NumPy would do in temporaries (scaled rows, maxima,
+Frobenius sums, the weight ``rho s I - S``) is done in loops: 37 allocations on a chapter-6 QP instead
+of 53, and 4.6 us instead of 6.0 in a compiled loop (issue 26).
 """
 
 from __future__ import annotations
@@ -83,6 +83,7 @@ def _augmented_weight(P, A):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _any_nonzero(M):  # pragma: no cover - compiled
+    """Whether an entry of ``M`` is not zero."""
     for value in M.ravel():
         if value != 0:
             return True

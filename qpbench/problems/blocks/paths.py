@@ -32,7 +32,7 @@ class CirclePath:
 
     def __post_init__(self) -> None:
         # Each task axis's (c_i, E_i0, E_i1) as Python floats: a closed loop asks once a tick, and
-        # NumPy's matrix products on these few numbers cost 4.2 us a call against 1.7 us (issue 26).
+        # NumPy's matrix products on these few numbers cost 4.2 us a call against 2.3 us (issue 26).
         rows = zip(np.asarray(self.centre, dtype=float).tolist(), *np.asarray(self.basis, dtype=float).T.tolist())
         object.__setattr__(self, "_rows", tuple(rows))
 
