@@ -118,14 +118,17 @@ def test_polishing_ends_a_solve_early(chapter6):
     the first step (the KKT point of the equality rows alone, where no inequality is active at an
     optimum) or after :data:`POLISH_FROM` steps, where the network alone needs hundreds or thousands."""
     plain, polishing = get_solver("rnn-generic-equilibrated"), get_solver("rnn-generic-equilibrated-polish")
-    early, at_start = 0, 0
+    early, at_start = 0, set()
     for qp, _ in chapter6:
         mine, theirs = polishing.solve(qp, MID), plain.solve(qp, MID)
         if mine.extras["polished"]:
             assert mine.iterations < theirs.iterations, qp.problem_id
             early += mine.iterations in (0, POLISH_FROM)
-            at_start += mine.iterations == 0
-    assert early >= len(chapter6) // 2 and at_start >= 1
+            if mine.iterations == 0:
+                at_start.add(qp.problem_id)
+    assert early >= len(chapter6) // 2
+    # where every feasible point is optimal (test_a_cost_that_is_rounding_is_dropped), before any step
+    assert {"ch6-random-02", "ch6-random-03", "ch6-random-06", "ch6-random-07"} <= at_start
 
 
 def test_a_wrong_active_set_is_not_certified(chapter6):

@@ -208,11 +208,12 @@ class CompiledNetwork:
             *self._head, *arrays, qp.P_norm, *self._judge, qp.is_convex, tau or 0.0, max_steps, max_time_eps,
             chunk_work, fractions, profile.primal, METHODS[self.method], self.polish_from, xi,
         )  # fmt: skip
-        status, *progress, outcome, tau, residual, passed, polished, answer = cold_solve(*arguments, 0, 0, 0.0, 0)
-        timed_out = time.perf_counter() - start > profile.time_limit
-        while status == MORE and not timed_out:
+        progress: tuple | list = (0, 0, 0.0, 0)  # (first round, steps, time in eps, rejected) so far
+        while True:
             status, *progress, outcome, tau, residual, passed, polished, answer = cold_solve(*arguments, *progress)
             timed_out = time.perf_counter() - start > profile.time_limit
+            if status != MORE or timed_out:
+                break
         if status == NOT_APPLICABLE:
             return None
         _, steps, time_eps, rejected = progress

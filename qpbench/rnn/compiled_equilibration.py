@@ -49,18 +49,15 @@ def _symmetric_pinv(M):  # pragma: no cover - compiled
     magnitudes = np.abs(eigenvalues)
     order = np.argsort(magnitudes)[::-1]
     largest = magnitudes[order[0]] if order.shape[0] else 0.0
-    scaled_T = np.empty((order.shape[0], V.shape[0]))  # row r: (1 / s_r) times the r-th vector, signed
-    for r in range(order.shape[0]):
-        j = order[r]
-        inverse = 1.0 / magnitudes[j] if magnitudes[j] > 1e-15 * largest else 0.0
-        for i in range(V.shape[0]):
-            scaled_T[r, i] = inverse * V[i, j]
-    U = np.empty((V.shape[0], order.shape[0]))  # the vectors by decreasing magnitude, times their sign
+    U = np.empty((V.shape[0], order.shape[0]))  # column r: the r-th vector by magnitude, times its sign
+    scaled_T = np.empty((order.shape[0], V.shape[0]))  # row r: the r-th vector over its magnitude
     for r in range(order.shape[0]):
         j = order[r]
         sign = np.sign(eigenvalues[j])
+        inverse = 1.0 / magnitudes[j] if magnitudes[j] > 1e-15 * largest else 0.0
         for i in range(V.shape[0]):
             U[i, r] = V[i, j] * sign
+            scaled_T[r, i] = inverse * V[i, j]
     return np.dot(U, scaled_T), largest
 
 

@@ -33,7 +33,7 @@ from qpbench.problems.blocks.obstacles import PointObstacle, distance_keys
 from qpbench.problems.loop.checks import all_within
 from qpbench.problems.loop.tick_engine import TickEngine
 from qpbench.problems.robots import Robot
-from qpbench.problems.robots.frame_kinematics import FrameKinematics, frame_positions, transported_entry
+from qpbench.problems.robots.frame_kinematics import FrameKinematics, frame_jacobian_entry, frame_positions
 from qpbench.validation import MAX_MAGNITUDE
 
 
@@ -88,7 +88,7 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, H, J, parents, offsets, s
     for i in range(m):
         x[tick, i] = positions[a, axes[i]]
         for j in range(n):
-            A[i, j] = transported_entry(J, positions[a], axes[i], j) if supports[a, j] else 0.0
+            A[i, j] = frame_jacobian_entry(J, positions, supports, a, axes[i], j)
             plain &= abs(A[i, j]) <= MAX_MAGNITUDE  # False for a NaN
         b[i] = xd_dot[i] + k * (x_d[i] - x[tick, i])
         plain &= abs(b[i]) <= MAX_MAGNITUDE
@@ -101,7 +101,7 @@ def fill_ch4_arrays(theta, x_d, xd_dot, gains, limits, H, J, parents, offsets, s
         for i in range(m):
             point[i] = positions[p, axes[i]]
             for j in range(n):
-                J_A[i, j] = transported_entry(J, positions[p], axes[i], j) if supports[p, j] else 0.0
+                J_A[i, j] = frame_jacobian_entry(J, positions, supports, p, axes[i], j)
         closest = np.inf
         for o in range(count):
             row = p * count + o

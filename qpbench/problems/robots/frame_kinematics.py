@@ -9,7 +9,7 @@ the origin to the frame, ``v - p x w``). Called from Python, frame after frame, 
 were nine tenths of a tick's kinematics (22 of 25 us for Panda's 14 frames) for a few hundred
 flops. Here Python reads each parent joint's placement once (:meth:`FrameKinematics.compute_joints`)
 and compiled code does the rest, with Pinocchio's operations in Pinocchio's order
-(:func:`frame_position`, :func:`transported_entry`), so positions and Jacobians are Pinocchio's
+(:func:`frame_position`, :func:`frame_jacobian_entry`), so positions and Jacobians are Pinocchio's
 (``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot, a tree with a free flyer included).
 """
 
@@ -89,10 +89,14 @@ def frame_position(H: np.ndarray, parent: int, offset: np.ndarray, axis: int) ->
 
 
 @njit(inline="always")
-def transported_entry(J: np.ndarray, p: np.ndarray, row: int, k: int) -> float:
-    """Entry ``(row, k)`` of the ``[linear; angular]`` Jacobian of the point at world position ``p``
-    (m) that column ``k`` of the joint Jacobians ``J`` ``(6, nv)`` moves: ``v - p x w`` in the
-    linear rows, ``w`` in the angular ones, with Pinocchio's operations in Pinocchio's order."""
+def frame_jacobian_entry(J: np.ndarray, positions: np.ndarray, supports: np.ndarray, i: int, row: int, k: int) -> float:
+    """Entry ``(row, k)`` of the ``[linear; angular]`` Jacobian of frame ``i``, at world ``positions[i]``
+    (m), from the joint Jacobians ``J`` ``(6, nv)``: 0 where column ``k`` does not move the frame
+    (``supports[i, k]``, :func:`support_columns`), else ``v - p x w`` in the linear rows and ``w`` in
+    the angular ones, with Pinocchio's operations in Pinocchio's order."""
+    if not supports[i, k]:
+        return 0.0
+    p = positions[i]
     if row == 0:
         return J[0, k] - (p[1] * J[5, k] - p[2] * J[4, k])
     if row == 1:
@@ -118,12 +122,11 @@ def transport_jacobians(J: np.ndarray, positions: np.ndarray, supports: np.ndarr
     """The ``[linear; angular]`` Jacobians ``(f, 6, nv)`` of points at world ``positions`` ``(f, 3)``
     (m), in world axes, from the joint Jacobians ``J`` ``(6, nv)`` of ``data.J`` and the columns
     ``supports`` ``(f, nv)`` that move each point (:func:`support_columns`): Pinocchio's
-    ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, entry by entry (:func:`transported_entry`)."""
+    ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``, entry by entry (:func:`frame_jacobian_entry`)."""
     frames, nv = supports.shape
-    jacobians = np.zeros((frames, 6, nv))
+    jacobians = np.empty((frames, 6, nv))
     for i in range(frames):
-        for k in range(nv):
-            if supports[i, k]:
-                for row in range(6):
-                    jacobians[i, row, k] = transported_entry(J, positions[i], row, k)
+        for row in range(6):
+            for k in range(nv):
+                jacobians[i, row, k] = frame_jacobian_entry(J, positions, supports, i, row, k)
     return jacobians
