@@ -133,6 +133,8 @@ def test_bench_rnn_writes_its_tables_and_the_report_shows_them(tmp_path, default
     loops = pd.read_csv(out / "bench-loops.csv")
     assert len(loops) > 20  # every scenario, with DAQP and with its chapter's network
     assert (loops[["rtf_daqp", "rtf_net", "outside_us_daqp", "outside_us_net"]] > 0).all().all()
+    for label in ("daqp", "net"):  # the solver's calls alone are part of each loop's wall time
+        assert (loops[f"solver_rtf_{label}"] > loops[f"rtf_{label}"]).all()
     goals = pd.read_csv(out / "bench-goals.csv").set_index("goal")
     assert set(goals["verdict"]) <= {"met", "not met", "not measured"}
     assert goals.filter(like="ch. 2", axis=0)["verdict"].eq("not measured").all()  # two ch. 4 problems only
@@ -165,6 +167,12 @@ def test_a_speed_goal_is_met_not_met_or_not_measured():
     assert goals["real-time factor with DAQP in the loop (x)"] == "not met"
     assert goals["real-time factor with the network in the loop (x)"] == "met"
     assert goals["tick outside the solver with DAQP (us)"] == "not met"
+    loops = loops.assign(solver_rtf_daqp=[16.04])  # what bench_closed_loop measures: the solver's calls alone
+    judged = judge_goals({"loops": loops}).set_index("goal")
+    assert judged.loc["real-time factor with DAQP in the loop (x)", "of"] == (
+        "ch4-single-obstacle (the solver's calls alone: 16.0)"
+    )
+    assert judged.loc["real-time factor with the network in the loop (x)", "of"] == "ch4-single-obstacle"
     batch = pd.DataFrame({"network": ["rnn-generic-anderson", "rnn-lvi-anderson"], "ratio": [0.7, 0.45]})
     judged = judge_goals({"batch": batch}).set_index("goal")
     assert judged.loc["batch / the same solves one by one, ch. 4 (x)", "verdict"] == "met"  # the best: 0.45

@@ -107,9 +107,18 @@ def _batch(table: pd.DataFrame) -> tuple[float, str]:
 
 
 def _loop(column: str) -> Callable[[pd.DataFrame], tuple[float, str]]:
+    """``column`` of :data:`LOOP_SCENARIO`'s row; for a real-time factor (``rtf_<solver>``) the
+    source also names that solver's calls alone (``solver_rtf_<solver>``), the most the loop can
+    reach on the machine that ran it."""
+
     def measure(loops: pd.DataFrame) -> tuple[float, str]:
         rows = loops[loops["scenario"] == LOOP_SCENARIO]
-        return (float(rows[column].iloc[0]), LOOP_SCENARIO) if len(rows) else (np.nan, "")
+        if not len(rows):
+            return np.nan, ""
+        source, ceiling = LOOP_SCENARIO, f"solver_{column}"
+        if column.startswith("rtf_") and ceiling in rows and np.isfinite(rows[ceiling].iloc[0]):
+            source += f" (the solver's calls alone: {rows[ceiling].iloc[0]:.1f})"
+        return float(rows[column].iloc[0]), source
 
     return measure
 

@@ -58,7 +58,8 @@ BENCH_FILES = {
         "Closed loops with DAQP and with the chapter's network in the loop: real-time factors (simulated s per "
         "wall s, at each scenario's control period) and the cost of a tick outside the solver (us); failed: "
         "ticks the solver answered without a solution, which took the loop's fallback command (DAQP's, on "
-        "these scenarios: QPs infeasible at that state, as qpbench's LP check finds)",
+        "these scenarios: QPs infeasible at that state, as qpbench's LP check finds); solver_rtf: the "
+        "real-time factor of the solver's calls alone, the most a loop around them reaches on this machine",
         "bench-loops.csv",
     ),
     "arms": (
@@ -294,8 +295,10 @@ WARMUP_TICKS = 20
 def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
     """Real-time factor (``rtf``: simulated s per wall s) of every scenario with DAQP and with its
     chapter's network (``net``) in the loop, the cost of a tick outside the solver (us), the
-    failed ticks, and the time a loop diverged (s; NaN when it ran to its end: its real-time
-    factor is then over the ticks it ran).
+    failed ticks, the time a loop diverged (s; NaN when it ran to its end: its real-time
+    factor is then over the ticks it ran), and the real-time factor of the solver's calls alone
+    (``solver_rtf``: simulated s per wall s spent in them), the most any loop around that solver
+    could reach on this machine.
 
     Each timed loop follows an untimed one of :data:`WARMUP_TICKS` ticks with the same solver, so
     that loading compiled kernels is not counted as ticks: without it the first chapter-4 loop with
@@ -321,8 +324,10 @@ def bench_closed_loop(duration: float | None = None) -> pd.DataFrame:
                 1e6 * (elapsed - watch.seconds) / len(trajectory.t),
                 trajectory.failures,
                 trajectory.divergence.t if trajectory.divergence else np.nan,
+                len(trajectory.t) * scenario.dt / watch.seconds if watch.seconds > 0 else np.nan,
             )
-        for i, quantity in enumerate(("rtf", "outside_us", "failed", "diverged_at")):  # the real-time factors first
+        quantities = ("rtf", "outside_us", "failed", "diverged_at", "solver_rtf")  # the real-time factors first
+        for i, quantity in enumerate(quantities):
             row.update({f"{quantity}_{label}": outcome[i] for label, outcome in outcomes.items()})
         row.update(network=chapter.loop_network, simulated_s=scenario.duration)
         rows.append(row)
