@@ -7,8 +7,8 @@ world coordinates at the world origin); a frame's placement and Jacobian follow 
 ``getFrameJacobian``: the columns of the joints that support the frame, the linear rows moved from
 the origin to the frame, ``v - p x w``). Called from Python, frame after frame, those two steps
 were nine tenths of a tick's kinematics (22 of 25 us for Panda's 14 frames) for a few hundred
-flops. Here Python reads each parent joint's placement once (:meth:`FrameKinematics.compute_joints`)
-and compiled code does the rest, with Pinocchio's operations in Pinocchio's order
+flops. Here compiled code reads each parent joint's placement, through views of Pinocchio's own
+(:meth:`FrameKinematics.compute_joints`), and does the rest, with Pinocchio's operations in Pinocchio's order
 (:func:`frame_position`, :func:`frame_jacobian_entry`), so positions and Jacobians are Pinocchio's
 (``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot, a tree with a free flyer included).
 """
@@ -55,22 +55,25 @@ class FrameKinematics:
         self.parents = np.array([self.joints.index(joint) for joint in carriers], dtype=np.int64)
         self.offsets = np.array([model.frames[frame].placement.translation for frame in self.frames]).reshape(-1, 3)
         self.supports = support_columns(model, self.frames)
-        self._H = np.empty((len(self.joints), 4, 4))
+        self._H = np.zeros((len(self.joints), 4, 4))
+        self._H[:, 3, 3] = 1.0  # the row [0 0 0 1] of every placement; compute_joints writes the others
         # data.oMi.tolist() returns references to the placements Pinocchio writes into (indexing
-        # data.oMi copies each), and data.J a view: taken once, they read each pass's (tested).
+        # data.oMi copies each); their rotations and translations are views of them, and data.J a
+        # view of Pinocchio's array: taken once, they read each pass's (tested). The views do not
+        # keep self.data alive: this object does.
         placements = self.data.oMi.tolist()
-        self._placements = [placements[joint] for joint in self.joints]
-        self._J = self.data.J  # a view of Pinocchio's array, as live
+        self._rotations = tuple(placements[joint].rotation for joint in self.joints)
+        self._translations = tuple(placements[joint].translation for joint in self.joints)
+        self._J = self.data.J
 
     def compute_joints(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The homogeneous world placements ``(j, 4, 4)`` of :attr:`joints` and the joint Jacobians
-        ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, one read a joint. Both arrays
-        are this object's, written again at the next call (``data.J`` is Pinocchio's)."""
+        ``data.J`` ``(6, nv)`` at ``theta`` (rad): one Pinocchio pass, the placements copied in one
+        compiled call (a joint's ``.homogeneous`` read from Python cost 0.8 us). Both arrays are this
+        object's, written again at the next call (``data.J`` is Pinocchio's)."""
         pin.computeJointJacobians(self.model, self.data, theta)
-        H = self._H
-        for row, placement in enumerate(self._placements):  # into one array: stacking a list cost 1.5 us more
-            H[row] = placement.homogeneous
-        return H, self._J
+        gather_placements(self._rotations, self._translations, self._H)
+        return self._H, self._J
 
     def compute(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions ``(f, 3)`` (m) and ``[linear; angular]`` Jacobians ``(f, 6, nv)`` in world
@@ -78,6 +81,18 @@ class FrameKinematics:
         H, J = self.compute_joints(theta)
         positions = frame_positions(H, self.parents, self.offsets)
         return positions, transport_jacobians(J, positions, self.supports)
+
+
+@njit(cache=True)
+def gather_placements(rotations: tuple, translations: tuple, H: np.ndarray) -> None:
+    """Write the rotations ``(3, 3)`` and translations ``(3,)`` (m) of the joints' placements into
+    the first three rows of ``H`` ``(j, 4, 4)``, joint by joint."""
+    for row in range(len(rotations)):
+        R, t = rotations[row], translations[row]
+        for i in range(3):
+            for k in range(3):
+                H[row, i, k] = R[i, k]
+            H[row, i, 3] = t[i]
 
 
 @njit(inline="always")
