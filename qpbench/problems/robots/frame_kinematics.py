@@ -8,9 +8,10 @@ world coordinates at the world origin); a frame's placement and Jacobian follow 
 the origin to the frame, ``v - p x w``). Called from Python, frame after frame, those two steps
 were nine tenths of a tick's kinematics (22 of 25 us for Panda's 14 frames) for a few hundred
 flops. Here compiled code reads each parent joint's placement, through views of Pinocchio's own
-(:meth:`FrameKinematics.compute_joints`), and does the rest, with Pinocchio's operations in Pinocchio's order
-(:func:`frame_position`, :func:`frame_jacobian_entry`), so positions and Jacobians are Pinocchio's
-(``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot, a tree with a free flyer included).
+(:meth:`FrameKinematics.compute_joints`), and does the rest, with Pinocchio's operations in
+Pinocchio's order (:func:`frame_position`, :func:`frame_jacobian_entry`), so positions and
+Jacobians are Pinocchio's (``LOCAL_WORLD_ALIGNED``) bit for bit (tested on every robot, a tree with
+a free flyer included).
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ class FrameKinematics:
 
 
 @njit(cache=True)
-def gather_placements(rotations: tuple, translations: tuple, H: np.ndarray) -> None:
+def gather_placements(rotations: tuple[np.ndarray, ...], translations: tuple[np.ndarray, ...], H: np.ndarray) -> None:
     """Write the rotations ``(3, 3)`` and translations ``(3,)`` (m) of the joints' placements into
     the first three rows of ``H`` ``(j, 4, 4)``, joint by joint."""
     for row in range(len(rotations)):
